@@ -1,0 +1,1 @@
+//! The biomimetic impedance controller (paper eqs 2-6) and the control tick.

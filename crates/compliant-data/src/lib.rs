@@ -1,0 +1,1 @@
+//! Demonstration CSV files and stroke data (hanzi medians, Hershey glyphs).

@@ -1,0 +1,1 @@
+//! Conformance checks for `compliant_basis::Basis` implementations (see `check_basis`).

@@ -1,0 +1,1 @@
+//! Conformance checks for `compliant_adapt::AdaptationLaw` implementations.

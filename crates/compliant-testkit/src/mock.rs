@@ -1,0 +1,1 @@
+//! A mock robot backend and mock arm model for tests.

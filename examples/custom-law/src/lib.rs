@@ -1,0 +1,1 @@
+//! Example: a user-written adaptation law.

@@ -1,0 +1,1 @@
+//! Fixed impedance baseline (constant K_S, K_D, F).

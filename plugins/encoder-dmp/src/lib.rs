@@ -1,0 +1,1 @@
+//! Discrete DMP trajectory encoder (paper eqs 24-30).

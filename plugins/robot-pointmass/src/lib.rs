@@ -1,0 +1,1 @@
+//! Point-mass robot backend in a known environment (paper eq 7).

@@ -1,0 +1,1 @@
+//! rapier-simulated Panda and Sawyer backends with contact scenes.
