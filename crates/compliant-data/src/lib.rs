@@ -1,1 +1,21 @@
 //! Demonstration CSV files and stroke data (hanzi medians, Hershey glyphs).
+//!
+//! # Design
+//! Demonstrations enter `compliant` in two ways, both producing a
+//! [`compliant_core::Demonstration`]:
+//! - [`csv`]: the documented CSV format `t,x,y,z,fx,fy,fz` (any subset of DOFs), loaded with full
+//!   validation (every failure a typed [`compliant_core::DataError`] naming file, line and column)
+//!   and written back losslessly;
+//! - [`strokes`]: the writing glyphs of the paper's Sec. V-C (and a straight line for Sec. V-B)
+//!   built from public stroke data embedded in the crate (`data/`, with licence and credit files),
+//!   timed by [`path`] with a human-like speed profile and pen-up transitions.
+
+#![warn(missing_docs)]
+
+pub mod csv;
+pub mod path;
+pub mod strokes;
+
+pub use csv::{MIN_ROWS, format_demo, load_demo, parse_demo, write_demo};
+pub use path::TimingOptions;
+pub use strokes::{GLYPHS, GlyphOptions, glyph_demo, glyph_strokes, line_demo};

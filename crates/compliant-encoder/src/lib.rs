@@ -50,6 +50,14 @@ pub enum EncoderError {
     /// `step` or `eval` before parameters were fitted or loaded.
     #[error("encoder has no parameters yet: fit or load them first")]
     NotFitted,
+    /// An argument is outside its domain (for example a rollout duration that is not positive).
+    #[error("{what}: {reason}")]
+    InvalidArgument {
+        /// Which argument.
+        what: &'static str,
+        /// What is wrong, in words.
+        reason: String,
+    },
 }
 
 /// Learned motion parameters: what the skill database stores for `theta_p` (eq 23).

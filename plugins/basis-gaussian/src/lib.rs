@@ -1,1 +1,323 @@
 //! Normalized Gaussian radial basis over the DMP phase (paper eqs 28, 29, 32).
+//!
+//! # Design
+//! `N` Gaussians `w_n(s) = exp(-0.5 h_n (s - c_n)^2)` (eq 29), normalized to
+//! `g_n(s) = w_n(s) / sum_j w_j(s)` (eq 32). The DMP-scaled variant of eq 28 is the trait's
+//! default [`Basis::eval_dmp`].
+//!
+//! Defaults (config `type = "gaussian"`):
+//! - centres evenly spaced in *time* over one movement: `c_n = exp(-alpha_s n / (N - 1))`,
+//!   `n = 0..N-1`, with `alpha_s` from [`BasisContext::phase`] (so `c_0 = 1` at `t = 0` and
+//!   `c_{N-1} = exp(-alpha_s)` at `t = tau`);
+//! - widths from the centre spacing: `h_n = -2 ln(overlap) / (c_{n+1} - c_n)^2` (the last one
+//!   uses the last spacing), i.e. each Gaussian has fallen to `overlap` (default 0.5) at its
+//!   neighbour's centre. This is the rule of `movement_primitives` (there with `exp(-h d^2)`;
+//!   the factor 2 accounts for eq 29's `0.5`).
+//!
+//! # Numerics
+//! The normalization is computed stably: with `a_n = 0.5 h_n (s - c_n)^2` and `a_min = min_n a_n`,
+//! `g_n = exp(-(a_n - a_min)) / sum_j exp(-(a_j - a_min))`. The largest term is exactly 1, so the
+//! sum never underflows, even for a phase far outside the centres (a rollout that has run past its
+//! duration, `s -> 0`). Terms with `a_n - a_min > 40` are set to 0 without calling `exp`: they are
+//! below `4e-18` relative to the largest term, under `f64` rounding of the sum.
+//!
+//! `eval` does not allocate and takes `&self`.
+
+#![warn(missing_docs)]
+
+use std::sync::Arc;
+
+use compliant_basis::{Basis, BasisConfig, BasisContext};
+use compliant_core::BuildError;
+use serde::{Deserialize, Serialize};
+
+/// Terms whose exponent is this much below the largest one are skipped (exp(-40) = 4.2e-18).
+const SKIP_EXPONENT: f64 = 40.0;
+
+/// Configuration of the Gaussian basis (`[basis] type = "gaussian"`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct GaussianConfig {
+    /// Number of basis functions `N` (>= 1). Default 15: the paper's drawing task, Sec. V-B
+    /// ("N = 15").
+    pub n: usize,
+    /// Explicit centres `c_n` in phase (length `N`, each in `(0, 1]`). Default: evenly spaced in
+    /// time, `c_n = exp(-alpha_s n/(N-1))` (NOTES.md "DMP details").
+    pub centers: Option<Vec<f64>>,
+    /// Explicit widths `h_n` of eq 29 (length `N`, each > 0). Default:
+    /// `h_n = -2 ln(overlap) / (c_{n+1} - c_n)^2`.
+    pub widths: Option<Vec<f64>>,
+    /// Activation of a default-width Gaussian at its neighbour's centre, in `(0, 1)`. Default 0.5
+    /// (the `movement_primitives` default). Ignored when `widths` is given.
+    pub overlap: f64,
+}
+
+impl Default for GaussianConfig {
+    fn default() -> Self {
+        Self { n: 15, centers: None, widths: None, overlap: 0.5 }
+    }
+}
+
+impl GaussianConfig {
+    /// A default configuration with `n` functions.
+    pub fn with_n(n: usize) -> Self {
+        Self { n, ..Self::default() }
+    }
+
+    /// Validate and build the concrete basis (the typetag `build` wraps this in an `Arc`).
+    ///
+    /// # Errors
+    /// [`BuildError`] naming `n`, `centers`, `widths` or `overlap`.
+    pub fn build_gaussian(&self, ctx: &BasisContext) -> Result<GaussianBasis, BuildError> {
+        if self.n == 0 {
+            return Err(BuildError::invalid("n", "must be at least 1"));
+        }
+        BuildError::check_positive("phase.alpha_s", ctx.phase.alpha_s)?;
+        let n = self.n;
+        let centers = match &self.centers {
+            Some(c) => {
+                BuildError::check_len("centers", n, c.len())?;
+                for (i, &v) in c.iter().enumerate() {
+                    if !(v.is_finite() && v > 0.0 && v <= 1.0) {
+                        return Err(BuildError::invalid(
+                            format!("centers[{i}]"),
+                            format!("must be in (0, 1], got {v}"),
+                        ));
+                    }
+                }
+                c.clone()
+            }
+            None if n == 1 => vec![1.0],
+            None => {
+                (0..n).map(|i| (-ctx.phase.alpha_s * i as f64 / (n - 1) as f64).exp()).collect()
+            }
+        };
+        let widths = match &self.widths {
+            Some(w) => {
+                BuildError::check_len("widths", n, w.len())?;
+                for (i, &v) in w.iter().enumerate() {
+                    BuildError::check_positive(&format!("widths[{i}]"), v)?;
+                }
+                w.clone()
+            }
+            None => {
+                if !(self.overlap.is_finite() && self.overlap > 0.0 && self.overlap < 1.0) {
+                    return Err(BuildError::invalid(
+                        "overlap",
+                        format!("must be in (0, 1), got {}", self.overlap),
+                    ));
+                }
+                default_widths(&centers, self.overlap)
+                    .map_err(|r| BuildError::invalid("centers", r))?
+            }
+        };
+        Ok(GaussianBasis::new(centers, widths))
+    }
+}
+
+/// `h_n = -2 ln(overlap) / (c_{n+1} - c_n)^2`, the last width repeating the last spacing; a
+/// single function gets `h = -2 ln(overlap)` (unit spacing).
+fn default_widths(centers: &[f64], overlap: f64) -> Result<Vec<f64>, String> {
+    let k = -2.0 * overlap.ln();
+    let n = centers.len();
+    if n == 1 {
+        return Ok(vec![k]);
+    }
+    let mut w = Vec::with_capacity(n);
+    for i in 0..n {
+        let d = if i + 1 < n { centers[i + 1] - centers[i] } else { centers[i] - centers[i - 1] };
+        if d.abs() < 1e-12 {
+            return Err(format!(
+                "centres {i} and {} coincide: give `widths` explicitly",
+                (i + 1).min(n - 1)
+            ));
+        }
+        w.push(k / (d * d));
+    }
+    Ok(w)
+}
+
+#[typetag::serde(name = "gaussian")]
+impl BasisConfig for GaussianConfig {
+    fn build(&self, ctx: &BasisContext) -> Result<Arc<dyn Basis>, BuildError> {
+        Ok(Arc::new(self.build_gaussian(ctx)?))
+    }
+
+    fn len(&self) -> usize {
+        self.n
+    }
+}
+
+/// The runtime basis: centres `c_n` and widths `h_n` of eq 29.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GaussianBasis {
+    centers: Vec<f64>,
+    /// `0.5 h_n`, the coefficient actually used in the exponent.
+    half_widths: Vec<f64>,
+    widths: Vec<f64>,
+}
+
+impl GaussianBasis {
+    /// A basis from explicit centres and widths (same length, widths > 0; checked by the config,
+    /// `debug_assert!`ed here).
+    pub fn new(centers: Vec<f64>, widths: Vec<f64>) -> Self {
+        debug_assert_eq!(centers.len(), widths.len());
+        debug_assert!(!centers.is_empty());
+        let half_widths = widths.iter().map(|h| 0.5 * h).collect();
+        Self { centers, half_widths, widths }
+    }
+
+    /// Widths `h_n` of eq 29.
+    pub fn widths(&self) -> &[f64] {
+        &self.widths
+    }
+
+    /// Unnormalized activations `w_n(s)` of eq 29 into `w` (length `N`).
+    pub fn eval_unnormalized(&self, s: f64, w: &mut [f64]) {
+        debug_assert_eq!(w.len(), self.centers.len());
+        for ((o, c), h) in w.iter_mut().zip(&self.centers).zip(&self.half_widths) {
+            let d = s - c;
+            *o = (-h * d * d).exp();
+        }
+    }
+}
+
+impl Basis for GaussianBasis {
+    fn len(&self) -> usize {
+        self.centers.len()
+    }
+
+    #[inline]
+    fn eval(&self, s: f64, g: &mut [f64]) {
+        debug_assert_eq!(g.len(), self.centers.len());
+        // Exponents a_n and their minimum.
+        let mut a_min = f64::INFINITY;
+        for ((o, c), h) in g.iter_mut().zip(&self.centers).zip(&self.half_widths) {
+            let d = s - c;
+            let a = h * d * d;
+            *o = a;
+            a_min = a_min.min(a);
+        }
+        if !a_min.is_finite() {
+            // s is NaN or infinite: propagate NaN rather than inventing a value.
+            g.fill(f64::NAN);
+            return;
+        }
+        let mut sum = 0.0;
+        for o in g.iter_mut() {
+            let a = *o - a_min;
+            let e = if a > SKIP_EXPONENT { 0.0 } else { (-a).exp() };
+            *o = e;
+            sum += e;
+        }
+        // sum >= 1 (the minimising term is exp(0) = 1).
+        let inv = 1.0 / sum;
+        for o in g.iter_mut() {
+            *o *= inv;
+        }
+    }
+
+    fn centers(&self) -> &[f64] {
+        &self.centers
+    }
+
+    fn name(&self) -> &'static str {
+        "gaussian"
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use compliant_core::CanonicalSystem;
+
+    fn ctx() -> BasisContext {
+        BasisContext { phase: CanonicalSystem::default() }
+    }
+
+    #[test]
+    fn default_centres_are_evenly_spaced_in_time() {
+        let b = GaussianConfig::with_n(5).build_gaussian(&ctx()).unwrap();
+        let cs = CanonicalSystem::default();
+        for (i, c) in b.centers().iter().enumerate() {
+            let t = cs.time_of(*c, 1.0);
+            assert!((t - i as f64 / 4.0).abs() < 1e-12, "centre {i} at t = {t}");
+        }
+    }
+
+    #[test]
+    fn default_width_gives_overlap_at_neighbour_centre() {
+        let b = GaussianConfig::with_n(10).build_gaussian(&ctx()).unwrap();
+        let mut w = vec![0.0; 10];
+        b.eval_unnormalized(b.centers()[4], &mut w);
+        assert!((w[4] - 1.0).abs() < 1e-15);
+        // Gaussian 3 at centre 4: its width comes from the spacing c_4 - c_3.
+        let mut w3 = vec![0.0; 10];
+        b.eval_unnormalized(b.centers()[3], &mut w3);
+        b.eval_unnormalized(b.centers()[4], &mut w);
+        assert!((w[3] - 0.5).abs() < 1e-12, "w_3(c_4) = {}", w[3]);
+    }
+
+    #[test]
+    fn normalized_matches_unnormalized_over_sum() {
+        let b = GaussianConfig::with_n(15).build_gaussian(&ctx()).unwrap();
+        let (mut w, mut g) = (vec![0.0; 15], vec![0.0; 15]);
+        for k in 0..=100 {
+            let s = (-4.0 * k as f64 / 100.0).exp();
+            b.eval_unnormalized(s, &mut w);
+            b.eval(s, &mut g);
+            let sum: f64 = w.iter().sum();
+            for i in 0..15 {
+                assert!((g[i] - w[i] / sum).abs() < 1e-14);
+            }
+        }
+    }
+
+    #[test]
+    fn phase_far_outside_centres_does_not_underflow() {
+        let b = GaussianConfig::with_n(200).build_gaussian(&ctx()).unwrap();
+        let mut g = vec![0.0; 200];
+        b.eval(1e-9, &mut g);
+        let sum: f64 = g.iter().sum();
+        assert!((sum - 1.0).abs() < 1e-12);
+        assert!((g[199] - 1.0).abs() < 1e-9, "last function takes over: {}", g[199]);
+        b.eval(f64::NAN, &mut g);
+        assert!(g.iter().all(|v| v.is_nan()));
+    }
+
+    #[test]
+    fn bad_configs_name_their_field() {
+        let c = GaussianConfig { n: 0, ..Default::default() };
+        assert!(
+            matches!(c.build_gaussian(&ctx()), Err(BuildError::InvalidField { field, .. }) if field == "n")
+        );
+        let c = GaussianConfig { n: 3, centers: Some(vec![1.0, 0.5]), ..Default::default() };
+        assert!(
+            matches!(c.build_gaussian(&ctx()), Err(BuildError::DimensionMismatch { field, .. }) if field == "centers")
+        );
+        let c = GaussianConfig { n: 2, centers: Some(vec![1.0, 1.5]), ..Default::default() };
+        assert!(
+            matches!(c.build_gaussian(&ctx()), Err(BuildError::InvalidField { field, .. }) if field == "centers[1]")
+        );
+        let c = GaussianConfig { n: 2, widths: Some(vec![1.0, -1.0]), ..Default::default() };
+        assert!(
+            matches!(c.build_gaussian(&ctx()), Err(BuildError::InvalidField { field, .. }) if field == "widths[1]")
+        );
+        let c = GaussianConfig { overlap: 1.0, ..Default::default() };
+        assert!(
+            matches!(c.build_gaussian(&ctx()), Err(BuildError::InvalidField { field, .. }) if field == "overlap")
+        );
+        let c = GaussianConfig { n: 2, centers: Some(vec![0.5, 0.5]), ..Default::default() };
+        assert!(c.build_gaussian(&ctx()).is_err());
+    }
+
+    #[test]
+    fn single_function_is_constant_one() {
+        let b = GaussianConfig::with_n(1).build_gaussian(&ctx()).unwrap();
+        let mut g = [0.0];
+        for s in [1.0, 0.3, 0.01] {
+            b.eval(s, &mut g);
+            assert_eq!(g[0], 1.0);
+        }
+    }
+}

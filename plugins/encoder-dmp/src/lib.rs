@@ -1,1 +1,633 @@
-//! Discrete DMP trajectory encoder (paper eqs 24-30).
+//! Discrete DMP trajectory encoder (paper eqs 24-30), `type = "dmp"`.
+//!
+//! # Model
+//! One discrete DMP per DOF (Ijspeert et al. 2002, the form of the paper):
+//!
+//! ```text
+//! tau zd = alpha_z (beta_z (x_goal - x) - z) + f(s)      (eq 24)
+//! tau xd = z                                            (eq 25)
+//! tau sd = -alpha_s s                                   (eq 26)
+//! f(s)   = theta_p^T g_p,  [g_p]_n = g_n(s) s A         (eqs 27-28)
+//! ```
+//!
+//! with `g_n` the normalized basis of eq 32 (`compliant_basis::Basis`). The amplitude `A` is
+//! `x_goal - x_0` (eq 28) on every DOF whose demonstrated `|x_goal - x_0|` is at least
+//! [`DmpConfig::min_amplitude`]; on a DOF whose demonstration starts and ends at the same place
+//! (the digit 8, the vertical of a cursive `b`) eq 28 would make the forcing term identically zero
+//! and the fit divide by zero, a known failure of peer libraries. There `A = 1`: the weights are
+//! learned in the DOF's own units and a rollout with a new start and goal *translates* that DOF's
+//! shape instead of scaling it. The choice is per DOF, recomputed from the stored start and goal,
+//! so it survives a save and load.
+//!
+//! # Fitting (eq 30)
+//! The target of each sample is `f_k = tau^2 xdd + alpha_z tau xd - alpha_z beta_z (x_goal - x)`
+//! (eq 30) with derivatives by finite differences on the (possibly non-uniform) sample times.
+//! Several demonstrations are time-normalized: sample `k` of demonstration `i` has phase
+//! `s = exp(-alpha_s (t_k - t_0) / T_i)` and its own `tau = T_i`, `x_0`, `x_goal`.
+//! With `xi = s A`, two regressions share the same sums `a_k = sum_i xi_ik f_ik` and
+//! `b_k = sum_i xi_ik^2`:
+//! - `fit = "lwr"` (the paper): `theta_n = sum_k g_n(s_k) a_k / sum_k g_n(s_k) b_k`. The weights are
+//!   the normalized activations, the only ones the `Basis` trait exposes; this is Ijspeert's
+//!   psi-weighted LWR with the per-sample factor `1/sum psi`.
+//! - `fit = "least_squares"`: `(G^T diag(b) G + lambda I) theta = G^T a`, with
+//!   `lambda = regularization * trace(G^T diag(b) G) / N`, solved by Cholesky in `faer`.
+//!
+//! The basis matrix `G` (`T x N`) is computed once per distinct time-normalized grid and reused
+//! for every DOF and every demonstration on that grid: `T N` exponentials, not `T N M D`.
+//!
+//! # Rollout
+//! [`TrajectoryEncoder::begin`] sets a new start, goal and duration (spatial and temporal
+//! scaling). [`TrajectoryEncoder::step`] advances by any `dt`: the phase is exact
+//! (`s = exp(-alpha_s t / tau)`), the transformation system is integrated by semi-implicit Euler
+//! (`z` first, then `x` with the new `z`), which is stable for `dt < tau / sqrt(alpha_z beta_z)`
+//! (here `tau / 12.5`). It does not allocate.
+
+#![warn(missing_docs)]
+
+use std::sync::Arc;
+
+use compliant_basis::Basis;
+use compliant_core::{BuildError, CanonicalSystem, Demonstration};
+use compliant_encoder::{
+    EncoderContext, EncoderError, FitReport, MotionParams, Reference, TrajectoryEncoder,
+    TrajectoryEncoderConfig,
+};
+use nalgebra::{DMatrix, DVector};
+use serde::{Deserialize, Serialize};
+
+/// How the forcing-term weights are regressed (eq 30).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum FitMethod {
+    /// Locally weighted regression, one independent weighted average per basis function (the
+    /// paper, Sec. IV-B: "optimizing the target using LWR").
+    #[default]
+    Lwr,
+    /// Regularized least squares over all samples at once (globally optimal, couples the weights).
+    LeastSquares,
+}
+
+/// Configuration of the DMP encoder (`[encoder] type = "dmp"`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct DmpConfig {
+    /// `alpha` of eq 24 (called `alpha_z` to keep it apart from the controller's `alpha`).
+    /// Default 25, the common value of the DMP literature (Ijspeert et al. 2013); the paper does
+    /// not give one.
+    pub alpha_z: f64,
+    /// `beta` of eq 24. Default `alpha_z / 4` (critical damping of the spring-damper part).
+    pub beta_z: Option<f64>,
+    /// `alpha_s` of eq 26. Default 4: the phase has fallen to `exp(-4) = 0.018` at `t = tau`.
+    pub alpha_s: f64,
+    /// Regression of the weights (eq 30). Default `"lwr"`, as in the paper.
+    pub fit: FitMethod,
+    /// Ridge factor of `fit = "least_squares"`, relative to the mean diagonal of the normal
+    /// matrix (dimensionless, >= 0). Default `1e-8`: enough to keep the Cholesky factorization
+    /// defined when a basis function sees no sample, too small to bias a well-posed fit.
+    pub regularization: f64,
+    /// Demonstrated `|x_goal - x_0|` below which a DOF is not scaled by eq 28's amplitude (m or
+    /// rad, > 0). Default `1e-3` (1 mm or 1 mrad). See the crate docs.
+    pub min_amplitude: f64,
+}
+
+impl Default for DmpConfig {
+    fn default() -> Self {
+        Self {
+            alpha_z: 25.0,
+            beta_z: None,
+            alpha_s: 4.0,
+            fit: FitMethod::Lwr,
+            regularization: 1e-8,
+            min_amplitude: 1e-3,
+        }
+    }
+}
+
+impl DmpConfig {
+    /// `beta_z`, defaulted to `alpha_z / 4`.
+    pub fn beta_z(&self) -> f64 {
+        self.beta_z.unwrap_or(self.alpha_z / 4.0)
+    }
+
+    /// Validate and build the concrete encoder.
+    ///
+    /// # Errors
+    /// [`BuildError`] naming the offending field.
+    pub fn build_dmp(&self, ctx: &EncoderContext) -> Result<Dmp, BuildError> {
+        BuildError::check_positive("alpha_z", self.alpha_z)?;
+        BuildError::check_positive("beta_z", self.beta_z())?;
+        BuildError::check_positive("alpha_s", self.alpha_s)?;
+        BuildError::check_non_negative("regularization", self.regularization)?;
+        BuildError::check_positive("min_amplitude", self.min_amplitude)?;
+        if ctx.dofs.is_empty() {
+            return Err(BuildError::invalid("dofs", "a DMP needs at least one DOF"));
+        }
+        Ok(Dmp::new(self.clone(), ctx.basis.clone(), ctx.dofs.clone()))
+    }
+}
+
+#[typetag::serde(name = "dmp")]
+impl TrajectoryEncoderConfig for DmpConfig {
+    fn phase(&self) -> CanonicalSystem {
+        CanonicalSystem { alpha_s: self.alpha_s }
+    }
+
+    fn build(&self, ctx: &EncoderContext) -> Result<Box<dyn TrajectoryEncoder>, BuildError> {
+        Ok(Box::new(self.build_dmp(ctx)?))
+    }
+}
+
+/// Fitted parameters plus what is derived from them.
+#[derive(Debug, Clone)]
+struct Fitted {
+    /// `M x N`, row `m` is `theta_{p,m}`.
+    weights: DMatrix<f64>,
+    start: DVector<f64>,
+    goal: DVector<f64>,
+    duration: f64,
+    /// Per DOF: scaled by the amplitude of eq 28 (true) or not (start = goal, false).
+    scaled: Vec<bool>,
+}
+
+/// The runtime DMP: parameters, the rollout state and preallocated buffers.
+#[derive(Debug)]
+pub struct Dmp {
+    cfg: DmpConfig,
+    beta_z: f64,
+    basis: Arc<dyn Basis>,
+    dofs: Vec<String>,
+    fitted: Option<Fitted>,
+    // Rollout state (sized in `new`).
+    x: Vec<f64>,
+    z: Vec<f64>,
+    goal: Vec<f64>,
+    amplitude: Vec<f64>,
+    t: f64,
+    tau: f64,
+    g: Vec<f64>,
+}
+
+impl Dmp {
+    /// A DMP over `basis` for `dofs`, without parameters (fit or load them).
+    pub fn new(cfg: DmpConfig, basis: Arc<dyn Basis>, dofs: Vec<String>) -> Self {
+        let m = dofs.len();
+        let n = basis.len();
+        Self {
+            beta_z: cfg.beta_z(),
+            cfg,
+            basis,
+            dofs,
+            fitted: None,
+            x: vec![0.0; m],
+            z: vec![0.0; m],
+            goal: vec![0.0; m],
+            amplitude: vec![1.0; m],
+            t: 0.0,
+            tau: 1.0,
+            g: vec![0.0; n],
+        }
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &DmpConfig {
+        &self.cfg
+    }
+
+    /// Whether DOF `m` is scaled by the amplitude `x_goal - x_0` of eq 28 (false when its
+    /// demonstration starts and ends within `min_amplitude`). `None` before fit or load.
+    pub fn is_scaled(&self, m: usize) -> Option<bool> {
+        self.fitted.as_ref().and_then(|f| f.scaled.get(m).copied())
+    }
+
+    /// Weights `theta_p`, `M x N` (None before fit or load).
+    pub fn weights(&self) -> Option<&DMatrix<f64>> {
+        self.fitted.as_ref().map(|f| &f.weights)
+    }
+
+    fn scaled_flags(&self, start: &DVector<f64>, goal: &DVector<f64>) -> Vec<bool> {
+        start
+            .iter()
+            .zip(goal.iter())
+            .map(|(a, b)| (b - a).abs() >= self.cfg.min_amplitude)
+            .collect()
+    }
+
+    /// Fit and return the per-DOF reproduction RMSE (see [`TrajectoryEncoder::fit`]).
+    fn fit_impl(&mut self, demos: &[Demonstration]) -> Result<FitReport, EncoderError> {
+        let m = self.dofs.len();
+        let n = self.basis.len();
+        check_demos(demos, &self.dofs)?;
+        let (az, bz, als) = (self.cfg.alpha_z, self.beta_z, self.cfg.alpha_s);
+        let d = demos.len() as f64;
+
+        // Mean start, goal and duration.
+        let mut start = DVector::zeros(m);
+        let mut goal = DVector::zeros(m);
+        let mut duration = 0.0;
+        for demo in demos {
+            let last = demo.len() - 1;
+            for j in 0..m {
+                start[j] += demo.position[(0, j)] / d;
+                goal[j] += demo.position[(last, j)] / d;
+            }
+            duration += demo.duration() / d;
+        }
+        let scaled = self.scaled_flags(&start, &goal);
+
+        // Group demonstrations by their time-normalized grid; one basis matrix per group.
+        let groups = group_by_grid(demos);
+        let mut num = DMatrix::<f64>::zeros(m, n);
+        // LWR denominators (M x N) or LS normal matrices (one N x N per DOF).
+        let mut den = DMatrix::<f64>::zeros(m, n);
+        let mut normal: Vec<faer::Mat<f64>> = match self.cfg.fit {
+            FitMethod::Lwr => Vec::new(),
+            FitMethod::LeastSquares => (0..m).map(|_| faer::Mat::zeros(n, n)).collect(),
+        };
+        let mut forcing: Vec<DMatrix<f64>> = vec![DMatrix::zeros(0, 0); demos.len()];
+        let mut bases: Vec<Vec<f64>> = Vec::with_capacity(groups.len());
+        let mut group_of = vec![0usize; demos.len()];
+        for (gi, group) in groups.iter().enumerate() {
+            let first = &demos[group[0]];
+            let len = first.len();
+            let t0 = first.t[0];
+            let big_t = first.duration();
+            let phases: Vec<f64> =
+                first.t.iter().map(|t| (-als * (t - t0) / big_t).exp()).collect();
+            let mut gmat = vec![0.0; len * n];
+            for (k, s) in phases.iter().enumerate() {
+                self.basis.eval(*s, &mut gmat[k * n..(k + 1) * n]);
+            }
+            let mut a = vec![0.0; len];
+            let mut b = vec![0.0; len];
+            let mut xd = vec![0.0; len];
+            let mut xdd = vec![0.0; len];
+            for &i in group {
+                group_of[i] = gi;
+                forcing[i] = DMatrix::zeros(len, m);
+            }
+            for j in 0..m {
+                a.fill(0.0);
+                b.fill(0.0);
+                for &i in group {
+                    let demo = &demos[i];
+                    let tau = demo.duration();
+                    let col = demo.position.column(j);
+                    let x = col.as_slice();
+                    derivatives(&demo.t, x, &mut xd, &mut xdd);
+                    let (x0, xg) = (x[0], x[len - 1]);
+                    let amp = if scaled[j] { xg - x0 } else { 1.0 };
+                    for k in 0..len {
+                        let f = tau * tau * xdd[k] + az * tau * xd[k] - az * bz * (xg - x[k]);
+                        forcing[i][(k, j)] = f;
+                        let xi = phases[k] * amp;
+                        a[k] += xi * f;
+                        b[k] += xi * xi;
+                    }
+                }
+                for k in 0..len {
+                    let row = &gmat[k * n..(k + 1) * n];
+                    for (nn, gv) in row.iter().enumerate() {
+                        num[(j, nn)] += gv * a[k];
+                    }
+                    if normal.is_empty() {
+                        for (nn, gv) in row.iter().enumerate() {
+                            den[(j, nn)] += gv * b[k];
+                        }
+                    }
+                }
+                if !normal.is_empty() {
+                    // G^T diag(b) G via H = diag(sqrt b) G.
+                    let h =
+                        faer::Mat::<f64>::from_fn(len, n, |k, nn| gmat[k * n + nn] * b[k].sqrt());
+                    normal[j] += h.transpose() * &h;
+                }
+            }
+            bases.push(gmat);
+        }
+
+        let mut weights = DMatrix::<f64>::zeros(m, n);
+        match self.cfg.fit {
+            FitMethod::Lwr => {
+                for j in 0..m {
+                    for nn in 0..n {
+                        let dd = den[(j, nn)];
+                        // A basis function that sees no sample (dd = 0) keeps weight 0.
+                        weights[(j, nn)] = if dd > 0.0 { num[(j, nn)] / dd } else { 0.0 };
+                    }
+                }
+            }
+            FitMethod::LeastSquares => {
+                use faer::prelude::Solve;
+                for (j, a) in normal.iter_mut().enumerate() {
+                    let trace: f64 = (0..n).map(|i| a[(i, i)]).sum();
+                    let lambda = self.cfg.regularization * trace / n as f64 + f64::MIN_POSITIVE;
+                    for i in 0..n {
+                        a[(i, i)] += lambda;
+                    }
+                    let llt = a.llt(faer::Side::Lower).map_err(|e| {
+                        EncoderError::Numerical(format!(
+                            "DOF `{}`: normal matrix is not positive definite ({e:?}); raise `regularization`",
+                            self.dofs[j]
+                        ))
+                    })?;
+                    let rhs = faer::Mat::<f64>::from_fn(n, 1, |i, _| num[(j, i)]);
+                    let sol = llt.solve(&rhs);
+                    for i in 0..n {
+                        weights[(j, i)] = sol[(i, 0)];
+                    }
+                }
+            }
+        }
+        if weights.iter().any(|w| !w.is_finite()) {
+            return Err(EncoderError::Numerical("non-finite DMP weights".into()));
+        }
+
+        // Reproduction: roll each demonstration out at its own samples (same integrator as
+        // `step`), with its own start, goal and duration, reusing the basis matrix.
+        let mut sq = vec![0.0; m];
+        let mut count = 0usize;
+        for (i, demo) in demos.iter().enumerate() {
+            let gmat = &bases[group_of[i]];
+            let len = demo.len();
+            let tau = demo.duration();
+            count += len;
+            for j in 0..m {
+                let x0 = demo.position[(0, j)];
+                let xg = demo.position[(len - 1, j)];
+                let amp = if scaled[j] { xg - x0 } else { 1.0 };
+                let w = weights.row(j);
+                let (mut x, mut z) = (x0, 0.0);
+                for k in 0..len {
+                    if k > 0 {
+                        let dt = demo.t[k] - demo.t[k - 1];
+                        let s = (-als * (demo.t[k] - demo.t[0]) / tau).exp();
+                        let row = &gmat[k * n..(k + 1) * n];
+                        let mut dot = 0.0;
+                        for (nn, gv) in row.iter().enumerate() {
+                            dot += gv * w[nn];
+                        }
+                        let f = amp * s * dot;
+                        let zd = (az * (bz * (xg - x) - z) + f) / tau;
+                        z += dt * zd;
+                        x += dt * z / tau;
+                    }
+                    let e = x - demo.position[(k, j)];
+                    sq[j] += e * e;
+                }
+            }
+        }
+        let rmse = sq.iter().map(|v| (v / count as f64).sqrt()).collect();
+        self.fitted = Some(Fitted { weights, start, goal, duration, scaled });
+        self.begin_fitted();
+        Ok(FitReport { dofs: self.dofs.clone(), rmse })
+    }
+
+    /// Begin the demonstrated rollout (the fitted start, goal and duration).
+    fn begin_fitted(&mut self) {
+        if let Some(f) = &self.fitted {
+            let (s, g, d) = (f.start.clone(), f.goal.clone(), f.duration);
+            let _ = self.begin(s.as_slice(), g.as_slice(), d);
+        }
+    }
+}
+
+/// Demonstrations must be non-empty, valid, with the encoder's DOFs and at least 3 samples.
+fn check_demos(demos: &[Demonstration], dofs: &[String]) -> Result<(), EncoderError> {
+    if demos.is_empty() {
+        return Err(EncoderError::BadDemonstrations("no demonstration given".into()));
+    }
+    for demo in demos {
+        demo.validate().map_err(EncoderError::BadDemonstrations)?;
+        if demo.dofs != dofs {
+            return Err(EncoderError::BadDemonstrations(format!(
+                "{}: DOFs {:?}, the encoder has {:?}",
+                demo.source, demo.dofs, dofs
+            )));
+        }
+        if demo.len() < 3 {
+            return Err(EncoderError::BadDemonstrations(format!(
+                "{}: {} samples, a DMP fit needs at least 3",
+                demo.source,
+                demo.len()
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// Indices of demonstrations grouped by identical time-normalized sample grids (to 1e-12).
+fn group_by_grid(demos: &[Demonstration]) -> Vec<Vec<usize>> {
+    let mut groups: Vec<Vec<usize>> = Vec::new();
+    'outer: for (i, d) in demos.iter().enumerate() {
+        for g in groups.iter_mut() {
+            let r = &demos[g[0]];
+            if r.len() == d.len() {
+                let (ta, tb) = (d.duration(), r.duration());
+                let same =
+                    d.t.iter()
+                        .zip(&r.t)
+                        .all(|(a, b)| ((a - d.t[0]) / ta - (b - r.t[0]) / tb).abs() <= 1e-12);
+                if same {
+                    g.push(i);
+                    continue 'outer;
+                }
+            }
+        }
+        groups.push(vec![i]);
+    }
+    groups
+}
+
+/// First and second derivatives of `x(t)` by finite differences on a non-uniform grid:
+/// second-order central differences inside, first-order one-sided at the ends.
+fn derivatives(t: &[f64], x: &[f64], xd: &mut [f64], xdd: &mut [f64]) {
+    let len = t.len();
+    debug_assert!(len >= 3);
+    for k in 1..len - 1 {
+        let h1 = t[k] - t[k - 1];
+        let h2 = t[k + 1] - t[k];
+        let d1 = (x[k] - x[k - 1]) / h1;
+        let d2 = (x[k + 1] - x[k]) / h2;
+        // Weighted central difference, exact for quadratics.
+        xd[k] = (h2 * d1 + h1 * d2) / (h1 + h2);
+        xdd[k] = 2.0 * (d2 - d1) / (h1 + h2);
+    }
+    xd[0] = (x[1] - x[0]) / (t[1] - t[0]);
+    xd[len - 1] = (x[len - 1] - x[len - 2]) / (t[len - 1] - t[len - 2]);
+    xdd[0] = xdd[1];
+    xdd[len - 1] = xdd[len - 2];
+}
+
+impl TrajectoryEncoder for Dmp {
+    fn dofs(&self) -> usize {
+        self.dofs.len()
+    }
+
+    /// Fit the weights (eq 30) to the demonstrations and report the reproduction RMSE per DOF:
+    /// each demonstration is rolled out with its own start, goal and duration at its own sample
+    /// times, and the RMSE is over all samples of all demonstrations.
+    fn fit(&mut self, demos: &[Demonstration]) -> Result<FitReport, EncoderError> {
+        self.fit_impl(demos)
+    }
+
+    fn params(&self) -> Result<MotionParams, EncoderError> {
+        let f = self.fitted.as_ref().ok_or(EncoderError::NotFitted)?;
+        Ok(MotionParams {
+            encoder: "dmp".into(),
+            weights: f.weights.clone(),
+            start: f.start.clone(),
+            goal: f.goal.clone(),
+            duration: f.duration,
+        })
+    }
+
+    fn load_params(&mut self, p: &MotionParams) -> Result<(), EncoderError> {
+        let (m, n) = (self.dofs.len(), self.basis.len());
+        if p.weights.nrows() != m {
+            return Err(EncoderError::Dimension {
+                what: "weights rows (DOFs)",
+                expected: m,
+                found: p.weights.nrows(),
+            });
+        }
+        if p.weights.ncols() != n {
+            return Err(EncoderError::Dimension {
+                what: "weights columns (basis functions)",
+                expected: n,
+                found: p.weights.ncols(),
+            });
+        }
+        if p.start.len() != m {
+            return Err(EncoderError::Dimension {
+                what: "start",
+                expected: m,
+                found: p.start.len(),
+            });
+        }
+        if p.goal.len() != m {
+            return Err(EncoderError::Dimension { what: "goal", expected: m, found: p.goal.len() });
+        }
+        let finite =
+            p.weights.iter().chain(p.start.iter()).chain(p.goal.iter()).all(|v| v.is_finite());
+        if !finite {
+            return Err(EncoderError::InvalidArgument {
+                what: "motion parameters",
+                reason: "non-finite value".into(),
+            });
+        }
+        if !(p.duration.is_finite() && p.duration > 0.0) {
+            return Err(EncoderError::InvalidArgument {
+                what: "duration",
+                reason: format!("must be a finite positive number of seconds, got {}", p.duration),
+            });
+        }
+        let scaled = self.scaled_flags(&p.start, &p.goal);
+        self.fitted = Some(Fitted {
+            weights: p.weights.clone(),
+            start: p.start.clone(),
+            goal: p.goal.clone(),
+            duration: p.duration,
+            scaled,
+        });
+        self.begin_fitted();
+        Ok(())
+    }
+
+    fn begin(&mut self, start: &[f64], goal: &[f64], duration: f64) -> Result<(), EncoderError> {
+        let m = self.dofs.len();
+        let f = self.fitted.as_ref().ok_or(EncoderError::NotFitted)?;
+        if start.len() != m {
+            return Err(EncoderError::Dimension { what: "start", expected: m, found: start.len() });
+        }
+        if goal.len() != m {
+            return Err(EncoderError::Dimension { what: "goal", expected: m, found: goal.len() });
+        }
+        if !(duration.is_finite() && duration > 0.0) {
+            return Err(EncoderError::InvalidArgument {
+                what: "duration",
+                reason: format!("must be a finite positive number of seconds, got {duration}"),
+            });
+        }
+        if start.iter().chain(goal).any(|v| !v.is_finite()) {
+            return Err(EncoderError::InvalidArgument {
+                what: "start/goal",
+                reason: "non-finite value".into(),
+            });
+        }
+        for j in 0..m {
+            self.amplitude[j] = if f.scaled[j] { goal[j] - start[j] } else { 1.0 };
+        }
+        self.x.copy_from_slice(start);
+        self.goal.copy_from_slice(goal);
+        self.z.fill(0.0);
+        self.t = 0.0;
+        self.tau = duration;
+        Ok(())
+    }
+
+    #[inline]
+    fn step(&mut self, dt: f64, out: &mut Reference) {
+        let m = self.dofs.len();
+        debug_assert_eq!(out.x.len(), m);
+        debug_assert_eq!(out.xd.len(), m);
+        debug_assert_eq!(out.xdd.len(), m);
+        let Some(f) = &self.fitted else {
+            // Not fitted: hold still (documented contract: fit or load first).
+            out.xd.fill(0.0);
+            out.xdd.fill(0.0);
+            return;
+        };
+        let (az, bz, tau) = (self.cfg.alpha_z, self.beta_z, self.tau);
+        self.t += dt;
+        let s = (-self.cfg.alpha_s * self.t / tau).exp();
+        self.basis.eval(s, &mut self.g);
+        let inv_tau = 1.0 / tau;
+        for j in 0..m {
+            let w = f.weights.row(j);
+            let mut dot = 0.0;
+            for (nn, gv) in self.g.iter().enumerate() {
+                dot += gv * w[nn];
+            }
+            let force = self.amplitude[j] * s * dot;
+            let zd = (az * (bz * (self.goal[j] - self.x[j]) - self.z[j]) + force) * inv_tau;
+            self.z[j] += dt * zd;
+            self.x[j] += dt * self.z[j] * inv_tau;
+            out.x[j] = self.x[j];
+            out.xd[j] = self.z[j] * inv_tau;
+            out.xdd[j] = zd * inv_tau;
+        }
+        out.phase = s;
+        out.t = self.t;
+    }
+
+    fn phase(&self) -> CanonicalSystem {
+        CanonicalSystem { alpha_s: self.cfg.alpha_s }
+    }
+
+    fn name(&self) -> &'static str {
+        "dmp"
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn derivatives_are_exact_for_quadratics_on_a_nonuniform_grid() {
+        let t = [0.0, 0.1, 0.25, 0.3, 0.6];
+        let x: Vec<f64> = t.iter().map(|t| 3.0 * t * t - t + 2.0).collect();
+        let (mut xd, mut xdd) = (vec![0.0; 5], vec![0.0; 5]);
+        derivatives(&t, &x, &mut xd, &mut xdd);
+        for k in 1..4 {
+            assert!((xd[k] - (6.0 * t[k] - 1.0)).abs() < 1e-12, "xd[{k}] = {}", xd[k]);
+            assert!((xdd[k] - 6.0).abs() < 1e-10, "xdd[{k}] = {}", xdd[k]);
+        }
+    }
+
+    #[test]
+    fn default_gains_are_documented_values() {
+        let c = DmpConfig::default();
+        assert_eq!((c.alpha_z, c.beta_z(), c.alpha_s), (25.0, 6.25, 4.0));
+    }
+}

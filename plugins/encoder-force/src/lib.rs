@@ -1,1 +1,280 @@
-//! Gaussian-basis force-profile encoder, batch and recursive least squares (paper eqs 31-33).
+//! Gaussian-basis force-profile encoder, batch and recursive least squares (paper eqs 31-33),
+//! `type = "force_profile"`.
+//!
+//! # Model
+//! The desired force per DOF is `F_d(s) = theta_m^T g(s)` (eq 31) with `g` the normalized basis of
+//! eq 32 on the DMP phase `s`. The weights solve eq 33, `min sum_k ||F_mes,k - theta^T g(s_k)||^2`,
+//! with a small ridge prior that makes the batch and the recursive solutions the same problem:
+//!
+//! ```text
+//! batch:      theta = (G^T W G + rho I)^-1 G^T W y         W = diag(lambda^(T-1-k))
+//! recursive:  P_0 = I / rho, theta_0 = 0,
+//!             k = P g / (lambda + g^T P g),  theta += k (y - theta^T g),  P = (P - k g^T P) / lambda
+//! ```
+//!
+//! Without forgetting (`lambda = 1`) the two agree exactly in exact arithmetic (the RLS recursion
+//! is the Sherman-Morrison form of the batch normal equations with prior `rho ||theta||^2`); with
+//! forgetting the batch fit uses the same exponential weights and the prior is discounted to
+//! `lambda^T rho` (as the recursion does). The covariance `P` depends only on the phases, not on
+//! the force values, so one `P` serves all `M` DOFs. After [`ProfileEncoder::fit`], `update`
+//! continues from the batch solution with `P = (G^T W G + rho I)^-1`.
+//!
+//! `update` and `eval` do not allocate.
+
+#![warn(missing_docs)]
+
+use std::sync::Arc;
+
+use compliant_basis::Basis;
+use compliant_core::BuildError;
+use compliant_encoder::{
+    EncoderError, ProfileContext, ProfileEncoder, ProfileEncoderConfig, ProfileParams,
+};
+use nalgebra::{DMatrix, DVector};
+use serde::{Deserialize, Serialize};
+
+/// Configuration of the force-profile encoder (`[force] type = "force_profile"`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ForceProfileConfig {
+    /// Forgetting factor `lambda` of the recursive update, in `(0, 1]`. Default 1 (no
+    /// forgetting): the paper's "recursive regression" (Sec. IV-B.2) gives no value, and eq 33 is
+    /// an unweighted least-squares problem.
+    pub forgetting: f64,
+    /// Ridge prior `rho` (N^-2 per unit weight, > 0): the batch fit minimizes
+    /// `||y - G theta||^2 + rho ||theta||^2` and RLS starts from `P = I / rho`. Default `1e-6`:
+    /// negligible against `G^T G`, whose diagonal grows with the number of samples near each
+    /// centre, yet keeps both well defined when a basis function sees no sample.
+    pub regularization: f64,
+}
+
+impl Default for ForceProfileConfig {
+    fn default() -> Self {
+        Self { forgetting: 1.0, regularization: 1e-6 }
+    }
+}
+
+impl ForceProfileConfig {
+    /// Validate and build the concrete encoder.
+    ///
+    /// # Errors
+    /// [`BuildError`] naming `forgetting`, `regularization` or `dofs`.
+    pub fn build_profile(&self, ctx: &ProfileContext) -> Result<ForceProfile, BuildError> {
+        if !(self.forgetting.is_finite() && self.forgetting > 0.0 && self.forgetting <= 1.0) {
+            return Err(BuildError::invalid(
+                "forgetting",
+                format!("must be in (0, 1], got {}", self.forgetting),
+            ));
+        }
+        BuildError::check_positive("regularization", self.regularization)?;
+        if ctx.dofs == 0 {
+            return Err(BuildError::invalid("dofs", "a force profile needs at least one DOF"));
+        }
+        Ok(ForceProfile::new(self.clone(), ctx.basis.clone(), ctx.dofs))
+    }
+}
+
+#[typetag::serde(name = "force_profile")]
+impl ProfileEncoderConfig for ForceProfileConfig {
+    fn build(&self, ctx: &ProfileContext) -> Result<Box<dyn ProfileEncoder>, BuildError> {
+        Ok(Box::new(self.build_profile(ctx)?))
+    }
+}
+
+/// The runtime force profile: weights `theta` (`M x N`), RLS covariance `P` (`N x N`), buffers.
+#[derive(Debug, Clone)]
+pub struct ForceProfile {
+    cfg: ForceProfileConfig,
+    basis: Arc<dyn Basis>,
+    m: usize,
+    weights: DMatrix<f64>,
+    p: DMatrix<f64>,
+    g: DVector<f64>,
+    pg: DVector<f64>,
+}
+
+impl ForceProfile {
+    /// A zero profile (`theta = 0`, `P = I / rho`) over `basis` for `m` DOFs.
+    pub fn new(cfg: ForceProfileConfig, basis: Arc<dyn Basis>, m: usize) -> Self {
+        let n = basis.len();
+        let p = DMatrix::identity(n, n) / cfg.regularization;
+        Self {
+            cfg,
+            basis,
+            m,
+            weights: DMatrix::zeros(m, n),
+            p,
+            g: DVector::zeros(n),
+            pg: DVector::zeros(n),
+        }
+    }
+
+    /// Restart the recursion: `theta = 0`, `P = I / rho`.
+    pub fn reset(&mut self) {
+        let n = self.basis.len();
+        self.weights.fill(0.0);
+        self.p = DMatrix::identity(n, n) / self.cfg.regularization;
+    }
+
+    /// Weights `theta`, `M x N`.
+    pub fn weights(&self) -> &DMatrix<f64> {
+        &self.weights
+    }
+
+    /// RLS covariance `P`, `N x N`.
+    pub fn covariance(&self) -> &DMatrix<f64> {
+        &self.p
+    }
+}
+
+impl ProfileEncoder for ForceProfile {
+    fn dofs(&self) -> usize {
+        self.m
+    }
+
+    fn fit(&mut self, s: &[f64], values: &DMatrix<f64>) -> Result<(), EncoderError> {
+        let (n, m, t) = (self.basis.len(), self.m, s.len());
+        if values.nrows() != t {
+            return Err(EncoderError::Dimension {
+                what: "force samples (rows)",
+                expected: t,
+                found: values.nrows(),
+            });
+        }
+        if values.ncols() != m {
+            return Err(EncoderError::Dimension {
+                what: "force DOFs (columns)",
+                expected: m,
+                found: values.ncols(),
+            });
+        }
+        if s.iter().chain(values.iter()).any(|v| !v.is_finite()) {
+            return Err(EncoderError::InvalidArgument {
+                what: "force data",
+                reason: "non-finite value".into(),
+            });
+        }
+        let lambda = self.cfg.forgetting;
+        // Normal equations A = G^T W G + lambda^T rho I, B = G^T W Y (N x M).
+        let mut a = DMatrix::<f64>::zeros(n, n);
+        let mut b = DMatrix::<f64>::zeros(n, m);
+        let mut g = vec![0.0; n];
+        let mut w = 1.0;
+        for k in (0..t).rev() {
+            self.basis.eval(s[k], &mut g);
+            for i in 0..n {
+                let wgi = w * g[i];
+                if wgi == 0.0 {
+                    continue;
+                }
+                for jj in 0..n {
+                    a[(i, jj)] += wgi * g[jj];
+                }
+                for d in 0..m {
+                    b[(i, d)] += wgi * values[(k, d)];
+                }
+            }
+            w *= lambda;
+        }
+        let prior = self.cfg.regularization * lambda.powi(t as i32);
+        for i in 0..n {
+            a[(i, i)] += prior;
+        }
+        let chol = a.clone().cholesky().ok_or_else(|| {
+            EncoderError::Numerical(
+                "force normal matrix is not positive definite; raise `regularization`".into(),
+            )
+        })?;
+        let theta = chol.solve(&b); // N x M
+        let p = chol.inverse();
+        if theta.iter().chain(p.iter()).any(|v| !v.is_finite()) {
+            return Err(EncoderError::Numerical("non-finite force weights".into()));
+        }
+        self.weights = theta.transpose();
+        self.p = p;
+        Ok(())
+    }
+
+    fn update(&mut self, s: f64, y: &[f64]) -> Result<(), EncoderError> {
+        if y.len() != self.m {
+            return Err(EncoderError::Dimension {
+                what: "force sample",
+                expected: self.m,
+                found: y.len(),
+            });
+        }
+        let n = self.basis.len();
+        let lambda = self.cfg.forgetting;
+        self.basis.eval(s, self.g.as_mut_slice());
+        // pg = P g; P is symmetric.
+        self.pg.gemv(1.0, &self.p, &self.g, 0.0);
+        let denom = lambda + self.g.dot(&self.pg);
+        // Gain k = pg / denom; theta_m += k e_m.
+        for d in 0..self.m {
+            let mut pred = 0.0;
+            for i in 0..n {
+                pred += self.weights[(d, i)] * self.g[i];
+            }
+            let e = (y[d] - pred) / denom;
+            for i in 0..n {
+                self.weights[(d, i)] += self.pg[i] * e;
+            }
+        }
+        // P = (P - pg pg^T / denom) / lambda (symmetric rank-1 downdate).
+        let inv_l = 1.0 / lambda;
+        for jj in 0..n {
+            for i in 0..n {
+                let v = (self.p[(i, jj)] - self.pg[i] * self.pg[jj] / denom) * inv_l;
+                self.p[(i, jj)] = v;
+            }
+        }
+        Ok(())
+    }
+
+    fn eval(&mut self, s: f64, out: &mut [f64]) {
+        debug_assert_eq!(out.len(), self.m);
+        self.basis.eval(s, self.g.as_mut_slice());
+        let n = self.basis.len();
+        for (d, o) in out.iter_mut().enumerate() {
+            let mut v = 0.0;
+            for i in 0..n {
+                v += self.weights[(d, i)] * self.g[i];
+            }
+            *o = v;
+        }
+    }
+
+    fn params(&self) -> ProfileParams {
+        ProfileParams { weights: self.weights.clone() }
+    }
+
+    fn load_params(&mut self, params: &ProfileParams) -> Result<(), EncoderError> {
+        let (n, m) = (self.basis.len(), self.m);
+        if params.weights.nrows() != m {
+            return Err(EncoderError::Dimension {
+                what: "force weights rows (DOFs)",
+                expected: m,
+                found: params.weights.nrows(),
+            });
+        }
+        if params.weights.ncols() != n {
+            return Err(EncoderError::Dimension {
+                what: "force weights columns (basis functions)",
+                expected: n,
+                found: params.weights.ncols(),
+            });
+        }
+        if params.weights.iter().any(|v| !v.is_finite()) {
+            return Err(EncoderError::InvalidArgument {
+                what: "force weights",
+                reason: "non-finite value".into(),
+            });
+        }
+        self.weights.copy_from(&params.weights);
+        Ok(())
+    }
+
+    fn name(&self) -> &'static str {
+        "force_profile"
+    }
+}
