@@ -1,51 +1,7 @@
-//! `compliant`: learn compliant skills from demonstrations and reproduce them with online
-//! adaptation of impedance and force.
+//! The `compliant` command-line tool; everything is in the library (`src/lib.rs`).
 //!
-//! Subcommands live in `cmd/`, one module each; this file only dispatches. Every error is
-//! printed as one paragraph (never a backtrace) and exits with code 2.
-
-mod cmd;
-mod registry;
-
-use clap::{Parser, Subcommand};
-
-/// Learn compliant manipulation skills from demonstrations and reproduce them while adapting
-/// stiffness, damping and feedforward force online.
-#[derive(Debug, Parser)]
-#[command(name = "compliant", version, about, long_about = None)]
-struct Cli {
-    #[command(subcommand)]
-    command: Command,
-}
-
-#[derive(Debug, Subcommand)]
-enum Command {
-    /// Fit motion (DMP) and desired force to a demonstration file and write the skill.
-    Fit(cmd::fit::Args),
-    /// Print a robot model's summary and its dynamics at a state.
-    Model(cmd::model::Args),
-    /// Run an experiment from a TOML config.
-    Run(cmd::run::Args),
-    /// Validate an experiment config without running it.
-    Check(cmd::check::Args),
-    /// Merge the results of sharded runs.
-    Merge(cmd::merge::Args),
-    /// Manage the parametric skill database.
-    Skills(cmd::skills::Args),
-}
+//! NOTE: add modules to `lib.rs`, not here.
 
 fn main() {
-    let cli = Cli::parse();
-    let result = match cli.command {
-        Command::Fit(a) => cmd::fit::run(a),
-        Command::Model(a) => cmd::model::run(a),
-        Command::Run(a) => cmd::run::run(a),
-        Command::Check(a) => cmd::check::run(a),
-        Command::Merge(a) => cmd::merge::run(a),
-        Command::Skills(a) => cmd::skills::run(a),
-    };
-    if let Err(e) = result {
-        eprintln!("error: {e:#}");
-        std::process::exit(2);
-    }
+    compliant_runner::main()
 }

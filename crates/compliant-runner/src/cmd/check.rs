@@ -1,10 +1,34 @@
-//! `compliant check`.
+//! `compliant check`: validate an experiment config without running it.
+
+use std::path::PathBuf;
+
+use anyhow::anyhow;
+
+use crate::experiment::Experiment;
 
 /// Arguments of `compliant check`.
 #[derive(Debug, clap::Args)]
-pub struct Args {}
+pub struct Args {
+    /// Experiment configs (TOML) to check.
+    #[arg(required = true)]
+    pub configs: Vec<PathBuf>,
+}
 
-/// Run `compliant check`.
-pub fn run(_args: Args) -> anyhow::Result<()> {
-    anyhow::bail!("`compliant check` is not built yet")
+/// Run `compliant check`: parse every file, resolve every condition, and build every component
+/// (backend, basis, encoders, law, controller) without running.
+///
+/// # Errors
+/// The first problem, as `file:line: key.path: message`.
+pub fn run(args: Args) -> anyhow::Result<()> {
+    for c in &args.configs {
+        let exp = Experiment::load(c).map_err(|e| anyhow!(e))?;
+        exp.check().map_err(|e| anyhow!(e))?;
+        println!(
+            "{}: ok ({} conditions, {} trials)",
+            c.display(),
+            exp.file.conditions.len(),
+            exp.trials.len()
+        );
+    }
+    Ok(())
 }

@@ -1,10 +1,57 @@
-//! `compliant run`.
+//! `compliant run`: run an experiment config (demonstrate, fit, reproduce every condition and
+//! seed with online adaptation, measure, write the run directory).
+
+use std::path::PathBuf;
+
+use crate::sweep::{RunOptions, parse_shard};
 
 /// Arguments of `compliant run`.
 #[derive(Debug, clap::Args)]
-pub struct Args {}
+pub struct Args {
+    /// The experiment config (TOML), e.g. `examples/experiments/catch_ball.toml`.
+    pub config: PathBuf,
+    /// Run directory (default `runs/<name>`; a shard defaults to `runs/<name>-shard-I-of-N`).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Replace an existing run directory.
+    #[arg(long)]
+    pub force: bool,
+    /// Worker threads for the trials (default: one per core).
+    #[arg(long, short = 'j')]
+    pub jobs: Option<usize>,
+    /// Run one deterministic slice `I/N` of the trials (trial k when k mod N = I; I from 0),
+    /// e.g. `--shard $SLURM_ARRAY_TASK_ID/8`; join the shards with `compliant merge`.
+    #[arg(long, value_parser = parse_shard)]
+    pub shard: Option<(usize, usize)>,
+    /// Run only these conditions (comma-separated names).
+    #[arg(long, value_delimiter = ',')]
+    pub only: Option<Vec<String>>,
+    /// Do not draw figures.
+    #[arg(long)]
+    pub no_figures: bool,
+    /// Never show the progress bar (it is shown only on a terminal anyway).
+    #[arg(long)]
+    pub quiet: bool,
+}
 
 /// Run `compliant run`.
-pub fn run(_args: Args) -> anyhow::Result<()> {
-    anyhow::bail!("`compliant run` is not built yet")
+///
+/// # Errors
+/// Config errors (file, line, key path), setup and I/O errors.
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let opts = RunOptions {
+        out: args.out,
+        force: args.force,
+        jobs: args.jobs,
+        shard: args.shard,
+        only: args.only,
+        no_figures: args.no_figures,
+        progress: if args.quiet { Some(false) } else { None },
+    };
+    let r = crate::sweep::run(&args.config, &opts)?;
+    if !args.quiet {
+        print!("{}", r.summary.markdown());
+        println!("\n{} trials in {:.2} s; results in {}", r.summary.trials.len(), r.wall_s, r.dir.display());
+    }
+    Ok(())
 }

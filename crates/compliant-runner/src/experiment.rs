@@ -1,0 +1,607 @@
+//! Building and running an experiment: the demonstration phase (demonstrate or load, fit), then
+//! each trial's reproduction with online adaptation through `compliant-control`'s loop, then
+//! metrics.
+//!
+//! # Design
+//! - [`Experiment::load`] resolves every condition of a config file ([`crate::config`]) and
+//!   lists the trials (conditions x seeds, in config order; a trial's index is its place in
+//!   that list, which is what `--shard` slices).
+//! - [`Experiment::check`] builds every component of every condition (backend, basis,
+//!   encoders, law, controller) without running, so `compliant check` catches negative gains
+//!   and dimension mismatches with the file, line and key path.
+//! - The demonstration phase runs once per distinct (demo, skill, base backend) and its skill
+//!   is shared by the trials that use it; a condition that changes the scene (a raised board)
+//!   is reproduced with the skill learned in the base scene, as in the paper.
+//! - A trial builds fresh components from its resolved config and its seed, so trials are
+//!   independent and can run in any order or on any machine with the same result.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use anyhow::{anyhow, bail};
+use compliant_adapt::{LawContext, LearnedProfiles};
+use compliant_basis::{Basis, BasisContext};
+use compliant_control::{ControlLoop, LoopParts};
+use compliant_core::{ControlSpace, Demonstration};
+use compliant_encoder::{
+    EncoderContext, FitReport, MotionParams, ProfileContext, ProfileEncoder, ProfileParams,
+    TrajectoryEncoder,
+};
+use compliant_robot::{BackendContext, DemoRequest, RobotBackend, RobotBackendConfig};
+use nalgebra::{DMatrix, DVector, Vector3};
+
+use crate::config::{ConditionSpec, DemoConfig, ExperimentConfig, ExperimentFile, TutorPath};
+use crate::document::ConfigError;
+use crate::outputs::{Series, TrialSummary};
+use crate::plots::moving_average;
+
+/// One trial: a condition and a seed.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct TrialSpec {
+    /// Index in the full trial list.
+    pub index: usize,
+    /// Condition index.
+    pub condition: usize,
+    /// Seed.
+    pub seed: u64,
+}
+
+/// A loaded experiment: the file, every condition resolved, the trial list.
+#[derive(Debug)]
+pub struct Experiment {
+    /// The file.
+    pub file: ExperimentFile,
+    /// Resolved config of each condition.
+    pub configs: Vec<ExperimentConfig>,
+    /// Conditions x seeds.
+    pub trials: Vec<TrialSpec>,
+}
+
+/// What the demonstration phase produced.
+#[derive(Debug, Clone)]
+pub struct LearnedSkill {
+    /// Control space.
+    pub space: ControlSpace,
+    /// DOF names.
+    pub dofs: Vec<String>,
+    /// `theta_p`, start, goal, duration.
+    pub motion: MotionParams,
+    /// `theta_Fd`, if the demonstrations measured force.
+    pub force: Option<ProfileParams>,
+    /// Fit accuracy.
+    pub fit: FitReport,
+    /// The demonstrations.
+    pub demos: Vec<Demonstration>,
+    /// First demonstration as a series: `t`, `x_<dof>`, `f_ext_<dof>`, `tool_x/y/z`,
+    /// `pen_down` (1 while the tutor pressed).
+    pub demo_series: Series,
+}
+
+/// The result of one trial.
+#[derive(Debug, Clone)]
+pub struct TrialOutcome {
+    /// Metrics.
+    pub summary: TrialSummary,
+    /// Per-tick series (every `csv_every`-th tick).
+    pub series: Series,
+    /// Learned parametric profiles, for the skill database.
+    pub learned: Option<LearnedProfiles>,
+}
+
+impl Experiment {
+    /// Load a config file and resolve every condition.
+    ///
+    /// # Errors
+    /// [`ConfigError`] with file, line and key path.
+    pub fn load(path: &Path) -> Result<Self, ConfigError> {
+        let file = ExperimentFile::load(path)?;
+        let mut configs = Vec::new();
+        let mut trials = Vec::new();
+        for i in 0..file.conditions.len() {
+            let c = file.resolve(i)?;
+            validate_top(&file, i, &c)?;
+            for &seed in &c.seeds {
+                trials.push(TrialSpec { index: trials.len(), condition: i, seed });
+            }
+            configs.push(c);
+        }
+        Ok(Self { file, configs, trials })
+    }
+
+    /// The experiment's name.
+    pub fn name(&self) -> &str {
+        &self.configs[0].name
+    }
+
+    /// Condition `i`.
+    pub fn condition(&self, i: usize) -> &ConditionSpec {
+        &self.file.conditions[i]
+    }
+
+    /// Build every component of every condition without running.
+    ///
+    /// # Errors
+    /// The first [`ConfigError`] (a `BuildError` located in the file).
+    pub fn check(&self) -> Result<(), ConfigError> {
+        for (i, c) in self.configs.iter().enumerate() {
+            let loc = |comp: &str, e: &compliant_core::BuildError| self.file.build_error(i, comp, e);
+            let ctx = BackendContext { seed: c.seeds.first().copied().unwrap_or(0), base_dir: self.file.base_dir() };
+            let backend = c.backend.build(&ctx).map_err(|e| loc("backend", &e))?;
+            let spec = backend.spec().clone();
+            let m = c.controller.dofs_for(spec.dofs());
+            let dofs = dof_names(c.controller.space, &spec.joints);
+            let (basis, encoder, force) = build_skill_parts(c, &dofs).map_err(|(comp, e)| loc(comp, &e))?;
+            let law_ctx = LawContext {
+                dofs: dofs.clone(),
+                space: c.controller.space,
+                dt: c.dt,
+                basis,
+                start: DVector::zeros(m),
+            };
+            let law = c.law.build(&law_ctx).map_err(|e| loc("law", &e))?;
+            let parts = LoopParts { encoder, force: Some(force), law, controller: c.controller.clone() };
+            ControlLoop::new(parts, &spec, 1).map_err(|e| loc("", &e))?;
+            if (spec.dt - c.dt).abs() > 1e-12 {
+                return Err(self.file.locate(
+                    i,
+                    &crate::document::KeyPath::parse("dt"),
+                    &format!("is {} s but the backend steps at {} s; make them equal", c.dt, spec.dt),
+                ));
+            }
+            if let DemoConfig::Tutor { .. } = c.demo
+                && c.controller.space == ControlSpace::Joint
+            {
+                return Err(self.file.locate(
+                    i,
+                    &crate::document::KeyPath::parse("demo.source"),
+                    "a tutor demonstrates in task space (x, y, z); use `controller.space = \"task\"`",
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+fn validate_top(file: &ExperimentFile, i: usize, c: &ExperimentConfig) -> Result<(), ConfigError> {
+    use crate::document::KeyPath;
+    let bad = |k: &str, m: &str| Err(file.locate(i, &KeyPath::parse(k), m));
+    if !(c.dt.is_finite() && c.dt > 0.0) {
+        return bad("dt", &format!("must be a positive number of seconds, got {}", c.dt));
+    }
+    if !(c.duration.is_finite() && c.duration > 0.0) {
+        return bad("duration", &format!("must be a positive number of seconds, got {}", c.duration));
+    }
+    if c.duration / c.dt > 5.0e7 {
+        return bad("duration", "more than 5e7 ticks");
+    }
+    if c.seeds.is_empty() {
+        return bad("seeds", "needs at least one seed");
+    }
+    if c.outputs.csv_every == 0 {
+        return bad("outputs.csv_every", "must be at least 1");
+    }
+    if c.metrics.force_window == 0 {
+        return bad("metrics.force_window", "must be at least 1");
+    }
+    match &c.demo {
+        DemoConfig::Tutor { count, press_force, path, .. } => {
+            if *count == 0 {
+                return bad("demo.count", "must be at least 1");
+            }
+            if !(press_force.is_finite() && *press_force >= 0.0) {
+                return bad("demo.press_force", &format!("must be >= 0, got {press_force}"));
+            }
+            if let TutorPath::Line { duration, .. } = path
+                && !(duration.is_finite() && *duration > 0.0)
+            {
+                return bad("demo.path.duration", &format!("must be positive, got {duration}"));
+            }
+        }
+        DemoConfig::Hold { duration } if !(duration.is_finite() && *duration > 0.0) => {
+            return bad("demo.duration", &format!("must be positive, got {duration}"));
+        }
+        DemoConfig::Csv { files } if files.is_empty() => {
+            return bad("demo.files", "needs at least one file");
+        }
+        _ => {}
+    }
+    Ok(())
+}
+
+/// DOF names of a control space: `x, y, z` in task space, the joint names in joint space.
+pub fn dof_names(space: ControlSpace, joints: &[String]) -> Vec<String> {
+    match space {
+        ControlSpace::Task => vec!["x".into(), "y".into(), "z".into()],
+        ControlSpace::Joint => joints.to_vec(),
+    }
+}
+
+type Parts = (Arc<dyn Basis>, Box<dyn TrajectoryEncoder>, Box<dyn ProfileEncoder>);
+
+fn build_skill_parts(c: &ExperimentConfig, dofs: &[String]) -> Result<Parts, (&'static str, compliant_core::BuildError)> {
+    let phase = c.skill.encoder.phase();
+    let basis = c.skill.basis.build(&BasisContext { phase }).map_err(|e| ("skill.basis", e))?;
+    let enc = c
+        .skill
+        .encoder
+        .build(&EncoderContext { basis: basis.clone(), dofs: dofs.to_vec() })
+        .map_err(|e| ("skill.encoder", e))?;
+    let force = c
+        .skill
+        .force_encoder
+        .build(&ProfileContext { basis: basis.clone(), dofs: dofs.len() })
+        .map_err(|e| ("skill.force_encoder", e))?;
+    Ok((basis, enc, force))
+}
+
+/// A cache key for the demonstration phase of a condition.
+pub fn skill_key(exp: &Experiment, i: usize) -> anyhow::Result<String> {
+    let c = &exp.configs[i];
+    let base_backend = exp.file.base.get("backend").cloned();
+    let v = serde_json::json!({
+        "demo": c.demo,
+        "skill": c.skill,
+        "space": c.controller.space,
+        "dt": c.dt,
+        "backend": base_backend,
+    });
+    Ok(v.to_string())
+}
+
+/// Run the demonstration phase of condition `i`: demonstrate (or load) and fit.
+///
+/// # Errors
+/// Backend, data or fitting errors, with context.
+pub fn learn_skill(exp: &Experiment, i: usize) -> anyhow::Result<LearnedSkill> {
+    let c = &exp.configs[i];
+    let base_dir = exp.file.base_dir();
+    // The demonstration happens in the base scene, whatever the condition changes.
+    let backend_cfg: Box<dyn RobotBackendConfig> = match exp.file.base.get("backend") {
+        Some(v) => v.clone().try_into().map_err(|e: toml::de::Error| anyhow!("backend: {e}"))?,
+        None => bail!("no [backend]"),
+    };
+    let mut backend = backend_cfg
+        .build(&BackendContext { seed: 0, base_dir: base_dir.clone() })
+        .map_err(|e| anyhow!(exp.file.build_error(i, "backend", &e)))?;
+    let joints = backend.spec().joints.clone();
+    let dofs = dof_names(c.controller.space, &joints);
+    let mut pen: Vec<Vec<f64>> = Vec::new();
+    let demos: Vec<Demonstration> = match &c.demo {
+        DemoConfig::Tutor { path, press_force, count, seed, dt } => {
+            let dt = dt.unwrap_or(c.dt);
+            let (t, pts, down) = tutor_path(path, dt)?;
+            let mut out = Vec::new();
+            for k in 0..*count {
+                backend.reset();
+                let req = DemoRequest {
+                    t: t.clone(),
+                    path: pts.clone(),
+                    press_force: down.iter().map(|d| if *d { *press_force } else { 0.0 }).collect(),
+                    seed: seed + k as u64,
+                };
+                let d = backend
+                    .demonstrate(&req)
+                    .map_err(|e| anyhow!("demonstration {k} on `{}`: {e}", backend.name()))?;
+                pen.push(down.iter().map(|d| f64::from(u8::from(*d))).collect());
+                out.push(d);
+            }
+            out
+        }
+        DemoConfig::Csv { files } => {
+            let mut out = Vec::new();
+            for f in files {
+                let p = base_dir.join(f);
+                let d = compliant_data::load_demo(&p).map_err(|e| anyhow!("{e}"))?;
+                let thr = c.metrics.contact_threshold;
+                pen.push(
+                    (0..d.len())
+                        .map(|r| match &d.force {
+                            Some(fm) => f64::from(u8::from(fm.row(r).norm() > thr)),
+                            None => 0.0,
+                        })
+                        .collect(),
+                );
+                out.push(d);
+            }
+            out
+        }
+        DemoConfig::Hold { duration } => {
+            let n = (duration / c.dt).round() as usize + 1;
+            let st = backend.state().clone();
+            let x: Vec<f64> = match c.controller.space {
+                ControlSpace::Task => st.tool_position.iter().copied().collect(),
+                ControlSpace::Joint => st.q.iter().copied().collect(),
+            };
+            let t: Vec<f64> = (0..n).map(|k| k as f64 * c.dt).collect();
+            let position = DMatrix::from_fn(n, x.len(), |_, j| x[j]);
+            pen.push(vec![0.0; n]);
+            vec![Demonstration { source: format!("hold:{}", backend.name()), dofs: dofs.clone(), t, position, force: None }]
+        }
+        DemoConfig::Skill { name, .. } => {
+            bail!("demo.source = \"skill\" (`{name}`): loading skills from the database is not wired in this build")
+        }
+    };
+    for d in &demos {
+        d.validate().map_err(|e| anyhow!("demonstration: {e}"))?;
+        if d.dofs != dofs {
+            bail!(
+                "demonstration {} has DOFs {:?}, the controller's {:?} space has {:?}",
+                d.source,
+                d.dofs,
+                c.controller.space,
+                dofs
+            );
+        }
+    }
+    // Tool positions of the first demonstration (for figures and tool-space RMSE).
+    let d0 = &demos[0];
+    let tool: Vec<Vector3<f64>> = match c.controller.space {
+        ControlSpace::Task => (0..d0.len()).map(|r| Vector3::new(d0.position[(r, 0)], d0.position[(r, 1)], d0.position[(r, 2)])).collect(),
+        ControlSpace::Joint => vec![backend.state().tool_position; d0.len()],
+    };
+    let mut columns = vec!["t".to_string()];
+    columns.extend(dofs.iter().map(|d| format!("x_{d}")));
+    columns.extend(dofs.iter().map(|d| format!("f_ext_{d}")));
+    columns.extend(["tool_x", "tool_y", "tool_z", "pen_down"].map(String::from));
+    let rows = (0..d0.len())
+        .map(|r| {
+            let mut row = vec![d0.t[r] - d0.t[0]];
+            row.extend(d0.position.row(r).iter());
+            match &d0.force {
+                Some(f) => row.extend(f.row(r).iter()),
+                None => row.extend(std::iter::repeat_n(0.0, dofs.len())),
+            }
+            row.extend(tool[r].iter());
+            row.push(pen[0][r]);
+            row
+        })
+        .collect();
+    let demo_series = Series { columns, rows };
+
+    let (motion, force, fit) = fit_skill(c, &dofs, &demos)?;
+    Ok(LearnedSkill { space: c.controller.space, dofs, motion, force, fit, demos, demo_series })
+}
+
+/// Fit the motion and desired-force profiles to the demonstrations.
+fn fit_skill(
+    c: &ExperimentConfig,
+    dofs: &[String],
+    demos: &[Demonstration],
+) -> anyhow::Result<(MotionParams, Option<ProfileParams>, FitReport)> {
+    let (_basis, mut enc, mut fe) = build_skill_parts(c, dofs).map_err(|(k, e)| anyhow!("{k}: {e}"))?;
+    let fit = enc.fit(demos).map_err(|e| anyhow!("fitting the motion: {e}"))?;
+    let motion = enc.params().map_err(|e| anyhow!("{e}"))?;
+    let force = if demos.iter().all(|d| d.force.is_some()) {
+        let phase = enc.phase();
+        let total: usize = demos.iter().map(Demonstration::len).sum();
+        let mut s = Vec::with_capacity(total);
+        let mut values = DMatrix::zeros(total, dofs.len());
+        let mut r = 0;
+        for d in demos {
+            let f = d.force.as_ref().expect("checked");
+            let dur = d.duration().max(1e-9);
+            for k in 0..d.len() {
+                s.push(phase.phase(d.t[k] - d.t[0], dur));
+                values.row_mut(r).copy_from(&f.row(k));
+                r += 1;
+            }
+        }
+        fe.fit(&s, &values).map_err(|e| anyhow!("fitting the desired force: {e}"))?;
+        Some(fe.params())
+    } else {
+        None
+    };
+    Ok((motion, force, fit))
+}
+
+/// The tutor's path sampled at `dt`: times, points, and whether the pen is down.
+fn tutor_path(path: &TutorPath, dt: f64) -> anyhow::Result<(Vec<f64>, Vec<Vector3<f64>>, Vec<bool>)> {
+    match path {
+        TutorPath::Line { from, to, duration } => {
+            let n = (duration / dt).round() as usize + 1;
+            let (a, b) = (Vector3::from(*from), Vector3::from(*to));
+            let mut t = Vec::with_capacity(n);
+            let mut p = Vec::with_capacity(n);
+            for k in 0..n {
+                let tk = k as f64 * dt;
+                let u = (tk / duration).clamp(0.0, 1.0);
+                // Minimum-jerk profile: 10 u^3 - 15 u^4 + 6 u^5.
+                let s = u * u * u * (10.0 - 15.0 * u + 6.0 * u * u);
+                t.push(tk);
+                p.push(a + (b - a) * s);
+            }
+            Ok((t, p, vec![true; n]))
+        }
+        TutorPath::Glyph { name, .. } => {
+            bail!("glyph paths (`{name}`) need the stroke data loader, not wired in this build")
+        }
+    }
+}
+
+/// Linear interpolation of column `col` of `s` at time `t` (held at the ends).
+fn interp(t_s: &[f64], v: &[f64], t: f64) -> f64 {
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    if t <= t_s[0] {
+        return v[0];
+    }
+    let n = t_s.len();
+    if t >= t_s[n - 1] {
+        return v[n - 1];
+    }
+    let k = t_s.partition_point(|x| *x <= t).max(1);
+    let (t0, t1) = (t_s[k - 1], t_s[k]);
+    let w = (t - t0) / (t1 - t0);
+    v[k - 1] * (1.0 - w) + v[k] * w
+}
+
+/// Run one trial.
+///
+/// # Errors
+/// Build errors (located in the config) and setup errors. A divergence during the run is not an
+/// error: the trial stops and its summary says why.
+pub fn run_trial(exp: &Experiment, trial: &TrialSpec, skill: &LearnedSkill) -> anyhow::Result<TrialOutcome> {
+    let i = trial.condition;
+    let c = &exp.configs[i];
+    let loc = |comp: &str, e: &compliant_core::BuildError| anyhow!(exp.file.build_error(i, comp, e));
+    let ctx = BackendContext { seed: trial.seed, base_dir: exp.file.base_dir() };
+    let mut backend: Box<dyn RobotBackend> = c.backend.build(&ctx).map_err(|e| loc("backend", &e))?;
+    let spec = backend.spec().clone();
+    let dofs = dof_names(c.controller.space, &spec.joints);
+    if dofs != skill.dofs {
+        bail!("condition `{}`: DOFs {:?} differ from the skill's {:?}", exp.condition(i).name, dofs, skill.dofs);
+    }
+    let (basis, mut encoder, mut force) = build_skill_parts(c, &dofs).map_err(|(k, e)| loc(k, &e))?;
+    encoder.load_params(&skill.motion).map_err(|e| anyhow!("loading the motion: {e}"))?;
+    let force = match &skill.force {
+        Some(p) => {
+            force.load_params(p).map_err(|e| anyhow!("loading the desired force: {e}"))?;
+            Some(force)
+        }
+        None => None,
+    };
+    let law_ctx = LawContext {
+        dofs: dofs.clone(),
+        space: c.controller.space,
+        dt: c.dt,
+        basis,
+        start: skill.motion.start.clone(),
+    };
+    let law = c.law.build(&law_ctx).map_err(|e| loc("law", &e))?;
+    let ticks = (c.duration / c.dt).round() as usize;
+    let parts = LoopParts { encoder, force, law, controller: c.controller.clone() };
+    let mut lp = ControlLoop::new(parts, &spec, ticks).map_err(|e| loc("", &e))?;
+    lp.begin_demonstrated().map_err(|e| anyhow!("starting the rollout: {e}"))?;
+    let mut tool: Vec<[f64; 3]> = Vec::with_capacity(ticks);
+    let mut error = None;
+    for _ in 0..ticks {
+        let p = backend.state().tool_position;
+        tool.push([p.x, p.y, p.z]);
+        if let Err(e) = lp.tick(backend.as_mut()) {
+            error = Some(format!("t = {:.3} s: {e}", backend.state().t));
+            tool.pop();
+            break;
+        }
+    }
+    let rec = lp.record();
+    let scene = backend.report();
+    let learned = lp.law().learned();
+
+    // The per-tick series.
+    let mut columns = rec.column_names(&dofs, &spec.joints);
+    columns.extend(["tool_x", "tool_y", "tool_z", "pen_down"].map(String::from));
+    let ds = &skill.demo_series;
+    let (dt_s, dpen) = (ds.col("t"), ds.col("pen_down"));
+    let every = c.outputs.csv_every;
+    let mut rows = Vec::with_capacity(rec.len() / every + 1);
+    let mut all_rows = Vec::with_capacity(rec.len());
+    for (k, row) in rec.as_slice().chunks(rec.width()).enumerate() {
+        let mut r = row.to_vec();
+        r.extend(tool[k]);
+        let t = row[0];
+        r.push(if interp(&dt_s, &dpen, t) > 0.5 { 1.0 } else { 0.0 });
+        if k % every == 0 {
+            rows.push(r.clone());
+        }
+        all_rows.push(r);
+    }
+    let full = Series { columns: columns.clone(), rows: all_rows };
+    let summary = metrics(exp, trial, skill, &full, scene, error);
+    Ok(TrialOutcome { summary, series: Series { columns, rows }, learned })
+}
+
+fn rmse(a: &[f64], b: &[f64]) -> f64 {
+    let n = a.len().min(b.len());
+    if n == 0 {
+        return f64::NAN;
+    }
+    (a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum::<f64>() / n as f64).sqrt()
+}
+
+fn metrics(
+    exp: &Experiment,
+    trial: &TrialSpec,
+    skill: &LearnedSkill,
+    s: &Series,
+    scene: compliant_robot::SceneReport,
+    error: Option<String>,
+) -> TrialSummary {
+    let c = &exp.configs[trial.condition];
+    let ds = &skill.demo_series;
+    let t = s.col("t");
+    let dt_s = ds.col("t");
+    let against = |demo_col: &str, col: &str| {
+        let d = ds.col(demo_col);
+        let want: Vec<f64> = t.iter().map(|tk| interp(&dt_s, &d, *tk)).collect();
+        rmse(&s.col(col), &want)
+    };
+    let rmse_dof: Vec<f64> = skill.dofs.iter().map(|d| against(&format!("x_{d}"), &format!("x_{d}"))).collect();
+    let tool_rmse = [against("tool_x", "tool_x"), against("tool_y", "tool_y"), against("tool_z", "tool_z")];
+    let force_rmse = skill
+        .dofs
+        .iter()
+        .map(|d| rmse(&moving_average(&s.col(&format!("f_ext_{d}")), c.metrics.force_window), &s.col(&format!("f_d_{d}"))))
+        .collect();
+    let pen = s.col("pen_down");
+    let down: Vec<usize> = (0..pen.len()).filter(|k| pen[*k] > 0.5).collect();
+    let contact_kept = if skill.force.is_some() && !down.is_empty() {
+        let fcols: Vec<Vec<f64>> = skill.dofs.iter().map(|d| s.col(&format!("f_ext_{d}"))).collect();
+        let kept = down
+            .iter()
+            .filter(|k| fcols.iter().map(|f| f[**k] * f[**k]).sum::<f64>().sqrt() > c.metrics.contact_threshold)
+            .count();
+        Some(kept as f64 / down.len() as f64)
+    } else {
+        None
+    };
+    let phase_ticks: Vec<usize> = if down.is_empty() { (0..t.len()).collect() } else { down };
+    let mut means = BTreeMap::new();
+    for p in ["k_s", "k_d", "f"] {
+        let v = skill
+            .dofs
+            .iter()
+            .map(|d| {
+                let col = s.col(&format!("{p}_{d}"));
+                let n = phase_ticks.len().max(1) as f64;
+                phase_ticks.iter().map(|k| col[*k]).sum::<f64>() / n
+            })
+            .collect();
+        means.insert(p.to_string(), v);
+    }
+    TrialSummary {
+        index: trial.index,
+        condition: exp.condition(trial.condition).name.clone(),
+        seed: trial.seed,
+        dofs: skill.dofs.clone(),
+        rmse: rmse_dof,
+        tool_rmse,
+        force_rmse,
+        contact_kept,
+        scene,
+        means,
+        csv: None,
+        error,
+    }
+}
+
+/// Resolve a path from the config against the config's directory.
+pub fn resolve_path(exp: &Experiment, p: &Path) -> PathBuf {
+    if p.is_absolute() { p.to_path_buf() } else { exp.file.base_dir().join(p) }
+}
+
+/// Context for errors of a trial.
+pub fn trial_context(exp: &Experiment, t: &TrialSpec) -> String {
+    format!("condition `{}`, seed {}", exp.condition(t.condition).name, t.seed)
+}
+
+/// Convenience: load and check.
+///
+/// # Errors
+/// As [`Experiment::load`] and [`Experiment::check`].
+pub fn load_checked(path: &Path) -> anyhow::Result<Experiment> {
+    let exp = Experiment::load(path).map_err(|e| anyhow!(e))?;
+    exp.check().map_err(|e| anyhow!(e))?;
+    Ok(exp)
+}

@@ -1,0 +1,66 @@
+//! `compliant`: learn compliant skills from demonstrations and reproduce them with online
+//! adaptation of impedance and force.
+//!
+//! This crate is a library (`compliant_runner`) and a thin binary, so that a user's own
+//! binary can link extra plugin crates (its own adaptation law, say) and reuse the whole
+//! command line: `fn main() { compliant_runner::main() }` (see `examples/custom-law` and
+//! `docs/extending.md`). The root `tests/` package uses the library too.
+//!
+//! Subcommands live in `cmd/`, one module each; [`main`] only dispatches. Every error is
+//! printed as one paragraph (never a backtrace) and exits with code 2.
+
+#![warn(missing_docs)]
+
+mod cmd;
+pub mod config;
+pub mod document;
+pub mod experiment;
+pub mod outputs;
+pub mod plots;
+mod registry;
+pub mod sweep;
+
+use clap::{Parser, Subcommand};
+
+/// Learn compliant manipulation skills from demonstrations and reproduce them while adapting
+/// stiffness, damping and feedforward force online.
+#[derive(Debug, Parser)]
+#[command(name = "compliant", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Fit motion (DMP) and desired force to a demonstration file and write the skill.
+    Fit(cmd::fit::Args),
+    /// Print a robot model's summary and its dynamics at a state.
+    Model(cmd::model::Args),
+    /// Run an experiment from a TOML config.
+    Run(cmd::run::Args),
+    /// Validate an experiment config without running it.
+    Check(cmd::check::Args),
+    /// Merge the results of sharded runs.
+    Merge(cmd::merge::Args),
+    /// Manage the parametric skill database.
+    Skills(cmd::skills::Args),
+}
+
+/// Parse the command line, run the subcommand, and exit with code 2 on an error (printed as one
+/// paragraph on stderr).
+pub fn main() {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Fit(a) => cmd::fit::run(a),
+        Command::Model(a) => cmd::model::run(a),
+        Command::Run(a) => cmd::run::run(a),
+        Command::Check(a) => cmd::check::run(a),
+        Command::Merge(a) => cmd::merge::run(a),
+        Command::Skills(a) => cmd::skills::run(a),
+    };
+    if let Err(e) = result {
+        eprintln!("error: {e:#}");
+        std::process::exit(2);
+    }
+}

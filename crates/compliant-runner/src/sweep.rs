@@ -1,0 +1,439 @@
+//! Running the trials of an experiment (conditions x seeds) in parallel, in deterministic
+//! shards, and merging shards.
+//!
+//! # Design
+//! - The trial list is the conditions in config order times the seeds; trial `k` belongs to
+//!   shard `k mod N` (`--shard I/N`, `I` from 0). Any machine running shard `I` of the same
+//!   config runs the same trials, and each trial depends only on its config and seed.
+//! - Trials run on a rayon pool of `--jobs` threads; results are collected in index order, so
+//!   the outputs do not depend on the number of threads.
+//! - Everything the summary holds is deterministic; `compliant merge` of the shards' run
+//!   directories writes the same `summary.json`, CSVs and figures as the unsharded run.
+
+use std::collections::BTreeMap;
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::{Context, anyhow, bail};
+use rayon::prelude::*;
+
+use crate::experiment::{Experiment, LearnedSkill, TrialOutcome, TrialSpec, learn_skill, run_trial, skill_key, trial_context};
+use crate::outputs::{RunDir, SUMMARY_FORMAT_VERSION, Series, Summary, TrialSummary, fnv_hex};
+use crate::plots::standard_figures;
+
+/// Options of `compliant run`.
+#[derive(Debug, Clone, Default)]
+pub struct RunOptions {
+    /// Run directory. Default `runs/<name>` (`runs/<name>-shard-I-of-N` for a shard).
+    pub out: Option<PathBuf>,
+    /// Replace an existing run directory.
+    pub force: bool,
+    /// Worker threads (default: all cores).
+    pub jobs: Option<usize>,
+    /// `(I, N)`: run only trials with `index mod N == I`.
+    pub shard: Option<(usize, usize)>,
+    /// Run only these conditions (by name).
+    pub only: Option<Vec<String>>,
+    /// Skip figures (faster; `compliant merge` can draw them later).
+    pub no_figures: bool,
+    /// Show a progress bar even when stderr is not a terminal (`Some(false)` hides it).
+    pub progress: Option<bool>,
+}
+
+/// Parse `I/N`.
+///
+/// # Errors
+/// A message when the text is not `I/N` with `0 <= I < N`.
+pub fn parse_shard(s: &str) -> Result<(usize, usize), String> {
+    let (a, b) = s.split_once('/').ok_or_else(|| format!("`{s}`: expected I/N, e.g. 0/4"))?;
+    let i: usize = a.trim().parse().map_err(|_| format!("`{s}`: I is not a number"))?;
+    let n: usize = b.trim().parse().map_err(|_| format!("`{s}`: N is not a number"))?;
+    if n == 0 || i >= n {
+        return Err(format!("`{s}`: need 0 <= I < N (shards are numbered from 0)"));
+    }
+    Ok((i, n))
+}
+
+/// Hash of every resolved condition: shards of one sweep must agree on it.
+pub fn config_hash(exp: &Experiment) -> anyhow::Result<String> {
+    let names: Vec<&str> = exp.file.conditions.iter().map(|c| c.name.as_str()).collect();
+    let v = serde_json::to_string(&(&names, &exp.configs)).context("serializing the config")?;
+    Ok(fnv_hex(v.as_bytes()))
+}
+
+/// What `compliant run` produced.
+#[derive(Debug)]
+pub struct RunResult {
+    /// The run directory.
+    pub dir: PathBuf,
+    /// Its summary.
+    pub summary: Summary,
+    /// Wall time [s].
+    pub wall_s: f64,
+}
+
+fn sanitize(s: &str) -> String {
+    s.chars().map(|c| if c.is_ascii_alphanumeric() || c == '-' || c == '.' { c } else { '_' }).collect()
+}
+
+/// File stem of a trial's outputs.
+pub fn trial_stem(t: &TrialSummary) -> String {
+    format!("{:03}-{}-s{}", t.index, sanitize(&t.condition), t.seed)
+}
+
+/// Run an experiment.
+///
+/// # Errors
+/// Config errors (with file, line, key path), setup errors, I/O errors. A trial that diverges
+/// is recorded as stopped, not an error.
+pub fn run(config: &Path, opts: &RunOptions) -> anyhow::Result<RunResult> {
+    let start = Instant::now();
+    let exp = Experiment::load(config).map_err(|e| anyhow!(e))?;
+    exp.check().map_err(|e| anyhow!(e))?;
+    if let Some(only) = &opts.only {
+        for o in only {
+            if !exp.file.conditions.iter().any(|c| &c.name == o) {
+                let names: Vec<&str> = exp.file.conditions.iter().map(|c| c.name.as_str()).collect();
+                bail!("no condition `{o}` in {} (conditions: {})", config.display(), names.join(", "));
+            }
+        }
+    }
+    let selected: Vec<TrialSpec> = exp
+        .trials
+        .iter()
+        .filter(|t| opts.shard.is_none_or(|(i, n)| t.index % n == i))
+        .filter(|t| opts.only.as_ref().is_none_or(|o| o.contains(&exp.condition(t.condition).name)))
+        .cloned()
+        .collect();
+    let out = opts.out.clone().unwrap_or_else(|| {
+        let name = sanitize(exp.name());
+        match opts.shard {
+            Some((i, n)) => PathBuf::from("runs").join(format!("{name}-shard-{i}-of-{n}")),
+            None => PathBuf::from("runs").join(name),
+        }
+    });
+    let dir = RunDir::create(&out, opts.force)?;
+    let result = run_into(&exp, &selected, opts, &dir, config);
+    match result {
+        Ok(summary) => {
+            let wall_s = start.elapsed().as_secs_f64();
+            let timing = serde_json::json!({
+                "wall_s": wall_s,
+                "jobs": opts.jobs.unwrap_or_else(rayon::current_num_threads),
+                "trials": summary.trials.len(),
+            });
+            dir.write("timing.json", serde_json::to_string_pretty(&timing)?.as_bytes())?;
+            let path = dir.commit()?;
+            Ok(RunResult { dir: path, summary, wall_s })
+        }
+        Err(e) => {
+            dir.abandon();
+            Err(e)
+        }
+    }
+}
+
+fn run_into(
+    exp: &Experiment,
+    selected: &[TrialSpec],
+    opts: &RunOptions,
+    dir: &RunDir,
+    config: &Path,
+) -> anyhow::Result<Summary> {
+    let mut builder = rayon::ThreadPoolBuilder::new();
+    if let Some(j) = opts.jobs {
+        builder = builder.num_threads(j.max(1));
+    }
+    let pool = builder.build().context("cannot start the worker threads")?;
+
+    // Demonstration phase: one skill per distinct key, learned in parallel.
+    let mut keys: Vec<String> = Vec::new();
+    let mut cond_skill: BTreeMap<usize, usize> = BTreeMap::new();
+    for t in selected {
+        if cond_skill.contains_key(&t.condition) {
+            continue;
+        }
+        let k = skill_key(exp, t.condition)?;
+        let idx = match keys.iter().position(|x| *x == k) {
+            Some(i) => i,
+            None => {
+                keys.push(k);
+                keys.len() - 1
+            }
+        };
+        cond_skill.insert(t.condition, idx);
+    }
+    let first_cond: Vec<usize> = (0..keys.len())
+        .map(|k| *cond_skill.iter().find(|(_, v)| **v == k).map(|(c, _)| c).expect("every key has a condition"))
+        .collect();
+    let skills: Vec<LearnedSkill> = pool.install(|| {
+        first_cond
+            .par_iter()
+            .map(|c| learn_skill(exp, *c).with_context(|| format!("demonstration phase of condition `{}`", exp.condition(*c).name)))
+            .collect::<anyhow::Result<Vec<_>>>()
+    })?;
+
+    let show = opts.progress.unwrap_or_else(|| std::io::stderr().is_terminal());
+    let bar = if show {
+        let b = indicatif::ProgressBar::new(selected.len() as u64);
+        b.set_style(
+            indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} trials {elapsed} (eta {eta}) {msg}")
+                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        );
+        b
+    } else {
+        indicatif::ProgressBar::hidden()
+    };
+    let outcomes: Vec<TrialOutcome> = pool.install(|| {
+        selected
+            .par_iter()
+            .map(|t| {
+                let s = &skills[cond_skill[&t.condition]];
+                let r = run_trial(exp, t, s).with_context(|| trial_context(exp, t));
+                bar.inc(1);
+                r
+            })
+            .collect::<anyhow::Result<Vec<_>>>()
+    })?;
+    bar.finish_and_clear();
+
+    // Outputs.
+    let mut demos = BTreeMap::new();
+    for (c, k) in &cond_skill {
+        let rel = format!("demos/skill-{:016}.csv", fnv_hex(keys[*k].as_bytes()));
+        dir.write(&rel, skills[*k].demo_series.to_csv().as_bytes())?;
+        demos.insert(exp.condition(*c).name.clone(), rel);
+    }
+    let c0 = &exp.configs[0];
+    let mut trials = Vec::new();
+    for o in &outcomes {
+        let mut s = o.summary.clone();
+        let stem = trial_stem(&s);
+        if exp.configs[exp.trials[s.index].condition].outputs.csv {
+            let rel = format!("trials/{stem}.csv");
+            dir.write(&rel, o.series.to_csv().as_bytes())?;
+            s.csv = Some(rel);
+        }
+        if let Some(l) = &o.learned {
+            dir.write(&format!("trials/{stem}.learned.json"), serde_json::to_string(l)?.as_bytes())?;
+        }
+        trials.push(s);
+    }
+    let summary = Summary {
+        format_version: SUMMARY_FORMAT_VERSION,
+        experiment: exp.name().to_string(),
+        config_hash: config_hash(exp)?,
+        trials_total: exp.trials.len(),
+        shard: opts.shard,
+        conditions: exp.file.conditions.iter().map(|c| c.name.clone()).collect(),
+        demos,
+        figures: FigureSettings {
+            enabled: c0.outputs.figures,
+            force_window: c0.metrics.force_window,
+            plots: c0.outputs.plots.clone(),
+            swept: exp.file.conditions.iter().filter(|c| c.swept.is_some()).map(|c| c.name.clone()).collect(),
+        },
+        trials,
+    };
+    write_summary(dir, &summary)?;
+    for (i, d) in exp.file.docs.iter().enumerate() {
+        let name = d.path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+        let rel = if i == 0 { "config.toml".to_string() } else { format!("config-extends-{i}-{name}") };
+        dir.write(&rel, d.text.as_bytes())?;
+    }
+    if !opts.no_figures && opts.shard.is_none() {
+        let series: Vec<(usize, Series)> = outcomes.iter().map(|o| (o.summary.index, o.series.clone())).collect();
+        draw_figures(dir, &summary, |rel| load_series_mem(&series, &summary, rel))?;
+    }
+    let _ = config;
+    Ok(summary)
+}
+
+fn load_series_mem(series: &[(usize, Series)], summary: &Summary, rel: &str) -> anyhow::Result<Series> {
+    for t in &summary.trials {
+        if t.csv.as_deref() == Some(rel)
+            && let Some((_, s)) = series.iter().find(|(i, _)| *i == t.index)
+        {
+            return Ok(s.clone());
+        }
+    }
+    bail!("no series {rel}")
+}
+
+/// Figure settings carried in the summary so that `merge` draws the same figures.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct FigureSettings {
+    /// Draw figures at all.
+    pub enabled: bool,
+    /// Moving-average window for forces.
+    pub force_window: usize,
+    /// Which figures.
+    pub plots: Option<Vec<String>>,
+    /// Conditions generated by sweeps (not drawn in the per-condition figures).
+    pub swept: Vec<String>,
+}
+
+fn write_summary(dir: &RunDir, summary: &Summary) -> anyhow::Result<()> {
+    dir.write("summary.json", serde_json::to_string_pretty(summary)?.as_bytes())?;
+    dir.write("summary.md", summary.markdown().as_bytes())
+}
+
+/// Draw the standard figures of a run: the first seed's trials of every non-swept condition
+/// (at most eight), against the demonstration. Sweeps get a metric-against-value figure.
+fn draw_figures(
+    dir: &RunDir,
+    summary: &Summary,
+    load: impl Fn(&str) -> anyhow::Result<Series>,
+) -> anyhow::Result<()> {
+    if !summary.figures.enabled {
+        return Ok(());
+    }
+    let Some(seed) = summary.trials.iter().map(|t| t.seed).min() else { return Ok(()) };
+    let chosen: Vec<&TrialSummary> = summary
+        .trials
+        .iter()
+        .filter(|t| t.seed == seed && !summary.figures.swept.contains(&t.condition) && t.csv.is_some())
+        .take(8)
+        .collect();
+    if let Some(first) = chosen.first() {
+        let demo_rel = summary.demos.get(&first.condition).ok_or_else(|| anyhow!("no demonstration"))?;
+        let demo = Series::from_csv(&std::fs::read_to_string(dir.file(demo_rel))?).map_err(|e| anyhow!("{demo_rel}: {e}"))?;
+        let mut trials = Vec::new();
+        for t in &chosen {
+            trials.push((t.condition.clone(), load(t.csv.as_deref().expect("filtered"))?));
+        }
+        let fig_dir = dir.file("figures");
+        std::fs::create_dir_all(&fig_dir)?;
+        standard_figures(
+            &fig_dir,
+            &summary.experiment,
+            &first.dofs,
+            &demo,
+            &trials,
+            summary.figures.force_window,
+            summary.figures.plots.as_deref(),
+        )?;
+    }
+    Ok(())
+}
+
+/// Options of `compliant merge`.
+#[derive(Debug, Clone, Default)]
+pub struct MergeOptions {
+    /// Output run directory.
+    pub out: PathBuf,
+    /// Replace an existing one.
+    pub force: bool,
+    /// Accept an incomplete set of shards.
+    pub partial: bool,
+}
+
+/// Merge the run directories of shards into one run directory.
+///
+/// # Errors
+/// Shards of different configs, overlapping or missing trials (unless `partial`), I/O errors.
+pub fn merge(shards: &[PathBuf], opts: &MergeOptions) -> anyhow::Result<Summary> {
+    if shards.is_empty() {
+        bail!("no shard directories given");
+    }
+    let mut sums = Vec::new();
+    for s in shards {
+        sums.push((s.clone(), Summary::read(&s.join("summary.json"))?));
+    }
+    let (p0, first) = &sums[0];
+    let mut trials: BTreeMap<usize, (PathBuf, TrialSummary)> = BTreeMap::new();
+    let mut demos = BTreeMap::new();
+    for (p, s) in &sums {
+        if s.experiment != first.experiment || s.config_hash != first.config_hash || s.trials_total != first.trials_total {
+            bail!(
+                "{} is from another config than {} (experiment `{}` vs `{}`, config hash {} vs {})",
+                p.display(),
+                p0.display(),
+                s.experiment,
+                first.experiment,
+                s.config_hash,
+                first.config_hash
+            );
+        }
+        for t in &s.trials {
+            if trials.insert(t.index, (p.clone(), t.clone())).is_some() {
+                bail!("trial {} (condition `{}`, seed {}) is in more than one shard", t.index, t.condition, t.seed);
+            }
+        }
+        for (c, rel) in &s.demos {
+            demos.entry(c.clone()).or_insert_with(|| (p.clone(), rel.clone()));
+        }
+    }
+    if trials.len() != first.trials_total && !opts.partial {
+        let missing: Vec<String> = (0..first.trials_total).filter(|i| !trials.contains_key(i)).map(|i| i.to_string()).collect();
+        bail!(
+            "{} of {} trials present; missing trial indices: {} (pass --partial to merge anyway)",
+            trials.len(),
+            first.trials_total,
+            missing.join(", ")
+        );
+    }
+    let dir = RunDir::create(&opts.out, opts.force)?;
+    let r = (|| -> anyhow::Result<Summary> {
+        for (c, (p, rel)) in &demos {
+            let _ = c;
+            copy_into(&dir, p, rel)?;
+        }
+        for (p, t) in trials.values() {
+            if let Some(rel) = &t.csv {
+                copy_into(&dir, p, rel)?;
+            }
+            let learned = format!("trials/{}.learned.json", trial_stem(t));
+            if p.join(&learned).exists() {
+                copy_into(&dir, p, &learned)?;
+            }
+        }
+        for entry in std::fs::read_dir(p0)? {
+            let name = entry?.file_name().to_string_lossy().into_owned();
+            if name.starts_with("config") {
+                copy_into(&dir, p0, &name)?;
+            }
+        }
+        let summary = Summary {
+            shard: None,
+            demos: demos.iter().map(|(c, (_, rel))| (c.clone(), rel.clone())).collect(),
+            trials: trials.into_values().map(|(_, t)| t).collect(),
+            ..first.clone()
+        };
+        write_summary(&dir, &summary)?;
+        draw_figures(&dir, &summary, |rel| {
+            Series::from_csv(&std::fs::read_to_string(dir.file(rel))?).map_err(|e| anyhow!("{rel}: {e}"))
+        })?;
+        Ok(summary)
+    })();
+    match r {
+        Ok(s) => {
+            dir.commit()?;
+            Ok(s)
+        }
+        Err(e) => {
+            dir.abandon();
+            Err(e)
+        }
+    }
+}
+
+fn copy_into(dir: &RunDir, from: &Path, rel: &str) -> anyhow::Result<()> {
+    let bytes = std::fs::read(from.join(rel)).with_context(|| format!("cannot read {}", from.join(rel).display()))?;
+    dir.write(rel, &bytes)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn shard_syntax() {
+        assert_eq!(parse_shard("0/4"), Ok((0, 4)));
+        assert_eq!(parse_shard(" 3 / 4"), Ok((3, 4)));
+        assert!(parse_shard("4/4").is_err());
+        assert!(parse_shard("1/0").is_err());
+        assert!(parse_shard("1").is_err());
+    }
+}
