@@ -1,0 +1,80 @@
+//! Robot descriptions shipped with the crate (embedded with `include_str!`, so binaries need no
+//! files): the Franka Panda ("FER") from `frankaemika/franka_description` and the Rethink Sawyer
+//! from `RethinkRobotics/sawyer_robot`, both Apache-2.0. Provenance, licences and notices are in
+//! `crates/compliant-dynamics/robots/` (`README.md`, `*/SOURCE.md`, `*/LICENSE*`, `*/NOTICE*`).
+
+use crate::error::ModelError;
+use crate::model::{Model, ModelOptions};
+
+/// Panda arm only (`fer_arm.urdf`): root `base`, 7 revolute joints `fer_joint1..7`, flange frame
+/// `fer_link8` (massless, 0.107 m past joint 7).
+pub fn panda_urdf() -> &'static str {
+    include_str!("../robots/panda/fer_arm.urdf")
+}
+
+/// Panda with the Franka Hand (`fer_arm_hand.urdf`): 7 arm joints + 2 prismatic fingers
+/// (`fer_finger_joint2` mimics `fer_finger_joint1`), TCP frame `fer_hand_tcp`.
+pub fn panda_hand_urdf() -> &'static str {
+    include_str!("../robots/panda/fer_arm_hand.urdf")
+}
+
+/// As [`panda_hand_urdf`] plus massless `*_sc` links carrying primitive collision capsules
+/// (`fer_arm_hand_sc.urdf`).
+pub fn panda_hand_sc_urdf() -> &'static str {
+    include_str!("../robots/panda/fer_arm_hand_sc.urdf")
+}
+
+/// Sawyer without pedestal (`sawyer_no_pedestal.urdf`): 7 arm joints `right_j0..6` plus
+/// `head_pan`, flange frame `right_hand`.
+pub fn sawyer_urdf() -> &'static str {
+    include_str!("../robots/sawyer/sawyer_no_pedestal.urdf")
+}
+
+/// Names accepted by [`builtin_urdf`]: `panda`, `panda_hand`, `panda_hand_sc`, `sawyer`.
+pub const BUILTIN_NAMES: [&str; 4] = ["panda", "panda_hand", "panda_hand_sc", "sawyer"];
+
+/// The URDF text of a built-in robot by name (see [`BUILTIN_NAMES`]).
+pub fn builtin_urdf(name: &str) -> Option<&'static str> {
+    match name {
+        "panda" => Some(panda_urdf()),
+        "panda_hand" => Some(panda_hand_urdf()),
+        "panda_hand_sc" => Some(panda_hand_sc_urdf()),
+        "sawyer" => Some(sawyer_urdf()),
+        _ => None,
+    }
+}
+
+/// End (flange) frame of a built-in robot: `fer_link8` for the bare Panda, `fer_hand_tcp` with
+/// the hand, `right_hand` for the Sawyer.
+pub fn builtin_end_frame(name: &str) -> Option<&'static str> {
+    match name {
+        "panda" => Some("fer_link8"),
+        "panda_hand" | "panda_hand_sc" => Some("fer_hand_tcp"),
+        "sawyer" => Some("right_hand"),
+        _ => None,
+    }
+}
+
+/// The Sawyer's usual options: `head_pan` locked at 0 rad (it carries the head and screen and is
+/// not part of the arm), everything else as in [`ModelOptions::default`].
+pub fn sawyer_options() -> ModelOptions {
+    let mut o = ModelOptions::default();
+    o.locked_joints.insert("head_pan".into(), 0.0);
+    o
+}
+
+/// The Panda arm model (`fer_arm.urdf`) with default options (7 DOF).
+///
+/// # Errors
+/// Never for the shipped file; the `Result` is kept so callers treat all models alike.
+pub fn panda() -> Result<Model, ModelError> {
+    Model::from_urdf_str(panda_urdf(), &ModelOptions::default())
+}
+
+/// The Sawyer model with `head_pan` locked at 0 ([`sawyer_options`]), 7 DOF.
+///
+/// # Errors
+/// Never for the shipped file.
+pub fn sawyer() -> Result<Model, ModelError> {
+    Model::from_urdf_str(sawyer_urdf(), &sawyer_options())
+}
