@@ -1,0 +1,359 @@
+//! The biomimetic impedance controller, paper eqs 2-6, in joint space and task space.
+
+use compliant_adapt::Impedance;
+use compliant_core::{BuildError, ControlSpace, PerDof};
+use compliant_robot::{ArmModel, RobotSpec, RobotState};
+use nalgebra::{DMatrix, DVector, Matrix3, UnitQuaternion, Vector3};
+use serde::{Deserialize, Serialize};
+
+use crate::linalg::{cholesky_in_place, cholesky_solve_in_place};
+
+/// Configuration of the controller of eqs 2-6 (plain serde, not a plugin).
+///
+/// TOML example (all keys optional):
+/// ```toml
+/// [controller]
+/// space = "task"            # or "joint"
+/// alpha_track = 30.0        # alpha of eqs 4-5 [1/s]
+/// gamma = 20.0              # Gamma of eq 3, diagonal [N s/m] (or a list per DOF)
+/// orientation_stiffness = 50.0
+/// orientation_damping = 5.0
+/// posture_stiffness = 10.0
+/// posture_damping = 2.0
+/// saturate = true
+/// ```
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ControllerConfig {
+    /// Control space: `task` (3-D tool position, the paper's Sawyer experiments, Sec. V-B/C)
+    /// or `joint` (one DOF per joint, the ball-catching experiment, Sec. V-A, comment IV-E.1).
+    pub space: ControlSpace,
+    /// `alpha` of eqs 4-5 [1/s]: `xd_e = xd_r - alpha e`, `eps = ed + alpha e`. Must equal the
+    /// adaptation law's `alpha_track` (both are the paper's single `alpha`). Default 30
+    /// (drawing task, Sec. V-B); the ball-catching task uses 50 (Sec. V-A).
+    pub alpha_track: f64,
+    /// `Gamma` of eq 3, the diagonal of a positive-definite gain on the sliding error `eps`
+    /// [N s/m in task space, N m s/rad in joint space]. The paper gives no value; 20 is the
+    /// value of the numpy peer harness, and with a 1-2 kg effective mass it gives a
+    /// closed-loop time constant of `M/Gamma` ~ 0.1 s for `eps`.
+    pub gamma: PerDof,
+    /// Task space only: stiffness [N m/rad] of the fixed term that holds the tool orientation
+    /// at its value at the first tick after [`Controller::reset`] (the paper controls only the
+    /// 3-D position). Applied in the null space of the position task.
+    pub orientation_stiffness: f64,
+    /// Task space only: damping [N m s/rad] of the orientation term.
+    pub orientation_damping: f64,
+    /// Task space only: stiffness [N m/rad] of the null-space posture term that holds the
+    /// joints of a redundant arm near their configuration at the first tick after reset.
+    pub posture_stiffness: f64,
+    /// Task space only: damping [N m s/rad] of the posture term.
+    pub posture_damping: f64,
+    /// Saturate each joint torque at `+-RobotSpec::effort_limits` (the backend saturates too;
+    /// saturating here makes the recorded `tau` the applied one).
+    pub saturate: bool,
+}
+
+impl Default for ControllerConfig {
+    fn default() -> Self {
+        Self {
+            space: ControlSpace::Task,
+            alpha_track: 30.0,
+            gamma: PerDof::Scalar(20.0),
+            orientation_stiffness: 50.0,
+            orientation_damping: 5.0,
+            posture_stiffness: 10.0,
+            posture_damping: 2.0,
+            saturate: true,
+        }
+    }
+}
+
+impl ControllerConfig {
+    /// Number of control-space DOFs `M` for a robot with `n` joints: 3 in task space, `n` in
+    /// joint space.
+    pub fn dofs_for(&self, n: usize) -> usize {
+        match self.space {
+            ControlSpace::Task => 3,
+            ControlSpace::Joint => n,
+        }
+    }
+
+    /// Validate against the robot and build the controller with all buffers sized.
+    ///
+    /// # Errors
+    /// [`BuildError`] naming the field: non-positive `alpha_track` or `gamma`, negative
+    /// orientation/posture gains, a `gamma` list of the wrong length.
+    pub fn build(&self, spec: &RobotSpec) -> Result<Controller, BuildError> {
+        let n = spec.dofs();
+        if n == 0 {
+            return Err(BuildError::invalid("robot", "has no joints"));
+        }
+        let m = self.dofs_for(n);
+        BuildError::check_positive("alpha_track", self.alpha_track)?;
+        let gamma = self.gamma.expand("gamma", m)?;
+        if let Some(g) = gamma.iter().find(|g| **g <= 0.0) {
+            return Err(BuildError::invalid("gamma", format!("must be > 0, got {g}")));
+        }
+        BuildError::check_non_negative("orientation_stiffness", self.orientation_stiffness)?;
+        BuildError::check_non_negative("orientation_damping", self.orientation_damping)?;
+        BuildError::check_non_negative("posture_stiffness", self.posture_stiffness)?;
+        BuildError::check_non_negative("posture_damping", self.posture_damping)?;
+        BuildError::check_len("robot.effort_limits", n, spec.effort_limits.len())?;
+        Ok(Controller {
+            cfg: self.clone(),
+            n,
+            m,
+            gamma,
+            effort: spec.effort_limits.clone(),
+            chol: DMatrix::zeros(n, n),
+            y: DMatrix::zeros(n, 3),
+            tmp_n: DVector::zeros(n),
+            tau0: DVector::zeros(n),
+            eps: DVector::zeros(m),
+            a: DVector::zeros(m),
+            q_hold: DVector::zeros(n),
+            r_hold: UnitQuaternion::identity(),
+            holding: false,
+        })
+    }
+}
+
+/// The controller failed in a tick. Small and `Copy`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+#[non_exhaustive]
+pub enum ControlError {
+    /// The joint-space inertia `M(q)` is not positive definite (Cholesky pivot `pivot`).
+    #[error("mass matrix is not positive definite (pivot {pivot})")]
+    MassMatrix {
+        /// 0-based pivot index.
+        pivot: usize,
+    },
+    /// `J M^-1 J^T` of the position task is singular: the arm is at a kinematic singularity
+    /// (or has fewer than 3 joints acting on the tool position).
+    #[error("task-space inertia is singular (kinematic singularity)")]
+    Singular,
+    /// A computed torque is not finite (on joint `joint`); nothing was written.
+    #[error("non-finite torque on joint {joint}")]
+    NonFinite {
+        /// 0-based joint.
+        joint: usize,
+    },
+}
+
+/// Control-space inputs of one controller evaluation.
+#[derive(Debug, Clone, Copy)]
+pub struct ControlInput<'a> {
+    /// Measured position `x` in the control space (`M`).
+    pub x: &'a DVector<f64>,
+    /// Measured velocity `xd` (`M`).
+    pub xd: &'a DVector<f64>,
+    /// Reference acceleration `xdd_r` (`M`) from the trajectory encoder (the reference offset
+    /// of eq 18 is treated as quasi-static: its acceleration is not added).
+    pub xdd_r: &'a DVector<f64>,
+}
+
+/// The controller of eqs 2-6 with preallocated buffers. Build it with [`ControllerConfig::build`].
+///
+/// With `e = x - x_r`, `ed = xd - xd_r` (adapted reference from [`Impedance::x_r`],
+/// [`Impedance::xd_r`]), `xd_e = xd_r - alpha e` (eq 4), `xdd_e = xdd_r - alpha ed`,
+/// `eps = ed + alpha e` (eq 5), and `w` (eq 6) from [`Impedance::w`]:
+///
+/// - **joint space**: `tau = M xdd_e + (C qd + G) - Gamma eps + w` (eqs 2-3). The model gives
+///   `C qd + G`, not `C` itself, so the term `C xd_e = C qd - C eps` is applied as `C qd`; the
+///   difference `-C eps` vanishes with the sliding error and is dominated by `Gamma eps`.
+/// - **task space** (3-D tool position, world axes): with `Jv` the linear rows of the tool
+///   Jacobian, `Lambda = (Jv M^-1 Jv^T)^-1` the operational-space inertia and
+///   `mu + p = Lambda (Jv M^-1 (C qd + G) - Jvdot qd)` the operational-space bias (the `C xd`
+///   and `G` of eq 1 in Cartesian form), the task force is
+///   `F_t = Lambda xdd_e + mu + p - Gamma eps + w` and
+///   `tau = Jv^T F_t + N^T tau_0`, where `N^T = I - Jv^T Lambda Jv M^-1` is the dynamically
+///   consistent null-space projector and `tau_0` holds the orientation
+///   (`Jw^T (-K_o phi - D_o omega)`, `phi` the rotation vector from the held orientation) and
+///   posture (`-K_p (q - q_hold) - D_p qd`) terms. The secondary terms therefore produce no
+///   tool-position acceleration, so the position DOFs behave exactly as eq 1-6 predict.
+///
+/// Then each `tau_i` is clamped to `+-effort_limit_i` if `saturate`.
+#[derive(Debug, Clone)]
+pub struct Controller {
+    cfg: ControllerConfig,
+    n: usize,
+    m: usize,
+    gamma: DVector<f64>,
+    effort: DVector<f64>,
+    chol: DMatrix<f64>,
+    y: DMatrix<f64>,
+    tmp_n: DVector<f64>,
+    tau0: DVector<f64>,
+    eps: DVector<f64>,
+    a: DVector<f64>,
+    q_hold: DVector<f64>,
+    r_hold: UnitQuaternion<f64>,
+    holding: bool,
+}
+
+impl Controller {
+    /// Number of control-space DOFs `M`.
+    pub fn dofs(&self) -> usize {
+        self.m
+    }
+
+    /// Number of joints `n`.
+    pub fn joints(&self) -> usize {
+        self.n
+    }
+
+    /// The configuration it was built from.
+    pub fn config(&self) -> &ControllerConfig {
+        &self.cfg
+    }
+
+    /// The sliding error `eps = ed + alpha e` (eq 5) of the last [`Controller::compute`].
+    pub fn sliding_error(&self) -> &DVector<f64> {
+        &self.eps
+    }
+
+    /// Forget the held orientation and posture: the next `compute` captures them again.
+    pub fn reset(&mut self) {
+        self.holding = false;
+    }
+
+    /// Compute joint torques `tau` (length `n`) for the current state. Does not allocate.
+    ///
+    /// # Errors
+    /// [`ControlError`] if `M(q)` is not SPD, the position task is singular, or a torque is
+    /// not finite; `tau` is then unspecified (the caller must not apply it).
+    pub fn compute(
+        &mut self,
+        model: &dyn ArmModel,
+        state: &RobotState,
+        input: &ControlInput<'_>,
+        imp: &Impedance,
+        tau: &mut DVector<f64>,
+    ) -> Result<(), ControlError> {
+        let (n, m) = (self.n, self.m);
+        debug_assert_eq!(model.dofs(), n);
+        debug_assert_eq!(tau.len(), n);
+        debug_assert_eq!(input.x.len(), m);
+        debug_assert_eq!(imp.w.len(), m);
+        let alpha = self.cfg.alpha_track;
+        // eqs 4-5: eps = ed + alpha e; a = xdd_e = xdd_r - alpha ed.
+        for i in 0..m {
+            let e = input.x[i] - imp.x_r[i];
+            let ed = input.xd[i] - imp.xd_r[i];
+            self.eps[i] = ed + alpha * e;
+            self.a[i] = input.xdd_r[i] - alpha * ed;
+        }
+        let mass = model.mass_matrix();
+        let bias = model.bias();
+        match self.cfg.space {
+            ControlSpace::Joint => {
+                // eq 3: tau = M xdd_e + (C qd + G) - Gamma eps + w.
+                for i in 0..n {
+                    let mut s = bias[i] - self.gamma[i] * self.eps[i] + imp.w[i];
+                    for j in 0..n {
+                        s += mass[(i, j)] * self.a[j];
+                    }
+                    tau[i] = s;
+                }
+            }
+            ControlSpace::Task => self.task_space(model, state, imp, tau)?,
+        }
+        for i in 0..n {
+            if !tau[i].is_finite() {
+                return Err(ControlError::NonFinite { joint: i });
+            }
+            if self.cfg.saturate {
+                let lim = self.effort[i];
+                tau[i] = tau[i].clamp(-lim, lim);
+            }
+        }
+        Ok(())
+    }
+
+    fn task_space(
+        &mut self,
+        model: &dyn ArmModel,
+        state: &RobotState,
+        imp: &Impedance,
+        tau: &mut DVector<f64>,
+    ) -> Result<(), ControlError> {
+        let n = self.n;
+        let jac = model.tool_jacobian();
+        let bias = model.bias();
+        let jdqd = model.tool_jdot_qd();
+        // Cholesky of M, then Y = M^-1 Jv^T (n x 3).
+        self.chol.copy_from(model.mass_matrix());
+        cholesky_in_place(&mut self.chol).map_err(|pivot| ControlError::MassMatrix { pivot })?;
+        for i in 0..n {
+            for r in 0..3 {
+                self.y[(i, r)] = jac[(r, i)];
+            }
+        }
+        cholesky_solve_in_place(&self.chol, &mut self.y);
+        // Lambda^-1 = Jv Y.
+        let mut lam_inv = Matrix3::zeros();
+        for r in 0..3 {
+            for c in 0..3 {
+                let mut s = 0.0;
+                for k in 0..n {
+                    s += jac[(r, k)] * self.y[(k, c)];
+                }
+                lam_inv[(r, c)] = s;
+            }
+        }
+        let scale = lam_inv.amax();
+        let lam = match lam_inv.try_inverse() {
+            Some(l) if scale > 0.0 && lam_inv.determinant().abs() > 1e-12 * scale.powi(3) => l,
+            _ => return Err(ControlError::Singular),
+        };
+        // mu + p = Lambda (Jv M^-1 bias - Jvdot qd); Jv M^-1 bias = Y^T bias.
+        let mut rhs = Vector3::zeros();
+        for r in 0..3 {
+            let mut s = self.a[r] - jdqd[r];
+            for k in 0..n {
+                s += self.y[(k, r)] * bias[k];
+            }
+            rhs[r] = s;
+        }
+        let mut f_t = lam * rhs;
+        for r in 0..3 {
+            f_t[r] += -self.gamma[r] * self.eps[r] + imp.w[r];
+        }
+        // Secondary terms tau_0: orientation and posture, captured at the first tick.
+        if !self.holding {
+            self.q_hold.copy_from(&state.q);
+            self.r_hold = state.tool_orientation;
+            self.holding = true;
+        }
+        let phi = (state.tool_orientation * self.r_hold.inverse()).scaled_axis();
+        let torque = -self.cfg.orientation_stiffness * phi
+            - self.cfg.orientation_damping * state.tool_angular_velocity;
+        for i in 0..n {
+            let mut s = -self.cfg.posture_stiffness * (state.q[i] - self.q_hold[i])
+                - self.cfg.posture_damping * state.qd[i];
+            for r in 0..3 {
+                s += jac[(3 + r, i)] * torque[r];
+            }
+            self.tau0[i] = s;
+        }
+        // N^T tau_0 = tau_0 - Jv^T Lambda Y^T tau_0.
+        let mut yt = Vector3::zeros();
+        for r in 0..3 {
+            let mut s = 0.0;
+            for k in 0..n {
+                s += self.y[(k, r)] * self.tau0[k];
+            }
+            yt[r] = s;
+        }
+        let proj = lam * yt;
+        for i in 0..n {
+            let mut s = self.tau0[i];
+            for r in 0..3 {
+                s += jac[(r, i)] * (f_t[r] - proj[r]);
+            }
+            self.tmp_n[i] = s;
+        }
+        tau.copy_from(&self.tmp_n);
+        Ok(())
+    }
+}

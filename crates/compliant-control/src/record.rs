@@ -1,0 +1,170 @@
+//! The presized per-tick record of a control loop.
+
+use std::io::Write;
+
+/// One row per tick, written without allocation into a buffer sized at build time.
+///
+/// Row layout (`M` control-space DOFs, `n` joints), all in the control space's units:
+/// `t, phase, x[M], x_r[M], xd[M], f_ext[M], f_d[M], k_s[M], k_d[M], f[M], tau[n]`, where
+/// `x_r` is the *adapted* reference (eq 18), `f_ext` the sensed force on the robot (eq 1),
+/// `f_d` the desired force (eq 31), `k_s`, `k_d` the diagonals of `K_S`, `K_D`, `f` the
+/// feedforward force `F`, and `tau` the commanded (saturated) joint torques.
+#[derive(Debug, Clone)]
+pub struct Record {
+    m: usize,
+    n: usize,
+    capacity: usize,
+    data: Vec<f64>,
+}
+
+/// A borrowed view of one [`Record`] row.
+#[derive(Debug, Clone, Copy)]
+pub struct RecordRow<'a> {
+    /// Time [s] of the state this row was computed from.
+    pub t: f64,
+    /// Phase `s` (eq 26).
+    pub phase: f64,
+    /// Measured position `x`.
+    pub x: &'a [f64],
+    /// Adapted reference `x_r` (eq 18).
+    pub x_r: &'a [f64],
+    /// Measured velocity `xd`.
+    pub xd: &'a [f64],
+    /// Sensed force on the robot `f_ext` (eq 1).
+    pub f_ext: &'a [f64],
+    /// Desired force `F_d` (eq 31).
+    pub f_d: &'a [f64],
+    /// Stiffness diagonal `K_S`.
+    pub k_s: &'a [f64],
+    /// Damping diagonal `K_D`.
+    pub k_d: &'a [f64],
+    /// Feedforward force `F`.
+    pub f: &'a [f64],
+    /// Commanded joint torques `tau` (length `n`).
+    pub tau: &'a [f64],
+}
+
+impl Record {
+    /// An empty record for `m` DOFs and `n` joints with room for `capacity` rows.
+    pub fn new(m: usize, n: usize, capacity: usize) -> Self {
+        let mut r = Self { m, n, capacity, data: Vec::new() };
+        r.data.reserve_exact(capacity * r.width());
+        r
+    }
+
+    /// Values per row: `2 + 8 M + n`.
+    pub fn width(&self) -> usize {
+        2 + 8 * self.m + self.n
+    }
+
+    /// Rows written so far.
+    pub fn len(&self) -> usize {
+        self.data.len() / self.width()
+    }
+
+    /// True when no row has been written.
+    pub fn is_empty(&self) -> bool {
+        self.data.is_empty()
+    }
+
+    /// Maximum number of rows.
+    pub fn capacity(&self) -> usize {
+        self.capacity
+    }
+
+    /// True when another row would not fit.
+    pub fn is_full(&self) -> bool {
+        self.len() >= self.capacity
+    }
+
+    /// Drop all rows (keeps the buffer).
+    pub fn clear(&mut self) {
+        self.data.clear();
+    }
+
+    /// The flat row-major buffer (`len() * width()` values).
+    pub fn as_slice(&self) -> &[f64] {
+        &self.data
+    }
+
+    /// Row `i`, or `None` past the end.
+    pub fn row(&self, i: usize) -> Option<RecordRow<'_>> {
+        let w = self.width();
+        let r = self.data.get(i * w..(i + 1) * w)?;
+        let m = self.m;
+        let seg = |k: usize| &r[2 + k * m..2 + (k + 1) * m];
+        Some(RecordRow {
+            t: r[0],
+            phase: r[1],
+            x: seg(0),
+            x_r: seg(1),
+            xd: seg(2),
+            f_ext: seg(3),
+            f_d: seg(4),
+            k_s: seg(5),
+            k_d: seg(6),
+            f: seg(7),
+            tau: &r[2 + 8 * m..],
+        })
+    }
+
+    /// Iterate over rows.
+    pub fn rows(&self) -> impl Iterator<Item = RecordRow<'_>> {
+        (0..self.len()).filter_map(|i| self.row(i))
+    }
+
+    /// Column names for a CSV header: `t, phase, x_<dof>, x_r_<dof>, xd_<dof>, f_ext_<dof>,
+    /// f_d_<dof>, k_s_<dof>, k_d_<dof>, f_<dof>, tau_<joint>` (allocates).
+    pub fn column_names(&self, dofs: &[String], joints: &[String]) -> Vec<String> {
+        let mut v = vec!["t".to_string(), "phase".to_string()];
+        for p in ["x", "x_r", "xd", "f_ext", "f_d", "k_s", "k_d", "f"] {
+            for d in 0..self.m {
+                let name = dofs.get(d).cloned().unwrap_or_else(|| d.to_string());
+                v.push(format!("{p}_{name}"));
+            }
+        }
+        for j in 0..self.n {
+            let name = joints.get(j).cloned().unwrap_or_else(|| j.to_string());
+            v.push(format!("tau_{name}"));
+        }
+        v
+    }
+
+    /// Write the record as CSV with a header (not for the control tick).
+    ///
+    /// # Errors
+    /// I/O errors of `w`.
+    pub fn write_csv<W: Write>(
+        &self,
+        mut w: W,
+        dofs: &[String],
+        joints: &[String],
+    ) -> std::io::Result<()> {
+        writeln!(w, "{}", self.column_names(dofs, joints).join(","))?;
+        for row in self.data.chunks(self.width()) {
+            let mut first = true;
+            for v in row {
+                if !first {
+                    w.write_all(b",")?;
+                }
+                first = false;
+                write!(w, "{v}")?;
+            }
+            w.write_all(b"\n")?;
+        }
+        Ok(())
+    }
+
+    /// Append a row (no allocation while `!is_full()`). Returns `false` when full.
+    pub(crate) fn push_parts(&mut self, t: f64, phase: f64, parts: [&[f64]; 9]) -> bool {
+        if self.is_full() {
+            return false;
+        }
+        self.data.push(t);
+        self.data.push(phase);
+        for p in parts {
+            self.data.extend_from_slice(p);
+        }
+        true
+    }
+}

@@ -1,0 +1,365 @@
+//! The control tick driver: encoder -> law -> controller -> backend, recorded.
+
+use compliant_adapt::{AdaptationLaw, Impedance, LawError, LawInput};
+use compliant_core::{BuildError, ControlSpace};
+use compliant_encoder::{EncoderError, ProfileEncoder, Reference, TrajectoryEncoder};
+use compliant_robot::{BackendError, RobotBackend, RobotSpec, RobotState};
+use nalgebra::DVector;
+
+use crate::controller::{ControlError, ControlInput, Controller, ControllerConfig};
+use crate::record::Record;
+
+/// What a [`ControlLoop`] is made of: the skill's encoders, a law and the controller config.
+pub struct LoopParts {
+    /// The reference trajectory (eqs 24-30), already fitted or loaded, `M` DOFs.
+    pub encoder: Box<dyn TrajectoryEncoder>,
+    /// The desired-force profile `F_d(s)` (eq 31), `M` DOFs; `None` for a free-space skill
+    /// (`F_d = 0`).
+    pub force: Option<Box<dyn ProfileEncoder>>,
+    /// The adaptation law (biomimetic, fixed impedance, yours), `M` DOFs.
+    pub law: Box<dyn AdaptationLaw>,
+    /// The controller of eqs 2-6.
+    pub controller: ControllerConfig,
+}
+
+/// One control tick failed. Small and `Copy`; nothing was applied to the robot unless the
+/// variant says so.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+#[non_exhaustive]
+pub enum TickError {
+    /// The adaptation law rejected its input (non-finite state, for example).
+    #[error("adaptation law: {0}")]
+    Law(#[from] LawError),
+    /// The controller failed (singular model, non-finite torque).
+    #[error("controller: {0}")]
+    Control(#[from] ControlError),
+    /// The backend rejected the torque or diverged.
+    #[error("backend: {0}")]
+    Backend(#[from] BackendError),
+    /// The record is full; raise `record_capacity`. Checked before anything is applied.
+    #[error("record is full ({capacity} rows)")]
+    RecordFull {
+        /// Rows the record holds.
+        capacity: usize,
+    },
+    /// The force profile has a different number of DOFs than the loop.
+    #[error("force profile evaluation failed")]
+    Profile,
+}
+
+/// The control loop of phase 2 (Fig. 1, Algorithm 1): owns the encoders, the law, the
+/// controller, every buffer and the record.
+///
+/// # One tick ([`ControlLoop::tick`])
+/// 1. read the backend's [`RobotState`] and map it to the control space: task space
+///    `x = tool_position`, `xd = tool_linear_velocity`, `f_ext = wrench[0..3]` (world axes,
+///    no offset); joint space `x = q`, `xd = qd`, `f_ext = J^T wrench` (joint torques of the
+///    sensed wrench);
+/// 2. advance the trajectory encoder (`dt`; `0` on the first tick so that tick 0 uses the
+///    reference at `t = 0`) to get `x_r, xd_r, xdd_r` and the phase `s`;
+/// 3. evaluate `F_d(s)` (zeros without a force profile);
+/// 4. run the law ([`AdaptationLaw::step`]) -> `K_S, K_D, F`, adapted `x_r`, `w` (eq 6);
+/// 5. run the controller (eqs 2-5) -> `tau`, saturated at the effort limits;
+/// 6. append the record row, then [`RobotBackend::step`] with `tau`.
+///
+/// Nothing allocates, locks or formats in a tick; every buffer is sized in
+/// [`ControlLoop::new`]. The row is written before the backend steps, so a row holds the
+/// state at time `t` and the torque applied from `t` to `t + dt`.
+///
+/// # Example
+/// ```ignore
+/// let parts = LoopParts { encoder, force: Some(force), law, controller: ControllerConfig::default() };
+/// let mut lp = ControlLoop::new(parts, backend.spec(), 5000)?;
+/// lp.begin_demonstrated()?;            // or lp.begin(&start, &goal, duration)?
+/// lp.run(backend.as_mut(), 5000)?;     // or call lp.tick(backend.as_mut()) yourself
+/// let learned = lp.law().learned();    // theta_KS, theta_KD, theta_F for the skill db
+/// for row in lp.record().rows() { /* row.t, row.x, row.x_r, row.k_s ... */ }
+/// ```
+pub struct ControlLoop {
+    space: ControlSpace,
+    dt: f64,
+    m: usize,
+    n: usize,
+    encoder: Box<dyn TrajectoryEncoder>,
+    force: Option<Box<dyn ProfileEncoder>>,
+    law: Box<dyn AdaptationLaw>,
+    controller: Controller,
+    reference: Reference,
+    x: DVector<f64>,
+    xd: DVector<f64>,
+    f_ext: DVector<f64>,
+    f_d: DVector<f64>,
+    imp: Impedance,
+    tau: DVector<f64>,
+    k_s: DVector<f64>,
+    k_d: DVector<f64>,
+    record: Record,
+    ticks: u64,
+}
+
+impl ControlLoop {
+    /// Check sizes and preallocate everything, with room for `record_capacity` rows (one per
+    /// tick; `0` disables recording... and makes every tick fail with `RecordFull`, so pass
+    /// the number of ticks you will run).
+    ///
+    /// # Errors
+    /// [`BuildError`] if the encoder, force profile, law and controller disagree on `M`, or the
+    /// controller config is invalid for `spec`.
+    pub fn new(
+        parts: LoopParts,
+        spec: &RobotSpec,
+        record_capacity: usize,
+    ) -> Result<Self, BuildError> {
+        let controller = parts.controller.build(spec).map_err(|e| prefix("controller", e))?;
+        let m = controller.dofs();
+        let n = spec.dofs();
+        BuildError::check_len("encoder (DOFs)", m, parts.encoder.dofs())?;
+        BuildError::check_len("law (DOFs)", m, parts.law.dofs())?;
+        if let Some(f) = &parts.force {
+            BuildError::check_len("force profile (DOFs)", m, f.dofs())?;
+        }
+        BuildError::check_positive("robot.dt", spec.dt)?;
+        Ok(Self {
+            space: parts.controller.space,
+            dt: spec.dt,
+            m,
+            n,
+            encoder: parts.encoder,
+            force: parts.force,
+            law: parts.law,
+            controller,
+            reference: Reference::zeros(m),
+            x: DVector::zeros(m),
+            xd: DVector::zeros(m),
+            f_ext: DVector::zeros(m),
+            f_d: DVector::zeros(m),
+            imp: Impedance::zeros(m),
+            tau: DVector::zeros(n),
+            k_s: DVector::zeros(m),
+            k_d: DVector::zeros(m),
+            record: Record::new(m, n, record_capacity),
+            ticks: 0,
+        })
+    }
+
+    /// Start a rollout of the demonstrated movement and reset the law, controller, record and
+    /// tick counter. Call [`AdaptationLaw::load`] (through [`ControlLoop::law_mut`]) *after*
+    /// this to start from learned profiles.
+    ///
+    /// # Errors
+    /// [`EncoderError`] from the encoder.
+    pub fn begin_demonstrated(&mut self) -> Result<(), EncoderError> {
+        self.encoder.begin_demonstrated()?;
+        self.restart();
+        Ok(())
+    }
+
+    /// Start a rollout from `start` to `goal` over `duration` s (spatial/temporal scaling of
+    /// the DMP), and reset as [`ControlLoop::begin_demonstrated`] does.
+    ///
+    /// # Errors
+    /// [`EncoderError`] from the encoder.
+    pub fn begin(
+        &mut self,
+        start: &[f64],
+        goal: &[f64],
+        duration: f64,
+    ) -> Result<(), EncoderError> {
+        self.encoder.begin(start, goal, duration)?;
+        self.restart();
+        Ok(())
+    }
+
+    fn restart(&mut self) {
+        self.law.reset();
+        self.controller.reset();
+        self.record.clear();
+        self.ticks = 0;
+    }
+
+    /// One control tick (see the type docs). Does not allocate.
+    ///
+    /// # Errors
+    /// [`TickError`]; on `RecordFull`, `Law` or `Control` nothing was sent to the robot.
+    pub fn tick(&mut self, robot: &mut dyn RobotBackend) -> Result<(), TickError> {
+        if self.record.is_full() {
+            return Err(TickError::RecordFull { capacity: self.record.capacity() });
+        }
+        let (m, n) = (self.m, self.n);
+        {
+            let state = robot.state();
+            map_state(
+                self.space,
+                state,
+                robot.model().tool_jacobian(),
+                &mut self.x,
+                &mut self.xd,
+                &mut self.f_ext,
+            );
+            debug_assert_eq!(state.q.len(), n);
+        }
+        let step = if self.ticks == 0 { 0.0 } else { self.dt };
+        self.encoder.step(step, &mut self.reference);
+        match &mut self.force {
+            Some(f) => f.eval(self.reference.phase, self.f_d.as_mut_slice()),
+            None => self.f_d.fill(0.0),
+        }
+        let t = robot.state().t;
+        let input = LawInput {
+            t,
+            dt: self.dt,
+            phase: self.reference.phase,
+            x: &self.x,
+            xd: &self.xd,
+            x_r: &self.reference.x,
+            xd_r: &self.reference.xd,
+            f_d: &self.f_d,
+            f_ext: &self.f_ext,
+        };
+        self.law.step(&input, &mut self.imp)?;
+        let cin = ControlInput { x: &self.x, xd: &self.xd, xdd_r: &self.reference.xdd };
+        self.controller.compute(robot.model(), robot.state(), &cin, &self.imp, &mut self.tau)?;
+        for i in 0..m {
+            self.k_s[i] = self.imp.k_s[(i, i)];
+            self.k_d[i] = self.imp.k_d[(i, i)];
+        }
+        self.record.push_parts(
+            t,
+            self.reference.phase,
+            [
+                self.x.as_slice(),
+                self.imp.x_r.as_slice(),
+                self.xd.as_slice(),
+                self.f_ext.as_slice(),
+                self.f_d.as_slice(),
+                self.k_s.as_slice(),
+                self.k_d.as_slice(),
+                self.imp.f.as_slice(),
+                self.tau.as_slice(),
+            ],
+        );
+        robot.step(&self.tau)?;
+        self.ticks += 1;
+        Ok(())
+    }
+
+    /// Run `ticks` ticks, stopping at the first error.
+    ///
+    /// # Errors
+    /// The first [`TickError`], with the number of ticks done in [`ControlLoop::ticks`].
+    pub fn run(&mut self, robot: &mut dyn RobotBackend, ticks: usize) -> Result<(), TickError> {
+        for _ in 0..ticks {
+            self.tick(robot)?;
+        }
+        Ok(())
+    }
+
+    /// Ticks done since the last `begin`.
+    pub fn ticks(&self) -> u64 {
+        self.ticks
+    }
+
+    /// Number of control-space DOFs `M`.
+    pub fn dofs(&self) -> usize {
+        self.m
+    }
+
+    /// The control space.
+    pub fn space(&self) -> ControlSpace {
+        self.space
+    }
+
+    /// The per-tick record.
+    pub fn record(&self) -> &Record {
+        &self.record
+    }
+
+    /// The law (read learned profiles with [`AdaptationLaw::learned`]).
+    pub fn law(&self) -> &dyn AdaptationLaw {
+        self.law.as_ref()
+    }
+
+    /// The law, mutable (load learned profiles with [`AdaptationLaw::load`]).
+    pub fn law_mut(&mut self) -> &mut dyn AdaptationLaw {
+        self.law.as_mut()
+    }
+
+    /// The trajectory encoder.
+    pub fn encoder(&self) -> &dyn TrajectoryEncoder {
+        self.encoder.as_ref()
+    }
+
+    /// The controller.
+    pub fn controller(&self) -> &Controller {
+        &self.controller
+    }
+
+    /// The law's output of the last tick.
+    pub fn impedance(&self) -> &Impedance {
+        &self.imp
+    }
+
+    /// The reference of the last tick (before reference adaptation).
+    pub fn reference(&self) -> &Reference {
+        &self.reference
+    }
+
+    /// The torque of the last tick.
+    pub fn torque(&self) -> &DVector<f64> {
+        &self.tau
+    }
+
+    /// Take the parts back (to reuse the encoders and law in another loop).
+    pub fn into_parts(self) -> LoopParts {
+        LoopParts {
+            encoder: self.encoder,
+            force: self.force,
+            law: self.law,
+            controller: self.controller.config().clone(),
+        }
+    }
+}
+
+/// Map a robot state to the control space (step 1 of a tick). Does not allocate.
+pub fn map_state(
+    space: ControlSpace,
+    state: &RobotState,
+    jac: &nalgebra::Matrix6xX<f64>,
+    x: &mut DVector<f64>,
+    xd: &mut DVector<f64>,
+    f_ext: &mut DVector<f64>,
+) {
+    match space {
+        ControlSpace::Task => {
+            for i in 0..3 {
+                x[i] = state.tool_position[i];
+                xd[i] = state.tool_linear_velocity[i];
+                f_ext[i] = state.wrench[i];
+            }
+        }
+        ControlSpace::Joint => {
+            x.copy_from(&state.q);
+            xd.copy_from(&state.qd);
+            // f_ext = J^T wrench, computed without allocation.
+            for j in 0..x.len() {
+                let mut s = 0.0;
+                for r in 0..6 {
+                    s += jac[(r, j)] * state.wrench[r];
+                }
+                f_ext[j] = s;
+            }
+        }
+    }
+}
+
+fn prefix(p: &str, e: BuildError) -> BuildError {
+    match e {
+        BuildError::InvalidField { field, reason } => {
+            BuildError::InvalidField { field: format!("{p}.{field}"), reason }
+        }
+        BuildError::DimensionMismatch { field, expected, found } => {
+            BuildError::DimensionMismatch { field: format!("{p}.{field}"), expected, found }
+        }
+        other => other,
+    }
+}

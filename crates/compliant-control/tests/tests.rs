@@ -1,0 +1,5 @@
+//! Integration tests of `compliant-control`.
+
+mod common;
+mod control_loop;
+mod controller;
