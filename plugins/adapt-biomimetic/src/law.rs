@@ -1,0 +1,678 @@
+//! The runtime biomimetic law.
+
+use std::sync::Arc;
+
+use compliant_adapt::{
+    AdaptationLaw, Impedance, LawContext, LawError, LawInput, LearnedProfiles, ResolvedRegressor,
+    check_finite,
+};
+use compliant_basis::Basis;
+use compliant_core::BuildError;
+use nalgebra::{DMatrix, DVector};
+
+use crate::config::{BiomimeticConfig, Form, Matrix, Update};
+
+/// One explicit-Euler step of a trajectory-level update (eqs 11-13 per entry):
+/// `k + h q (drive - beta k)`, with `h` the step [s] and `q` the rate [1/s].
+#[inline]
+pub fn trajectory_step(k: f64, drive: f64, q: f64, beta: f64, h: f64) -> f64 {
+    k + h * q * (drive - beta * k)
+}
+
+/// The parametric update of one profile row `theta` towards the target `omega` at the basis
+/// values `g` (sum of `g` = `g_sum`, `g^T g` = `g_sq`). Returns nothing; `theta` is updated.
+#[inline]
+pub fn parametric_update(
+    update: Update,
+    theta: &mut [f64],
+    g: &[f64],
+    omega: f64,
+    g_sum: f64,
+    g_sq: f64,
+    guard: f64,
+) {
+    let y: f64 = theta.iter().zip(g).map(|(t, g)| t * g).sum();
+    match update {
+        Update::Projection => {
+            let k = (omega - y) / g_sq;
+            for (t, g) in theta.iter_mut().zip(g) {
+                *t += g * k;
+            }
+        }
+        Update::PaperPractical => {
+            // theta_n(t+1) = Omega - sum_{j != n} theta_j(t) g_j, all n from theta(t).
+            for (t, g) in theta.iter_mut().zip(g) {
+                *t = omega - (y - *t * g);
+            }
+        }
+        Update::PaperExact => {
+            // theta_n(t+1) = (Omega - sum_{j != n} theta_j g_j) / (1 - sum_{j != n} g_j).
+            for (t, g) in theta.iter_mut().zip(g) {
+                let den = 1.0 - (g_sum - g);
+                if den >= guard {
+                    *t = (omega - (y - *t * g)) / den;
+                }
+            }
+        }
+    }
+}
+
+#[inline]
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(a, b)| a * b).sum()
+}
+
+/// The paper's biomimetic law. Build it with [`BiomimeticConfig::build_law`] (or through the
+/// typetag config `type = "biomimetic"`).
+///
+/// Per tick, with `h = dt * update_period` and for each DOF `m` (see docs/adaptation.md):
+/// 1. current values: parametric `K = theta_KS,m^T g(s)` etc. (eq 34); trajectory: stored;
+/// 2. adapted reference `x_r = x_r,encoder + Delta x_r,acc`, `eps = ed + alpha e` (eq 5);
+/// 3. trajectory-level targets `Omega_1 = K_S + h q_s (eps x~ - beta K_S)` (eq 11/36),
+///    `Omega_2 = K_D + h q_d (eps xd~ - beta K_D)` (eq 12/38), clamped to the bounds;
+/// 4. reference (if `q_r > 0`): `xi_r` (eq 16, initialized at the first tick) moves by
+///    `Delta xi_r = h q_r (F_d - F - xi_r)` (eq 15);
+///    `Omega_3 = F + h q_f (eps - beta F + q_r xidot_r)` (eq 19/40, `xidot_r = Delta xi_r / h`);
+/// 5. parametric: `theta` rows move towards `Omega` with the [`Update`] variant, weights are
+///    clamped to the bounds; trajectory: `K <- Omega`;
+/// 6. `Delta x_r = K_S(t+1)^-1 (Delta xi_r - Delta K_S x_r~ - Delta K_D xd_r)` (eq 18, exact
+///    differential of eq 16), optionally rate- and offset-limited, accumulated;
+/// 7. `w = -F - K_S x~ - K_D xd~` (eq 6) with the new values.
+pub struct Biomimetic {
+    m: usize,
+    form: Form,
+    update: Update,
+    full: bool,
+    q_s: DVector<f64>,
+    q_d: DVector<f64>,
+    q_f: DVector<f64>,
+    q_r: DVector<f64>,
+    beta: f64,
+    alpha: f64,
+    k_s_min: DVector<f64>,
+    k_s_max: DVector<f64>,
+    k_d_min: DVector<f64>,
+    k_d_max: DVector<f64>,
+    regressor: ResolvedRegressor,
+    origin: DVector<f64>,
+    period: u32,
+    guard: f64,
+    rate_limit: Option<DVector<f64>>,
+    offset_limit: Option<DVector<f64>>,
+    reference_on: bool,
+    basis: Arc<dyn Basis>,
+    k_s0: DVector<f64>,
+    k_d0: DVector<f64>,
+    f0: DVector<f64>,
+    // --- data (state and scratch) ---
+    // theta stored transposed (N x M): column m holds DOF m's weights contiguously.
+    theta_ks: DMatrix<f64>,
+    theta_kd: DMatrix<f64>,
+    theta_f: DMatrix<f64>,
+    g: Vec<f64>,
+    k_s: DMatrix<f64>,
+    k_d: DMatrix<f64>,
+    f: DVector<f64>,
+    xi: DVector<f64>,
+    xi_ready: bool,
+    dx_r: DVector<f64>,
+    // full-form scratch
+    eps: DVector<f64>,
+    xs: DVector<f64>,
+    xds: DVector<f64>,
+    xro: DVector<f64>,
+    dks: DMatrix<f64>,
+    dkd: DMatrix<f64>,
+    lu: DMatrix<f64>,
+    rhs: DVector<f64>,
+    tick: u64,
+}
+
+impl std::fmt::Debug for Biomimetic {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Biomimetic")
+            .field("m", &self.m)
+            .field("form", &self.form)
+            .field("update", &self.update)
+            .field("tick", &self.tick)
+            .finish_non_exhaustive()
+    }
+}
+
+impl Biomimetic {
+    pub(crate) fn new(c: &BiomimeticConfig, ctx: &LawContext) -> Result<Self, BuildError> {
+        let m = ctx.dofs.len();
+        if m == 0 {
+            return Err(BuildError::invalid("dofs", "the law needs at least one DOF"));
+        }
+        BuildError::check_len("start", m, ctx.start.len())?;
+        BuildError::check_positive("dt", ctx.dt)?;
+        let q_s = c.q_s.expand_non_negative("q_s", m)?;
+        let q_d = c.q_d.expand_non_negative("q_d", m)?;
+        let q_f = c.q_f.expand_non_negative("q_f", m)?;
+        let q_r = c.q_r.expand_non_negative("q_r", m)?;
+        BuildError::check_non_negative("beta_forget", c.beta_forget)?;
+        BuildError::check_positive("alpha_track", c.alpha_track)?;
+        if c.update_period == 0 {
+            return Err(BuildError::invalid("update_period", "must be >= 1"));
+        }
+        let h = ctx.dt * c.update_period as f64;
+        for (name, q) in [("q_s", &q_s), ("q_d", &q_d), ("q_f", &q_f), ("q_r", &q_r)] {
+            if let Some(v) = q.iter().find(|v| h * **v * c.beta_forget >= 1.0) {
+                return Err(BuildError::invalid(
+                    name,
+                    format!(
+                        "dt * update_period * {name} * beta_forget = {} >= 1: the forgetting \
+                         step is not a contraction (gains are rates [1/s]: did you give a \
+                         per-tick gain or dt in ms?)",
+                        h * v * c.beta_forget
+                    ),
+                ));
+            }
+            if let Some(v) = q.iter().find(|v| h * **v >= 1.0) {
+                return Err(BuildError::invalid(
+                    name,
+                    format!("dt * update_period * {name} = {} >= 1 (gains are rates [1/s])", h * v),
+                ));
+            }
+        }
+        let k_s0 = c.k_s_init.expand("k_s_init", m)?;
+        let k_d0 = c.k_d_init.expand("k_d_init", m)?;
+        let f0 = c.f_init.expand("f_init", m)?;
+        let k_s_min = c.k_s_min.expand("k_s_min", m)?;
+        let k_s_max = c.k_s_max.expand("k_s_max", m)?;
+        let k_d_min = c.k_d_min.expand("k_d_min", m)?;
+        let k_d_max = c.k_d_max.expand("k_d_max", m)?;
+        let reference_on = q_r.iter().any(|v| *v > 0.0);
+        for i in 0..m {
+            if k_s_min[i] > k_s_max[i] {
+                return Err(BuildError::invalid(
+                    "k_s_min",
+                    format!("{} exceeds k_s_max {} (DOF {i})", k_s_min[i], k_s_max[i]),
+                ));
+            }
+            if k_d_min[i] > k_d_max[i] {
+                return Err(BuildError::invalid(
+                    "k_d_min",
+                    format!("{} exceeds k_d_max {} (DOF {i})", k_d_min[i], k_d_max[i]),
+                ));
+            }
+            if reference_on && k_s_min[i] <= 0.0 {
+                return Err(BuildError::invalid(
+                    "k_s_min",
+                    format!(
+                        "must be > 0 when q_r > 0 (eq 18 divides by K_S), got {} (DOF {i})",
+                        k_s_min[i]
+                    ),
+                ));
+            }
+            if !(k_s_min[i]..=k_s_max[i]).contains(&k_s0[i]) {
+                return Err(BuildError::invalid(
+                    "k_s_init",
+                    format!("{} is outside [k_s_min, k_s_max] (DOF {i})", k_s0[i]),
+                ));
+            }
+            if !(k_d_min[i]..=k_d_max[i]).contains(&k_d0[i]) {
+                return Err(BuildError::invalid(
+                    "k_d_init",
+                    format!("{} is outside [k_d_min, k_d_max] (DOF {i})", k_d0[i]),
+                ));
+            }
+        }
+        if !(c.exact_guard > 0.0 && c.exact_guard <= 1.0) {
+            return Err(BuildError::invalid("exact_guard", "must be in (0, 1]"));
+        }
+        let rate_limit = match &c.reference_rate_limit {
+            Some(p) => Some(p.expand_non_negative("reference_rate_limit", m)?),
+            None => None,
+        };
+        let offset_limit = match &c.reference_offset_limit {
+            Some(p) => Some(p.expand_non_negative("reference_offset_limit", m)?),
+            None => None,
+        };
+        let regressor = c.regressor.resolve("regressor", ctx)?;
+        let origin = match &regressor {
+            ResolvedRegressor::State(o) => o.clone(),
+            ResolvedRegressor::Error => ctx.start.clone(),
+        };
+        let n = ctx.basis.len();
+        if c.form == Form::Parametric && n == 0 {
+            return Err(BuildError::invalid("basis", "the parametric form needs N >= 1"));
+        }
+        let nb = if c.form == Form::Parametric { n } else { 0 };
+        let mut law = Self {
+            m,
+            form: c.form,
+            update: c.update,
+            full: c.form == Form::Trajectory && c.matrix == Matrix::Full,
+            q_s,
+            q_d,
+            q_f,
+            q_r,
+            beta: c.beta_forget,
+            alpha: c.alpha_track,
+            k_s_min,
+            k_s_max,
+            k_d_min,
+            k_d_max,
+            regressor,
+            origin,
+            period: c.update_period,
+            guard: c.exact_guard,
+            rate_limit,
+            offset_limit,
+            reference_on,
+            basis: ctx.basis.clone(),
+            k_s0,
+            k_d0,
+            f0,
+            theta_ks: DMatrix::zeros(nb, m),
+            theta_kd: DMatrix::zeros(nb, m),
+            theta_f: DMatrix::zeros(nb, m),
+            g: vec![0.0; nb],
+            k_s: DMatrix::zeros(m, m),
+            k_d: DMatrix::zeros(m, m),
+            f: DVector::zeros(m),
+            xi: DVector::zeros(m),
+            xi_ready: false,
+            dx_r: DVector::zeros(m),
+            eps: DVector::zeros(m),
+            xs: DVector::zeros(m),
+            xds: DVector::zeros(m),
+            xro: DVector::zeros(m),
+            dks: DMatrix::zeros(m, m),
+            dkd: DMatrix::zeros(m, m),
+            lu: DMatrix::zeros(m, m),
+            rhs: DVector::zeros(m),
+            tick: 0,
+        };
+        law.reset();
+        Ok(law)
+    }
+
+    /// Number of basis functions `N` (0 for the trajectory form).
+    pub fn basis_len(&self) -> usize {
+        self.g.len()
+    }
+
+    /// The accumulated reference correction `Delta x_r` (eq 18) per DOF.
+    pub fn reference_offset(&self) -> &DVector<f64> {
+        &self.dx_r
+    }
+
+    /// The auxiliary variable `xi_r` of eqs 15-16.
+    pub fn xi_r(&self) -> &DVector<f64> {
+        &self.xi
+    }
+
+    /// `theta_KS` stored transposed (`N x M`: column `m` is DOF `m`), borrowed (no
+    /// allocation; for monitoring during a run). [`AdaptationLaw::learned`] gives `M x N`.
+    pub fn theta_ks(&self) -> &DMatrix<f64> {
+        &self.theta_ks
+    }
+
+    /// `theta_KD`, transposed (`N x M`), borrowed.
+    pub fn theta_kd(&self) -> &DMatrix<f64> {
+        &self.theta_kd
+    }
+
+    /// `theta_F`, transposed (`N x M`), borrowed.
+    pub fn theta_f(&self) -> &DMatrix<f64> {
+        &self.theta_f
+    }
+
+    fn limit_reference(&mut self, i: usize, mut d: f64, h: f64) {
+        if let Some(l) = &self.rate_limit {
+            let lim = l[i] * h;
+            d = d.clamp(-lim, lim);
+        }
+        let mut acc = self.dx_r[i] + d;
+        if let Some(l) = &self.offset_limit {
+            acc = acc.clamp(-l[i], l[i]);
+        }
+        self.dx_r[i] = acc;
+    }
+
+    /// Diagonal path (parametric, or trajectory with diagonal matrices). Computes everything
+    /// per DOF; returns the first DOF whose result is not finite (nothing is committed for it).
+    fn step_diagonal(
+        &mut self,
+        input: &LawInput<'_>,
+        update: bool,
+        h: f64,
+    ) -> Result<(), LawError> {
+        let parametric = self.form == Form::Parametric;
+        let (mut g_sum, mut g_sq) = (1.0, 1.0);
+        if parametric {
+            self.basis.eval(input.phase, &mut self.g);
+            g_sum = self.g.iter().sum();
+            g_sq = dot(&self.g, &self.g);
+        }
+        for i in 0..self.m {
+            let (ks, kd, f) = if parametric {
+                let g = &self.g;
+                (
+                    dot(self.theta_ks.column(i).as_slice(), g),
+                    dot(self.theta_kd.column(i).as_slice(), g),
+                    dot(self.theta_f.column(i).as_slice(), g),
+                )
+            } else {
+                (self.k_s[(i, i)], self.k_d[(i, i)], self.f[i])
+            };
+            if !update {
+                self.k_s[(i, i)] = ks;
+                self.k_d[(i, i)] = kd;
+                self.f[i] = f;
+                continue;
+            }
+            let xr = input.x_r[i] + self.dx_r[i];
+            let xdr = input.xd_r[i];
+            let eps = (input.xd[i] - xdr) + self.alpha * (input.x[i] - xr);
+            let (xs, xds) = self.regressor.at(i, input, xr, xdr);
+            let om1 = trajectory_step(ks, eps * xs, self.q_s[i], self.beta, h)
+                .clamp(self.k_s_min[i], self.k_s_max[i]);
+            let om2 = trajectory_step(kd, eps * xds, self.q_d[i], self.beta, h)
+                .clamp(self.k_d_min[i], self.k_d_max[i]);
+            let xro = xr - self.origin[i];
+            let mut xidot = 0.0;
+            if self.reference_on {
+                if !self.xi_ready {
+                    self.xi[i] = ks * xro + kd * xdr; // eq 16 at the first tick
+                }
+                xidot = self.q_r[i] * (input.f_d[i] - f - self.xi[i]); // eq 15 (rate)
+            }
+            // eq 19 as a rate: dF/dt = q_f (eps - beta F + q_r xidot_r).
+            let om3 = trajectory_step(f, eps + self.q_r[i] * xidot, self.q_f[i], self.beta, h);
+            if !(om1.is_finite() && om2.is_finite() && om3.is_finite() && xidot.is_finite()) {
+                return Err(LawError::NonFinite { dof: i });
+            }
+            let (ks_new, kd_new, f_new) = if parametric {
+                let (up, g, gd) = (self.update, &self.g, self.guard);
+                let ks_new = update_row(
+                    up,
+                    self.theta_ks.column_mut(i).as_mut_slice(),
+                    g,
+                    om1,
+                    (g_sum, g_sq, gd),
+                    (self.k_s_min[i], self.k_s_max[i]),
+                );
+                let kd_new = update_row(
+                    up,
+                    self.theta_kd.column_mut(i).as_mut_slice(),
+                    g,
+                    om2,
+                    (g_sum, g_sq, gd),
+                    (self.k_d_min[i], self.k_d_max[i]),
+                );
+                let f_new = update_row(
+                    up,
+                    self.theta_f.column_mut(i).as_mut_slice(),
+                    g,
+                    om3,
+                    (g_sum, g_sq, gd),
+                    (f64::NEG_INFINITY, f64::INFINITY),
+                );
+                (ks_new, kd_new, f_new)
+            } else {
+                (om1, om2, om3)
+            };
+            if !(ks_new.is_finite() && kd_new.is_finite() && f_new.is_finite()) {
+                return Err(LawError::NonFinite { dof: i });
+            }
+            if self.reference_on {
+                let dxi = h * xidot;
+                self.xi[i] += dxi;
+                // eq 18; K_S(t+1) >= k_s_min > 0 (checked in build).
+                let d = (dxi - (ks_new - ks) * xro - (kd_new - kd) * xdr) / ks_new;
+                if d.is_finite() {
+                    self.limit_reference(i, d, h);
+                }
+            }
+            self.k_s[(i, i)] = ks_new;
+            self.k_d[(i, i)] = kd_new;
+            self.f[i] = f_new;
+        }
+        if update && self.reference_on {
+            self.xi_ready = true;
+        }
+        Ok(())
+    }
+
+    /// Full-matrix trajectory path (eqs 11, 12 with `eps x^T`).
+    fn step_full(&mut self, input: &LawInput<'_>, update: bool, h: f64) -> Result<(), LawError> {
+        if !update {
+            return Ok(());
+        }
+        let m = self.m;
+        for i in 0..m {
+            let xr = input.x_r[i] + self.dx_r[i];
+            let xdr = input.xd_r[i];
+            self.eps[i] = (input.xd[i] - xdr) + self.alpha * (input.x[i] - xr);
+            let (xs, xds) = self.regressor.at(i, input, xr, xdr);
+            self.xs[i] = xs;
+            self.xds[i] = xds;
+            self.xro[i] = xr - self.origin[i];
+        }
+        for i in 0..m {
+            for j in 0..m {
+                let ks = self.k_s[(i, j)];
+                let kd = self.k_d[(i, j)];
+                let mut a =
+                    trajectory_step(ks, self.eps[i] * self.xs[j], self.q_s[i], self.beta, h);
+                let mut b =
+                    trajectory_step(kd, self.eps[i] * self.xds[j], self.q_d[i], self.beta, h);
+                if i == j {
+                    a = a.clamp(self.k_s_min[i], self.k_s_max[i]);
+                    b = b.clamp(self.k_d_min[i], self.k_d_max[i]);
+                }
+                if !(a.is_finite() && b.is_finite()) {
+                    return Err(LawError::NonFinite { dof: i });
+                }
+                self.dks[(i, j)] = a - ks;
+                self.dkd[(i, j)] = b - kd;
+            }
+        }
+        // Reference: xi (eq 16 at the first tick), xidot (eq 15), F (eq 19).
+        for i in 0..m {
+            let mut xidot = 0.0;
+            if self.reference_on {
+                if !self.xi_ready {
+                    let mut s = 0.0;
+                    for j in 0..m {
+                        s += self.k_s[(i, j)] * self.xro[j] + self.k_d[(i, j)] * input.xd_r[j];
+                    }
+                    self.xi[i] = s;
+                }
+                xidot = self.q_r[i] * (input.f_d[i] - self.f[i] - self.xi[i]);
+            }
+            let f = self.f[i];
+            let fnew = f + h * self.q_f[i] * (self.eps[i] - self.beta * f + self.q_r[i] * xidot);
+            if !(fnew.is_finite() && xidot.is_finite()) {
+                return Err(LawError::NonFinite { dof: i });
+            }
+            self.rhs[i] = h * xidot; // Delta xi_r
+            self.eps[i] = fnew; // reuse as the new F (eps no longer needed)
+        }
+        self.k_s += &self.dks;
+        self.k_d += &self.dkd;
+        self.f.copy_from(&self.eps);
+        if self.reference_on {
+            self.xi += &self.rhs;
+            self.xi_ready = true;
+            // rhs = Delta xi - Delta K_S x_r~ - Delta K_D xd_r
+            for i in 0..m {
+                let mut s = self.rhs[i];
+                for j in 0..m {
+                    s -= self.dks[(i, j)] * self.xro[j] + self.dkd[(i, j)] * input.xd_r[j];
+                }
+                self.rhs[i] = s;
+            }
+            self.lu.copy_from(&self.k_s);
+            self.xs.copy_from(&self.rhs); // keep the right-hand side for the fallback
+            if !solve_in_place(&mut self.lu, &mut self.rhs) {
+                // Singular full K_S: fall back to its (bounded, positive) diagonal.
+                for i in 0..m {
+                    self.rhs[i] = self.xs[i] / self.k_s[(i, i)];
+                }
+            }
+            for i in 0..m {
+                let d = self.rhs[i];
+                if d.is_finite() {
+                    self.limit_reference(i, d, h);
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Update one `theta` row, clamp every weight to `bounds`, and return the new `theta^T g`.
+/// `basis` is `(sum g, g^T g, exact_guard)`.
+#[inline]
+fn update_row(
+    update: Update,
+    theta: &mut [f64],
+    g: &[f64],
+    omega: f64,
+    basis: (f64, f64, f64),
+    bounds: (f64, f64),
+) -> f64 {
+    parametric_update(update, theta, g, omega, basis.0, basis.1, basis.2);
+    let mut y = 0.0;
+    for (t, g) in theta.iter_mut().zip(g) {
+        *t = t.clamp(bounds.0, bounds.1);
+        y += *t * g;
+    }
+    y
+}
+
+/// Solve `A x = b` in place by Gaussian elimination with partial pivoting (small `M`).
+/// Returns `false` for a (numerically) singular `A`; `b` is then unspecified.
+fn solve_in_place(a: &mut DMatrix<f64>, b: &mut DVector<f64>) -> bool {
+    let n = b.len();
+    let scale = a.amax();
+    if scale.is_nan() || scale <= 0.0 {
+        return false;
+    }
+    for k in 0..n {
+        let mut p = k;
+        for i in (k + 1)..n {
+            if a[(i, k)].abs() > a[(p, k)].abs() {
+                p = i;
+            }
+        }
+        if a[(p, k)].abs() <= 1e-12 * scale {
+            return false;
+        }
+        if p != k {
+            a.swap_rows(p, k);
+            b.swap_rows(p, k);
+        }
+        for i in (k + 1)..n {
+            let l = a[(i, k)] / a[(k, k)];
+            for j in k..n {
+                a[(i, j)] -= l * a[(k, j)];
+            }
+            b[i] -= l * b[k];
+        }
+    }
+    for i in (0..n).rev() {
+        let mut s = b[i];
+        for j in (i + 1)..n {
+            s -= a[(i, j)] * b[j];
+        }
+        b[i] = s / a[(i, i)];
+    }
+    true
+}
+
+impl AdaptationLaw for Biomimetic {
+    fn dofs(&self) -> usize {
+        self.m
+    }
+
+    fn step(&mut self, input: &LawInput<'_>, out: &mut Impedance) -> Result<(), LawError> {
+        debug_assert_eq!(input.x.len(), self.m);
+        debug_assert_eq!(out.f.len(), self.m);
+        check_finite(input)?;
+        let update = self.tick % self.period as u64 == 0;
+        let h = input.dt * self.period as f64;
+        if self.full {
+            self.step_full(input, update, h)?;
+        } else {
+            self.step_diagonal(input, update, h)?;
+        }
+        self.tick += 1;
+        out.k_s.copy_from(&self.k_s);
+        out.k_d.copy_from(&self.k_d);
+        out.f.copy_from(&self.f);
+        for i in 0..self.m {
+            out.x_r[i] = input.x_r[i] + self.dx_r[i];
+            out.xd_r[i] = input.xd_r[i];
+        }
+        self.regressor.feedback(input, out);
+        if let Some(dof) = out.w.iter().position(|v| !v.is_finite()) {
+            return Err(LawError::NonFinite { dof });
+        }
+        Ok(())
+    }
+
+    fn reset(&mut self) {
+        self.k_s.fill(0.0);
+        self.k_d.fill(0.0);
+        for i in 0..self.m {
+            self.k_s[(i, i)] = self.k_s0[i];
+            self.k_d[(i, i)] = self.k_d0[i];
+            self.f[i] = self.f0[i];
+            for n in 0..self.g.len() {
+                self.theta_ks[(n, i)] = self.k_s0[i];
+                self.theta_kd[(n, i)] = self.k_d0[i];
+                self.theta_f[(n, i)] = self.f0[i];
+            }
+        }
+        self.xi.fill(0.0);
+        self.xi_ready = false;
+        self.dx_r.fill(0.0);
+        self.tick = 0;
+    }
+
+    fn learned(&self) -> Option<LearnedProfiles> {
+        (self.form == Form::Parametric).then(|| LearnedProfiles {
+            theta_ks: self.theta_ks.transpose(),
+            theta_kd: self.theta_kd.transpose(),
+            theta_f: self.theta_f.transpose(),
+        })
+    }
+
+    fn load(&mut self, p: &LearnedProfiles) -> Result<(), LawError> {
+        if self.form != Form::Parametric {
+            return Err(LawError::Unsupported);
+        }
+        let (er, ec) = (self.m, self.g.len());
+        for t in [&p.theta_ks, &p.theta_kd, &p.theta_f] {
+            if t.nrows() != er || t.ncols() != ec {
+                return Err(LawError::Shape {
+                    rows: t.nrows(),
+                    cols: t.ncols(),
+                    expected_rows: er,
+                    expected_cols: ec,
+                });
+            }
+            if let Some(k) = t.iter().position(|v| !v.is_finite()) {
+                return Err(LawError::NonFinite { dof: k % er });
+            }
+        }
+        for i in 0..er {
+            for n in 0..ec {
+                self.theta_ks[(n, i)] = p.theta_ks[(i, n)].clamp(self.k_s_min[i], self.k_s_max[i]);
+                self.theta_kd[(n, i)] = p.theta_kd[(i, n)].clamp(self.k_d_min[i], self.k_d_max[i]);
+                self.theta_f[(n, i)] = p.theta_f[(i, n)];
+            }
+        }
+        Ok(())
+    }
+
+    fn name(&self) -> &'static str {
+        "biomimetic"
+    }
+}
