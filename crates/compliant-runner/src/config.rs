@@ -328,7 +328,11 @@ impl ExperimentFile {
         if let Some(di) = cond_doc {
             let d = &docs[di];
             let Some(Value::Array(list)) = d.table.get("conditions") else {
-                return Err(err_at(d, &KeyPath::parse("conditions"), "must be an array of tables ([[conditions]])"));
+                return Err(err_at(
+                    d,
+                    &KeyPath::parse("conditions"),
+                    "must be an array of tables ([[conditions]])",
+                ));
             };
             for (i, c) in list.iter().enumerate() {
                 let at = KeyPath(vec![Seg::Key("conditions".into()), Seg::Index(i)]);
@@ -338,7 +342,13 @@ impl ExperimentFile {
                 let mut overrides = t.clone();
                 let name = match overrides.remove("name") {
                     Some(Value::String(s)) if !s.is_empty() => s,
-                    _ => return Err(err_at(d, &at.key("name"), "every condition needs a `name` string")),
+                    _ => {
+                        return Err(err_at(
+                            d,
+                            &at.key("name"),
+                            "every condition needs a `name` string",
+                        ));
+                    }
                 };
                 let description = match overrides.remove("description") {
                     None => String::new(),
@@ -350,23 +360,36 @@ impl ExperimentFile {
                         return Err(err_at(d, &at.key(k), "not allowed inside a condition"));
                     }
                 }
-                conditions.push(ConditionSpec { name, description, overrides, doc: di, origin: at, swept: None });
+                conditions.push(ConditionSpec {
+                    name,
+                    description,
+                    overrides,
+                    doc: di,
+                    origin: at,
+                    swept: None,
+                });
             }
         }
         if let Some(di) = sweep_doc {
             let d = &docs[di];
             let Some(Value::Array(list)) = d.table.get("sweep") else {
-                return Err(err_at(d, &KeyPath::parse("sweep"), "must be an array of tables ([[sweep]])"));
+                return Err(err_at(
+                    d,
+                    &KeyPath::parse("sweep"),
+                    "must be an array of tables ([[sweep]])",
+                ));
             };
             for (i, s) in list.iter().enumerate() {
                 let at = KeyPath(vec![Seg::Key("sweep".into()), Seg::Index(i)]);
-                let spec: SweepSpec = s.clone().try_into().map_err(|e: toml::de::Error| {
-                    err_at(d, &at, e.message().trim())
-                })?;
+                let spec: SweepSpec = s
+                    .clone()
+                    .try_into()
+                    .map_err(|e: toml::de::Error| err_at(d, &at, e.message().trim()))?;
                 let key = KeyPath::parse(&spec.key);
                 for (j, v) in spec.values.iter().enumerate() {
                     let mut overrides = spec.with.clone();
-                    set_path(&mut overrides, &key, v.clone()).map_err(|m| err_at(d, &at.key("key"), &m))?;
+                    set_path(&mut overrides, &key, v.clone())
+                        .map_err(|m| err_at(d, &at.key("key"), &m))?;
                     let value_at = at.key("values").join(&KeyPath(vec![Seg::Index(j)]));
                     conditions.push(ConditionSpec {
                         name: format!("{}={}", spec.name, short(v)),
@@ -392,7 +415,11 @@ impl ExperimentFile {
         let mut seen = BTreeSet::new();
         for c in &conditions {
             if !seen.insert(c.name.clone()) {
-                return Err(err_at(&docs[c.doc], &c.origin, &format!("duplicate condition name `{}`", c.name)));
+                return Err(err_at(
+                    &docs[c.doc],
+                    &c.origin,
+                    &format!("duplicate condition name `{}`", c.name),
+                ));
             }
         }
         Ok(Self { docs, base, conditions })
@@ -439,50 +466,62 @@ impl ExperimentFile {
     /// An error about the value at `path` in condition `i`'s merged config: finds the file and
     /// line where that value was written (the condition's override first, then the base).
     pub fn locate(&self, i: usize, path: &KeyPath, message: &str) -> ConfigError {
-        // serde reports an unknown key on its table; point at the key itself.
+        // An unknown key inside a typetag table is reported on the table; point at the key.
         let mut path = path.clone();
-        for pat in ["unknown field `", "unknown variant `"] {
-            if let Some(rest) = message.strip_prefix(pat)
-                && let Some(end) = rest.find('`')
-                && pat.starts_with("unknown field")
-            {
-                path = path.key(&rest[..end]);
-            }
+        if let Some(rest) = message.strip_prefix("unknown field `")
+            && let Some(end) = rest.find('`')
+            && path.0.last() != Some(&Seg::Key(rest[..end].to_string()))
+        {
+            path = path.key(&rest[..end]);
         }
         let cond = &self.conditions[i];
-        let mut candidates: Vec<(usize, KeyPath)> = Vec::new();
+        let message = &if self.conditions.len() > 1 || !cond.overrides.is_empty() {
+            format!("{message} (condition `{}`)", cond.name)
+        } else {
+            message.to_string()
+        };
+        // Where the value may have been written, most specific first, with the number of
+        // leading segments that belong to the prefix (not to the value's own path).
+        let mut candidates: Vec<(usize, KeyPath, usize)> = Vec::new();
         if let Some((key, value_at)) = &cond.swept
             && path.0.starts_with(&key.0)
         {
-            candidates.push((cond.doc, value_at.clone()));
+            candidates.push((
+                cond.doc,
+                value_at.clone(),
+                value_at.0.len() - path.0.len().min(value_at.0.len()),
+            ));
         }
         if !cond.origin.is_empty() {
-            candidates.push((cond.doc, cond.origin.join(&path)));
+            candidates.push((cond.doc, cond.origin.join(&path), cond.origin.0.len()));
         }
         for d in 0..self.docs.len() {
-            candidates.push((d, path.clone()));
+            candidates.push((d, path.clone(), 0));
         }
-        let mut approx = None;
-        for (d, p) in &candidates {
-            match self.docs[*d].locate(p) {
-                Some((line, true)) => return self.error(*d, Some(line), &path, message),
-                Some((line, false)) if approx.is_none() => approx = Some((*d, line)),
-                _ => {}
+        let mut best: Option<(usize, usize, usize)> = None; // (doc, line, matched depth of path)
+        for (d, p, prefix) in &candidates {
+            if let Some((line, depth)) = self.docs[*d].locate(p) {
+                if depth == p.0.len() {
+                    return self.error(*d, Some(line), &path, message);
+                }
+                // A match that does not reach past the prefix says nothing about this value.
+                if depth > *prefix && best.is_none_or(|(_, _, b)| depth - prefix > b) {
+                    best = Some((*d, line, depth - prefix));
+                }
             }
         }
-        match approx {
-            Some((d, line)) => self.error(d, Some(line), &path, message),
+        match best {
+            Some((d, line, _)) => self.error(d, Some(line), &path, message),
             None => self.error(0, None, &path, message),
         }
     }
 
     fn error(&self, d: usize, line: Option<usize>, path: &KeyPath, message: &str) -> ConfigError {
-        let cond_note = String::new();
         ConfigError {
             file: self.docs[d].path.clone(),
             line,
             path: path.to_string(),
-            message: format!("{message}{cond_note}"),
+            message: message.to_string(),
         }
     }
 

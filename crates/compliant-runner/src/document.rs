@@ -165,36 +165,36 @@ impl Document {
         }
     }
 
-    /// The 1-based line of the value at `path`, or of its deepest existing ancestor.
-    /// `None` if not even the first segment exists in this document.
-    pub fn locate(&self, path: &KeyPath) -> Option<(usize, bool)> {
+    /// The 1-based line of the value at `path`, or of its deepest existing ancestor, with the
+    /// number of segments matched. `None` if not even the first segment exists here.
+    pub fn locate(&self, path: &KeyPath) -> Option<(usize, usize)> {
         let root = DeTable::parse(&self.text).ok()?;
-        let mut best: Option<(Range<usize>, bool)> = None;
+        let mut best: Option<(Range<usize>, usize)> = None;
         let mut cur_table: Option<&DeTable<'_>> = Some(root.get_ref());
         let mut cur_array: Option<&[toml::Spanned<DeValue<'_>>]> = None;
         for (i, seg) in path.0.iter().enumerate() {
             let found = match (seg, cur_table, cur_array) {
-                (Seg::Key(k), Some(t), _) => t.iter().find(|(key, _)| key.get_ref() == k).map(
-                    |(key, v)| {
+                (Seg::Key(k), Some(t), _) => {
+                    t.iter().find(|(key, _)| key.get_ref() == k).map(|(key, v)| {
                         // Point at the key for tables (their span may be the whole section),
                         // at the value otherwise.
                         let span = if v.get_ref().is_table() { key.span() } else { v.span() };
                         (span, v)
-                    },
-                ),
+                    })
+                }
                 (Seg::Index(n), _, Some(a)) => a.get(*n).map(|v| (v.span(), v)),
                 _ => None,
             };
             match found {
                 Some((span, v)) => {
-                    best = Some((span, i + 1 == path.0.len()));
+                    best = Some((span, i + 1));
                     cur_table = v.get_ref().as_table();
                     cur_array = v.get_ref().as_array().map(|a| &a[..]);
                 }
                 None => break,
             }
         }
-        best.map(|(span, exact)| (line_of(&self.text, span.start), exact))
+        best.map(|(span, depth)| (line_of(&self.text, span.start), depth))
     }
 }
 
@@ -257,7 +257,8 @@ mod tests {
 
     #[test]
     fn merge_recurses_and_replaces_retyped_tables() {
-        let mut base = doc("a = 1\n[law]\ntype = \"fixed\"\nk = 1\nd = 2\n[c]\nx = 1\ny = 2\n").table;
+        let mut base =
+            doc("a = 1\n[law]\ntype = \"fixed\"\nk = 1\nd = 2\n[c]\nx = 1\ny = 2\n").table;
         let over = doc("[law]\ntype = \"biomimetic\"\nq = 3\n[c]\ny = 5\n").table;
         merge(&mut base, &over);
         let law = base["law"].as_table().unwrap();
@@ -268,10 +269,12 @@ mod tests {
 
     #[test]
     fn locate_finds_nested_keys_and_array_items() {
-        let d = doc("name = \"x\"\n\n[law]\ntype = \"fixed\"\nk = 3\n\n[[conditions]]\nname = \"A\"\n\n[[conditions]]\nname = \"B\"\nlaw = { k = -1 }\n");
-        assert_eq!(d.locate(&KeyPath::parse("law.k")), Some((5, true)));
-        assert_eq!(d.locate(&KeyPath::parse("conditions[1].law.k")), Some((12, true)));
-        assert_eq!(d.locate(&KeyPath::parse("law.missing")), Some((3, false)));
+        let d = doc(
+            "name = \"x\"\n\n[law]\ntype = \"fixed\"\nk = 3\n\n[[conditions]]\nname = \"A\"\n\n[[conditions]]\nname = \"B\"\nlaw = { k = -1 }\n",
+        );
+        assert_eq!(d.locate(&KeyPath::parse("law.k")), Some((5, 2)));
+        assert_eq!(d.locate(&KeyPath::parse("conditions[1].law.k")), Some((12, 4)));
+        assert_eq!(d.locate(&KeyPath::parse("law.missing")), Some((3, 1)));
         assert_eq!(d.locate(&KeyPath::parse("nothing")), None);
     }
 

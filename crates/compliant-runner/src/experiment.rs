@@ -125,13 +125,18 @@ impl Experiment {
     /// The first [`ConfigError`] (a `BuildError` located in the file).
     pub fn check(&self) -> Result<(), ConfigError> {
         for (i, c) in self.configs.iter().enumerate() {
-            let loc = |comp: &str, e: &compliant_core::BuildError| self.file.build_error(i, comp, e);
-            let ctx = BackendContext { seed: c.seeds.first().copied().unwrap_or(0), base_dir: self.file.base_dir() };
+            let loc =
+                |comp: &str, e: &compliant_core::BuildError| self.file.build_error(i, comp, e);
+            let ctx = BackendContext {
+                seed: c.seeds.first().copied().unwrap_or(0),
+                base_dir: self.file.base_dir(),
+            };
             let backend = c.backend.build(&ctx).map_err(|e| loc("backend", &e))?;
             let spec = backend.spec().clone();
             let m = c.controller.dofs_for(spec.dofs());
             let dofs = dof_names(c.controller.space, &spec.joints);
-            let (basis, encoder, force) = build_skill_parts(c, &dofs).map_err(|(comp, e)| loc(comp, &e))?;
+            let (basis, encoder, force) =
+                build_skill_parts(c, &dofs).map_err(|(comp, e)| loc(comp, &e))?;
             let law_ctx = LawContext {
                 dofs: dofs.clone(),
                 space: c.controller.space,
@@ -140,13 +145,17 @@ impl Experiment {
                 start: DVector::zeros(m),
             };
             let law = c.law.build(&law_ctx).map_err(|e| loc("law", &e))?;
-            let parts = LoopParts { encoder, force: Some(force), law, controller: c.controller.clone() };
+            let parts =
+                LoopParts { encoder, force: Some(force), law, controller: c.controller.clone() };
             ControlLoop::new(parts, &spec, 1).map_err(|e| loc("", &e))?;
             if (spec.dt - c.dt).abs() > 1e-12 {
                 return Err(self.file.locate(
                     i,
                     &crate::document::KeyPath::parse("dt"),
-                    &format!("is {} s but the backend steps at {} s; make them equal", c.dt, spec.dt),
+                    &format!(
+                        "is {} s but the backend steps at {} s; make them equal",
+                        c.dt, spec.dt
+                    ),
                 ));
             }
             if let DemoConfig::Tutor { .. } = c.demo
@@ -170,7 +179,10 @@ fn validate_top(file: &ExperimentFile, i: usize, c: &ExperimentConfig) -> Result
         return bad("dt", &format!("must be a positive number of seconds, got {}", c.dt));
     }
     if !(c.duration.is_finite() && c.duration > 0.0) {
-        return bad("duration", &format!("must be a positive number of seconds, got {}", c.duration));
+        return bad(
+            "duration",
+            &format!("must be a positive number of seconds, got {}", c.duration),
+        );
     }
     if c.duration / c.dt > 5.0e7 {
         return bad("duration", "more than 5e7 ticks");
@@ -219,7 +231,10 @@ pub fn dof_names(space: ControlSpace, joints: &[String]) -> Vec<String> {
 
 type Parts = (Arc<dyn Basis>, Box<dyn TrajectoryEncoder>, Box<dyn ProfileEncoder>);
 
-fn build_skill_parts(c: &ExperimentConfig, dofs: &[String]) -> Result<Parts, (&'static str, compliant_core::BuildError)> {
+fn build_skill_parts(
+    c: &ExperimentConfig,
+    dofs: &[String],
+) -> Result<Parts, (&'static str, compliant_core::BuildError)> {
     let phase = c.skill.encoder.phase();
     let basis = c.skill.basis.build(&BasisContext { phase }).map_err(|e| ("skill.basis", e))?;
     let enc = c
@@ -316,10 +331,18 @@ pub fn learn_skill(exp: &Experiment, i: usize) -> anyhow::Result<LearnedSkill> {
             let t: Vec<f64> = (0..n).map(|k| k as f64 * c.dt).collect();
             let position = DMatrix::from_fn(n, x.len(), |_, j| x[j]);
             pen.push(vec![0.0; n]);
-            vec![Demonstration { source: format!("hold:{}", backend.name()), dofs: dofs.clone(), t, position, force: None }]
+            vec![Demonstration {
+                source: format!("hold:{}", backend.name()),
+                dofs: dofs.clone(),
+                t,
+                position,
+                force: None,
+            }]
         }
         DemoConfig::Skill { name, .. } => {
-            bail!("demo.source = \"skill\" (`{name}`): loading skills from the database is not wired in this build")
+            bail!(
+                "demo.source = \"skill\" (`{name}`): loading skills from the database is not wired in this build"
+            )
         }
     };
     for d in &demos {
@@ -337,7 +360,9 @@ pub fn learn_skill(exp: &Experiment, i: usize) -> anyhow::Result<LearnedSkill> {
     // Tool positions of the first demonstration (for figures and tool-space RMSE).
     let d0 = &demos[0];
     let tool: Vec<Vector3<f64>> = match c.controller.space {
-        ControlSpace::Task => (0..d0.len()).map(|r| Vector3::new(d0.position[(r, 0)], d0.position[(r, 1)], d0.position[(r, 2)])).collect(),
+        ControlSpace::Task => (0..d0.len())
+            .map(|r| Vector3::new(d0.position[(r, 0)], d0.position[(r, 1)], d0.position[(r, 2)]))
+            .collect(),
         ControlSpace::Joint => vec![backend.state().tool_position; d0.len()],
     };
     let mut columns = vec!["t".to_string()];
@@ -369,7 +394,8 @@ fn fit_skill(
     dofs: &[String],
     demos: &[Demonstration],
 ) -> anyhow::Result<(MotionParams, Option<ProfileParams>, FitReport)> {
-    let (_basis, mut enc, mut fe) = build_skill_parts(c, dofs).map_err(|(k, e)| anyhow!("{k}: {e}"))?;
+    let (_basis, mut enc, mut fe) =
+        build_skill_parts(c, dofs).map_err(|(k, e)| anyhow!("{k}: {e}"))?;
     let fit = enc.fit(demos).map_err(|e| anyhow!("fitting the motion: {e}"))?;
     let motion = enc.params().map_err(|e| anyhow!("{e}"))?;
     let force = if demos.iter().all(|d| d.force.is_some()) {
@@ -395,8 +421,14 @@ fn fit_skill(
     Ok((motion, force, fit))
 }
 
+/// Times [s], tool points [m, world] and pen-down flags of a tutor's path.
+type SampledPath = (Vec<f64>, Vec<Vector3<f64>>, Vec<bool>);
+
 /// The tutor's path sampled at `dt`: times, points, and whether the pen is down.
-fn tutor_path(path: &TutorPath, dt: f64) -> anyhow::Result<(Vec<f64>, Vec<Vector3<f64>>, Vec<bool>)> {
+fn tutor_path(
+    path: &TutorPath,
+    dt: f64,
+) -> anyhow::Result<SampledPath> {
     match path {
         TutorPath::Line { from, to, duration } => {
             let n = (duration / dt).round() as usize + 1;
@@ -442,18 +474,30 @@ fn interp(t_s: &[f64], v: &[f64], t: f64) -> f64 {
 /// # Errors
 /// Build errors (located in the config) and setup errors. A divergence during the run is not an
 /// error: the trial stops and its summary says why.
-pub fn run_trial(exp: &Experiment, trial: &TrialSpec, skill: &LearnedSkill) -> anyhow::Result<TrialOutcome> {
+pub fn run_trial(
+    exp: &Experiment,
+    trial: &TrialSpec,
+    skill: &LearnedSkill,
+) -> anyhow::Result<TrialOutcome> {
     let i = trial.condition;
     let c = &exp.configs[i];
-    let loc = |comp: &str, e: &compliant_core::BuildError| anyhow!(exp.file.build_error(i, comp, e));
+    let loc =
+        |comp: &str, e: &compliant_core::BuildError| anyhow!(exp.file.build_error(i, comp, e));
     let ctx = BackendContext { seed: trial.seed, base_dir: exp.file.base_dir() };
-    let mut backend: Box<dyn RobotBackend> = c.backend.build(&ctx).map_err(|e| loc("backend", &e))?;
+    let mut backend: Box<dyn RobotBackend> =
+        c.backend.build(&ctx).map_err(|e| loc("backend", &e))?;
     let spec = backend.spec().clone();
     let dofs = dof_names(c.controller.space, &spec.joints);
     if dofs != skill.dofs {
-        bail!("condition `{}`: DOFs {:?} differ from the skill's {:?}", exp.condition(i).name, dofs, skill.dofs);
+        bail!(
+            "condition `{}`: DOFs {:?} differ from the skill's {:?}",
+            exp.condition(i).name,
+            dofs,
+            skill.dofs
+        );
     }
-    let (basis, mut encoder, mut force) = build_skill_parts(c, &dofs).map_err(|(k, e)| loc(k, &e))?;
+    let (basis, mut encoder, mut force) =
+        build_skill_parts(c, &dofs).map_err(|(k, e)| loc(k, &e))?;
     encoder.load_params(&skill.motion).map_err(|e| anyhow!("loading the motion: {e}"))?;
     let force = match &skill.force {
         Some(p) => {
@@ -537,20 +581,31 @@ fn metrics(
         let want: Vec<f64> = t.iter().map(|tk| interp(&dt_s, &d, *tk)).collect();
         rmse(&s.col(col), &want)
     };
-    let rmse_dof: Vec<f64> = skill.dofs.iter().map(|d| against(&format!("x_{d}"), &format!("x_{d}"))).collect();
-    let tool_rmse = [against("tool_x", "tool_x"), against("tool_y", "tool_y"), against("tool_z", "tool_z")];
+    let rmse_dof: Vec<f64> =
+        skill.dofs.iter().map(|d| against(&format!("x_{d}"), &format!("x_{d}"))).collect();
+    let tool_rmse =
+        [against("tool_x", "tool_x"), against("tool_y", "tool_y"), against("tool_z", "tool_z")];
     let force_rmse = skill
         .dofs
         .iter()
-        .map(|d| rmse(&moving_average(&s.col(&format!("f_ext_{d}")), c.metrics.force_window), &s.col(&format!("f_d_{d}"))))
+        .map(|d| {
+            rmse(
+                &moving_average(&s.col(&format!("f_ext_{d}")), c.metrics.force_window),
+                &s.col(&format!("f_d_{d}")),
+            )
+        })
         .collect();
     let pen = s.col("pen_down");
     let down: Vec<usize> = (0..pen.len()).filter(|k| pen[*k] > 0.5).collect();
     let contact_kept = if skill.force.is_some() && !down.is_empty() {
-        let fcols: Vec<Vec<f64>> = skill.dofs.iter().map(|d| s.col(&format!("f_ext_{d}"))).collect();
+        let fcols: Vec<Vec<f64>> =
+            skill.dofs.iter().map(|d| s.col(&format!("f_ext_{d}"))).collect();
         let kept = down
             .iter()
-            .filter(|k| fcols.iter().map(|f| f[**k] * f[**k]).sum::<f64>().sqrt() > c.metrics.contact_threshold)
+            .filter(|k| {
+                fcols.iter().map(|f| f[**k] * f[**k]).sum::<f64>().sqrt()
+                    > c.metrics.contact_threshold
+            })
             .count();
         Some(kept as f64 / down.len() as f64)
     } else {

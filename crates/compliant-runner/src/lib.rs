@@ -19,6 +19,8 @@ pub mod outputs;
 pub mod plots;
 mod registry;
 pub mod sweep;
+#[cfg(test)]
+mod tests;
 
 use clap::{Parser, Subcommand};
 

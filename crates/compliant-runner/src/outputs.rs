@@ -31,7 +31,8 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> anyhow::Result<()> {
     let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
     let tmp = dir.join(format!(".{name}.tmp-{}", std::process::id()));
     {
-        let mut f = std::fs::File::create(&tmp).with_context(|| format!("cannot write {}", tmp.display()))?;
+        let mut f = std::fs::File::create(&tmp)
+            .with_context(|| format!("cannot write {}", tmp.display()))?;
         f.write_all(bytes).with_context(|| format!("cannot write {}", tmp.display()))?;
         f.sync_all().ok();
     }
@@ -62,12 +63,14 @@ impl RunDir {
             );
         }
         let parent = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
-        let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or("run".into());
+        let name =
+            path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or("run".into());
         let staging = parent.join(format!(".{name}.partial-{}", std::process::id()));
         if staging.exists() {
             std::fs::remove_dir_all(&staging).ok();
         }
-        std::fs::create_dir_all(&staging).with_context(|| format!("cannot create {}", staging.display()))?;
+        std::fs::create_dir_all(&staging)
+            .with_context(|| format!("cannot create {}", staging.display()))?;
         Ok(Self { path: path.to_path_buf(), staging, force })
     }
 
@@ -166,10 +169,16 @@ impl Summary {
     /// # Errors
     /// Unreadable or malformed file, or a different format version.
     pub fn read(path: &Path) -> anyhow::Result<Self> {
-        let text = std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
-        let s: Summary = serde_json::from_str(&text).with_context(|| format!("{}: not a run summary", path.display()))?;
+        let text = std::fs::read_to_string(path)
+            .with_context(|| format!("cannot read {}", path.display()))?;
+        let s: Summary = serde_json::from_str(&text)
+            .with_context(|| format!("{}: not a run summary", path.display()))?;
         if s.format_version != SUMMARY_FORMAT_VERSION {
-            bail!("{}: summary format {} (this build reads {SUMMARY_FORMAT_VERSION})", path.display(), s.format_version);
+            bail!(
+                "{}: summary format {} (this build reads {SUMMARY_FORMAT_VERSION})",
+                path.display(),
+                s.format_version
+            );
         }
         Ok(s)
     }
@@ -178,7 +187,8 @@ impl Summary {
     pub fn markdown(&self) -> String {
         let mut out = format!("# {}\n\n", self.experiment);
         let scene_keys: Vec<String> = {
-            let mut k: Vec<String> = self.trials.iter().flat_map(|t| t.scene.keys().cloned()).collect();
+            let mut k: Vec<String> =
+                self.trials.iter().flat_map(|t| t.scene.keys().cloned()).collect();
             k.sort();
             k.dedup();
             k
@@ -206,14 +216,22 @@ impl Summary {
                 row.push(format!("{:.4}", t.rmse.iter().cloned().fold(0.0, f64::max)));
             }
             if any_force {
-                row.push(t.force_rmse.iter().map(|v| format!("{v:.2}")).collect::<Vec<_>>().join(", "));
+                row.push(
+                    t.force_rmse.iter().map(|v| format!("{v:.2}")).collect::<Vec<_>>().join(", "),
+                );
             }
             if header.iter().any(|h| h == "contact kept") {
                 row.push(t.contact_kept.map(|c| format!("{:.1} %", c * 100.0)).unwrap_or_default());
             }
             for k in &scene_keys {
                 row.push(match t.scene.get(k) {
-                    Some(Metric::Flag(b)) => if *b { "yes".into() } else { "no".into() },
+                    Some(Metric::Flag(b)) => {
+                        if *b {
+                            "yes".into()
+                        } else {
+                            "no".into()
+                        }
+                    }
                     Some(Metric::Value(v)) => format!("{v:.4}"),
                     None => String::new(),
                 });
@@ -274,7 +292,8 @@ impl Series {
     /// A message with the line of the first bad cell.
     pub fn from_csv(text: &str) -> Result<Self, String> {
         let mut lines = text.lines();
-        let columns: Vec<String> = lines.next().ok_or("empty file")?.split(',').map(str::to_string).collect();
+        let columns: Vec<String> =
+            lines.next().ok_or("empty file")?.split(',').map(str::to_string).collect();
         let mut rows = Vec::new();
         for (i, l) in lines.enumerate() {
             if l.is_empty() {
@@ -283,7 +302,12 @@ impl Series {
             let r: Result<Vec<f64>, _> = l.split(',').map(str::parse::<f64>).collect();
             let r = r.map_err(|e| format!("line {}: {e}", i + 2))?;
             if r.len() != columns.len() {
-                return Err(format!("line {}: {} cells, header has {}", i + 2, r.len(), columns.len()));
+                return Err(format!(
+                    "line {}: {} cells, header has {}",
+                    i + 2,
+                    r.len(),
+                    columns.len()
+                ));
             }
             rows.push(r);
         }

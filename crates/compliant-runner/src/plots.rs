@@ -245,12 +245,25 @@ pub fn standard_figures(
                     reference: true,
                 }];
                 for (c, s) in trials {
-                    lines.push(Line { label: c.clone(), xs: s.col("t"), ys: s.col(&col), reference: false });
+                    lines.push(Line {
+                        label: c.clone(),
+                        xs: s.col("t"),
+                        ys: s.col(&col),
+                        reference: false,
+                    });
                 }
-                Panel { title: format!("tool {a}"), labels: ("t [s]".into(), format!("{a} [m]")), lines, equal: false }
+                Panel {
+                    title: format!("tool {a}"),
+                    labels: ("t [s]".into(), format!("{a} [m]")),
+                    lines,
+                    equal: false,
+                }
             })
             .collect();
-        save(&Figure { title: format!("{experiment}: tool position"), cols: 3, panels }, &dir.join("position"))?;
+        save(
+            &Figure { title: format!("{experiment}: tool position"), cols: 3, panels },
+            &dir.join("position"),
+        )?;
         written.push("position".into());
     }
     if want("impedance") {
@@ -260,7 +273,12 @@ pub fn standard_figures(
                 let col = format!("{prefix}_{d}");
                 let lines = trials
                     .iter()
-                    .map(|(c, s)| Line { label: c.clone(), xs: s.col("t"), ys: s.col(&col), reference: false })
+                    .map(|(c, s)| Line {
+                        label: c.clone(),
+                        xs: s.col("t"),
+                        ys: s.col(&col),
+                        reference: false,
+                    })
                     .collect();
                 panels.push(Panel {
                     title: format!("{what} {d}"),
@@ -270,7 +288,11 @@ pub fn standard_figures(
                 });
             }
         }
-        let fig = Figure { title: format!("{experiment}: impedance and feedforward profiles"), cols: dofs.len(), panels };
+        let fig = Figure {
+            title: format!("{experiment}: impedance and feedforward profiles"),
+            cols: dofs.len(),
+            panels,
+        };
         save(&fig, &dir.join("impedance"))?;
         written.push("impedance".into());
     }
@@ -297,7 +319,14 @@ pub fn standard_figures(
                 equal: false,
             });
         }
-        save(&Figure { title: format!("{experiment}: contact force"), cols: dofs.len().min(4), panels }, &dir.join("force"))?;
+        save(
+            &Figure {
+                title: format!("{experiment}: contact force"),
+                cols: dofs.len().min(4),
+                panels,
+            },
+            &dir.join("force"),
+        )?;
         written.push("force".into());
     }
     if which.is_some_and(|w| w.iter().any(|x| x == "glyph")) {
@@ -307,7 +336,9 @@ pub fn standard_figures(
             .enumerate()
             .map(|(i, a)| {
                 let v = demo.col(&format!("tool_{a}"));
-                let (lo, hi) = v.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), x| (l.min(*x), h.max(*x)));
+                let (lo, hi) = v
+                    .iter()
+                    .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), x| (l.min(*x), h.max(*x)));
                 (hi - lo, i)
             })
             .collect();
@@ -322,7 +353,11 @@ pub fn standard_figures(
             // Pen-down samples only, so strokes are not joined by the pen-up moves.
             let down = |s: &Series, xs: &str| -> Vec<f64> {
                 let fd: Vec<f64> = s.col("pen_down");
-                s.col(xs).iter().zip(fd.iter().chain(std::iter::repeat(&1.0))).map(|(x, p)| if *p > 0.5 { *x } else { f64::NAN }).collect()
+                s.col(xs)
+                    .iter()
+                    .zip(fd.iter().chain(std::iter::repeat(&1.0)))
+                    .map(|(x, p)| if *p > 0.5 { *x } else { f64::NAN })
+                    .collect()
             };
             panels.push(Panel {
                 title: c.clone(),
@@ -344,7 +379,14 @@ pub fn standard_figures(
                 equal: true,
             });
         }
-        save(&Figure { title: format!("{experiment}: written glyphs"), cols: panels.len().clamp(1, 3), panels }, &dir.join("glyph"))?;
+        save(
+            &Figure {
+                title: format!("{experiment}: written glyphs"),
+                cols: panels.len().clamp(1, 3),
+                panels,
+            },
+            &dir.join("glyph"),
+        )?;
         written.push("glyph".into());
     }
     Ok(written)
@@ -372,7 +414,12 @@ mod tests {
             panels: vec![Panel {
                 title: "sin".into(),
                 labels: ("t".into(), "y".into()),
-                lines: vec![Line { label: "a".into(), ys: t.iter().map(|x| x.sin()).collect(), xs: t, reference: false }],
+                lines: vec![Line {
+                    label: "a".into(),
+                    ys: t.iter().map(|x| x.sin()).collect(),
+                    xs: t,
+                    reference: false,
+                }],
                 equal: false,
             }],
         };

@@ -18,7 +18,10 @@ use std::time::Instant;
 use anyhow::{Context, anyhow, bail};
 use rayon::prelude::*;
 
-use crate::experiment::{Experiment, LearnedSkill, TrialOutcome, TrialSpec, learn_skill, run_trial, skill_key, trial_context};
+use crate::experiment::{
+    Experiment, LearnedSkill, TrialOutcome, TrialSpec, learn_skill, run_trial, skill_key,
+    trial_context,
+};
 use crate::outputs::{RunDir, SUMMARY_FORMAT_VERSION, Series, Summary, TrialSummary, fnv_hex};
 use crate::plots::standard_figures;
 
@@ -74,7 +77,9 @@ pub struct RunResult {
 }
 
 fn sanitize(s: &str) -> String {
-    s.chars().map(|c| if c.is_ascii_alphanumeric() || c == '-' || c == '.' { c } else { '_' }).collect()
+    s.chars()
+        .map(|c| if c.is_ascii_alphanumeric() || c == '-' || c == '.' { c } else { '_' })
+        .collect()
 }
 
 /// File stem of a trial's outputs.
@@ -94,8 +99,13 @@ pub fn run(config: &Path, opts: &RunOptions) -> anyhow::Result<RunResult> {
     if let Some(only) = &opts.only {
         for o in only {
             if !exp.file.conditions.iter().any(|c| &c.name == o) {
-                let names: Vec<&str> = exp.file.conditions.iter().map(|c| c.name.as_str()).collect();
-                bail!("no condition `{o}` in {} (conditions: {})", config.display(), names.join(", "));
+                let names: Vec<&str> =
+                    exp.file.conditions.iter().map(|c| c.name.as_str()).collect();
+                bail!(
+                    "no condition `{o}` in {} (conditions: {})",
+                    config.display(),
+                    names.join(", ")
+                );
             }
         }
     }
@@ -165,12 +175,22 @@ fn run_into(
         cond_skill.insert(t.condition, idx);
     }
     let first_cond: Vec<usize> = (0..keys.len())
-        .map(|k| *cond_skill.iter().find(|(_, v)| **v == k).map(|(c, _)| c).expect("every key has a condition"))
+        .map(|k| {
+            *cond_skill
+                .iter()
+                .find(|(_, v)| **v == k)
+                .map(|(c, _)| c)
+                .expect("every key has a condition")
+        })
         .collect();
     let skills: Vec<LearnedSkill> = pool.install(|| {
         first_cond
             .par_iter()
-            .map(|c| learn_skill(exp, *c).with_context(|| format!("demonstration phase of condition `{}`", exp.condition(*c).name)))
+            .map(|c| {
+                learn_skill(exp, *c).with_context(|| {
+                    format!("demonstration phase of condition `{}`", exp.condition(*c).name)
+                })
+            })
             .collect::<anyhow::Result<Vec<_>>>()
     })?;
 
@@ -178,8 +198,10 @@ fn run_into(
     let bar = if show {
         let b = indicatif::ProgressBar::new(selected.len() as u64);
         b.set_style(
-            indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} trials {elapsed} (eta {eta}) {msg}")
-                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+            indicatif::ProgressStyle::with_template(
+                "{bar:40} {pos}/{len} trials {elapsed} (eta {eta}) {msg}",
+            )
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
         );
         b
     } else {
@@ -216,7 +238,10 @@ fn run_into(
             s.csv = Some(rel);
         }
         if let Some(l) = &o.learned {
-            dir.write(&format!("trials/{stem}.learned.json"), serde_json::to_string(l)?.as_bytes())?;
+            dir.write(
+                &format!("trials/{stem}.learned.json"),
+                serde_json::to_string(l)?.as_bytes(),
+            )?;
         }
         trials.push(s);
     }
@@ -232,25 +257,37 @@ fn run_into(
             enabled: c0.outputs.figures,
             force_window: c0.metrics.force_window,
             plots: c0.outputs.plots.clone(),
-            swept: exp.file.conditions.iter().filter(|c| c.swept.is_some()).map(|c| c.name.clone()).collect(),
+            swept: exp
+                .file
+                .conditions
+                .iter()
+                .filter(|c| c.swept.is_some())
+                .map(|c| c.name.clone())
+                .collect(),
         },
         trials,
     };
     write_summary(dir, &summary)?;
     for (i, d) in exp.file.docs.iter().enumerate() {
         let name = d.path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-        let rel = if i == 0 { "config.toml".to_string() } else { format!("config-extends-{i}-{name}") };
+        let rel =
+            if i == 0 { "config.toml".to_string() } else { format!("config-extends-{i}-{name}") };
         dir.write(&rel, d.text.as_bytes())?;
     }
     if !opts.no_figures && opts.shard.is_none() {
-        let series: Vec<(usize, Series)> = outcomes.iter().map(|o| (o.summary.index, o.series.clone())).collect();
+        let series: Vec<(usize, Series)> =
+            outcomes.iter().map(|o| (o.summary.index, o.series.clone())).collect();
         draw_figures(dir, &summary, |rel| load_series_mem(&series, &summary, rel))?;
     }
     let _ = config;
     Ok(summary)
 }
 
-fn load_series_mem(series: &[(usize, Series)], summary: &Summary, rel: &str) -> anyhow::Result<Series> {
+fn load_series_mem(
+    series: &[(usize, Series)],
+    summary: &Summary,
+    rel: &str,
+) -> anyhow::Result<Series> {
     for t in &summary.trials {
         if t.csv.as_deref() == Some(rel)
             && let Some((_, s)) = series.iter().find(|(i, _)| *i == t.index)
@@ -293,12 +330,16 @@ fn draw_figures(
     let chosen: Vec<&TrialSummary> = summary
         .trials
         .iter()
-        .filter(|t| t.seed == seed && !summary.figures.swept.contains(&t.condition) && t.csv.is_some())
+        .filter(|t| {
+            t.seed == seed && !summary.figures.swept.contains(&t.condition) && t.csv.is_some()
+        })
         .take(8)
         .collect();
     if let Some(first) = chosen.first() {
-        let demo_rel = summary.demos.get(&first.condition).ok_or_else(|| anyhow!("no demonstration"))?;
-        let demo = Series::from_csv(&std::fs::read_to_string(dir.file(demo_rel))?).map_err(|e| anyhow!("{demo_rel}: {e}"))?;
+        let demo_rel =
+            summary.demos.get(&first.condition).ok_or_else(|| anyhow!("no demonstration"))?;
+        let demo = Series::from_csv(&std::fs::read_to_string(dir.file(demo_rel))?)
+            .map_err(|e| anyhow!("{demo_rel}: {e}"))?;
         let mut trials = Vec::new();
         for t in &chosen {
             trials.push((t.condition.clone(), load(t.csv.as_deref().expect("filtered"))?));
@@ -345,7 +386,10 @@ pub fn merge(shards: &[PathBuf], opts: &MergeOptions) -> anyhow::Result<Summary>
     let mut trials: BTreeMap<usize, (PathBuf, TrialSummary)> = BTreeMap::new();
     let mut demos = BTreeMap::new();
     for (p, s) in &sums {
-        if s.experiment != first.experiment || s.config_hash != first.config_hash || s.trials_total != first.trials_total {
+        if s.experiment != first.experiment
+            || s.config_hash != first.config_hash
+            || s.trials_total != first.trials_total
+        {
             bail!(
                 "{} is from another config than {} (experiment `{}` vs `{}`, config hash {} vs {})",
                 p.display(),
@@ -358,7 +402,12 @@ pub fn merge(shards: &[PathBuf], opts: &MergeOptions) -> anyhow::Result<Summary>
         }
         for t in &s.trials {
             if trials.insert(t.index, (p.clone(), t.clone())).is_some() {
-                bail!("trial {} (condition `{}`, seed {}) is in more than one shard", t.index, t.condition, t.seed);
+                bail!(
+                    "trial {} (condition `{}`, seed {}) is in more than one shard",
+                    t.index,
+                    t.condition,
+                    t.seed
+                );
             }
         }
         for (c, rel) in &s.demos {
@@ -366,7 +415,10 @@ pub fn merge(shards: &[PathBuf], opts: &MergeOptions) -> anyhow::Result<Summary>
         }
     }
     if trials.len() != first.trials_total && !opts.partial {
-        let missing: Vec<String> = (0..first.trials_total).filter(|i| !trials.contains_key(i)).map(|i| i.to_string()).collect();
+        let missing: Vec<String> = (0..first.trials_total)
+            .filter(|i| !trials.contains_key(i))
+            .map(|i| i.to_string())
+            .collect();
         bail!(
             "{} of {} trials present; missing trial indices: {} (pass --partial to merge anyway)",
             trials.len(),
@@ -403,7 +455,8 @@ pub fn merge(shards: &[PathBuf], opts: &MergeOptions) -> anyhow::Result<Summary>
         };
         write_summary(&dir, &summary)?;
         draw_figures(&dir, &summary, |rel| {
-            Series::from_csv(&std::fs::read_to_string(dir.file(rel))?).map_err(|e| anyhow!("{rel}: {e}"))
+            Series::from_csv(&std::fs::read_to_string(dir.file(rel))?)
+                .map_err(|e| anyhow!("{rel}: {e}"))
         })?;
         Ok(summary)
     })();
@@ -420,7 +473,8 @@ pub fn merge(shards: &[PathBuf], opts: &MergeOptions) -> anyhow::Result<Summary>
 }
 
 fn copy_into(dir: &RunDir, from: &Path, rel: &str) -> anyhow::Result<()> {
-    let bytes = std::fs::read(from.join(rel)).with_context(|| format!("cannot read {}", from.join(rel).display()))?;
+    let bytes = std::fs::read(from.join(rel))
+        .with_context(|| format!("cannot read {}", from.join(rel).display()))?;
     dir.write(rel, &bytes)
 }
 

@@ -51,7 +51,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let r = crate::sweep::run(&args.config, &opts)?;
     if !args.quiet {
         print!("{}", r.summary.markdown());
-        println!("\n{} trials in {:.2} s; results in {}", r.summary.trials.len(), r.wall_s, r.dir.display());
+        println!(
+            "\n{} trials in {:.2} s; results in {}",
+            r.summary.trials.len(),
+            r.wall_s,
+            r.dir.display()
+        );
     }
     Ok(())
 }

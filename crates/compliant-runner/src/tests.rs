@@ -1,0 +1,303 @@
+//! Pipeline tests of the runner on a mock point mass and a mock fixed-impedance law (both
+//! registered here, test-only), so that config handling, the trial loop, outputs, sharding and
+//! merging are tested independently of the shipped plugins (those are tested from `tests/`).
+
+use std::path::{Path, PathBuf};
+
+use compliant_adapt::{
+    AdaptationLaw, AdaptationLawConfig, BuildError, Impedance, LawContext, LawError, LawInput,
+    ResolvedRegressor, check_finite,
+};
+use compliant_robot::{BackendContext, RobotBackend, RobotBackendConfig};
+use compliant_testkit::mock::MockRobot;
+use serde::{Deserialize, Serialize};
+
+use crate::experiment::Experiment;
+use crate::outputs::Summary;
+use crate::sweep::{MergeOptions, RunOptions, merge, run};
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+struct MockBackend {
+    mass: f64,
+    /// Environment stiffness on z (eq 7 sign).
+    k_z: f64,
+}
+
+impl Default for MockBackend {
+    fn default() -> Self {
+        Self { mass: 1.0, k_z: 0.0 }
+    }
+}
+
+#[typetag::serde(name = "test_mock")]
+impl RobotBackendConfig for MockBackend {
+    fn build(&self, ctx: &BackendContext) -> Result<Box<dyn RobotBackend>, BuildError> {
+        BuildError::check_positive("mass", self.mass)?;
+        let mut r = MockRobot::point_mass(3, self.mass, 1e-3);
+        r.env.k.z = self.k_z;
+        // A seed-dependent constant force, so that seeds give different (but repeatable) runs.
+        r.env.f.y = (ctx.seed % 7) as f64 * 0.1;
+        Ok(Box::new(r))
+    }
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct MockLaw {
+    k: f64,
+    d: f64,
+}
+
+#[typetag::serde(name = "test_fixed")]
+impl AdaptationLawConfig for MockLaw {
+    fn build(&self, ctx: &LawContext) -> Result<Box<dyn AdaptationLaw>, BuildError> {
+        BuildError::check_non_negative("k", self.k)?;
+        BuildError::check_non_negative("d", self.d)?;
+        Ok(Box::new(Fixed { k: self.k, d: self.d, m: ctx.dofs.len() }))
+    }
+}
+
+struct Fixed {
+    k: f64,
+    d: f64,
+    m: usize,
+}
+
+impl AdaptationLaw for Fixed {
+    fn dofs(&self) -> usize {
+        self.m
+    }
+    fn step(&mut self, input: &LawInput<'_>, out: &mut Impedance) -> Result<(), LawError> {
+        check_finite(input)?;
+        out.k_s.fill_with_identity();
+        out.k_s *= self.k;
+        out.k_d.fill_with_identity();
+        out.k_d *= self.d;
+        out.f.fill(0.0);
+        out.x_r.copy_from(input.x_r);
+        out.xd_r.copy_from(input.xd_r);
+        ResolvedRegressor::Error.feedback(input, out);
+        Ok(())
+    }
+    fn reset(&mut self) {}
+    fn name(&self) -> &'static str {
+        "test_fixed"
+    }
+}
+
+const CONFIG: &str = r#"
+name = "mock_line"
+duration = 1.2
+seeds = [1, 2]
+
+[backend]
+type = "test_mock"
+
+[skill.basis]
+type = "gaussian"
+n = 15
+[skill.encoder]
+type = "dmp"
+[skill.force_encoder]
+type = "force_profile"
+
+[demo]
+source = "csv"
+files = ["line.csv"]
+
+[law]
+type = "test_fixed"
+k = 400.0
+d = 40.0
+
+[controller]
+space = "task"
+
+[outputs]
+plots = ["position", "impedance", "force", "glyph"]
+
+[[conditions]]
+name = "soft"
+
+[[conditions]]
+name = "stiff"
+law = { k = 3000.0 }
+
+[[sweep]]
+name = "k"
+key = "law.k"
+values = [100.0, 800.0]
+"#;
+
+/// A 1 s minimum-jerk line from the origin to (0.1, 0.05, 0) with a 2 N force on z.
+fn line_csv() -> String {
+    let mut s = String::from("t,x,y,z,fx,fy,fz\n");
+    for k in 0..=1000 {
+        let t = k as f64 * 1e-3;
+        let u: f64 = t;
+        let p = u * u * u * (10.0 - 15.0 * u + 6.0 * u * u);
+        s.push_str(&format!("{t},{},{},0,0,0,2\n", 0.1 * p, 0.05 * p));
+    }
+    s
+}
+
+fn setup(config: &str) -> (tempfile::TempDir, PathBuf) {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("line.csv"), line_csv()).unwrap();
+    let p = dir.path().join("exp.toml");
+    std::fs::write(&p, config).unwrap();
+    (dir, p)
+}
+
+fn opts(out: &Path) -> RunOptions {
+    RunOptions {
+        out: Some(out.to_path_buf()),
+        jobs: Some(2),
+        progress: Some(false),
+        ..Default::default()
+    }
+}
+
+fn files(dir: &Path) -> Vec<(String, Vec<u8>)> {
+    let mut v = Vec::new();
+    for sub in ["trials", "demos"] {
+        let mut names: Vec<_> =
+            std::fs::read_dir(dir.join(sub)).unwrap().map(|e| e.unwrap().path()).collect();
+        names.sort();
+        for n in names {
+            v.push((
+                format!("{sub}/{}", n.file_name().unwrap().to_string_lossy()),
+                std::fs::read(&n).unwrap(),
+            ));
+        }
+    }
+    v.push(("summary.json".into(), std::fs::read(dir.join("summary.json")).unwrap()));
+    v.push(("summary.md".into(), std::fs::read(dir.join("summary.md")).unwrap()));
+    v
+}
+
+#[test]
+fn conditions_and_sweeps_expand_in_order() {
+    let (_d, p) = setup(CONFIG);
+    let exp = Experiment::load(&p).unwrap();
+    let names: Vec<&str> = exp.file.conditions.iter().map(|c| c.name.as_str()).collect();
+    assert_eq!(names, ["soft", "stiff", "k=100.0", "k=800.0"]);
+    assert_eq!(exp.trials.len(), 8, "4 conditions x 2 seeds");
+    exp.check().unwrap();
+}
+
+#[test]
+fn a_run_tracks_the_demonstration_and_writes_its_outputs() {
+    let (d, p) = setup(CONFIG);
+    let out = d.path().join("run");
+    let r = run(&p, &opts(&out)).unwrap();
+    assert_eq!(r.summary.trials.len(), 8);
+    let soft = &r.summary.trials[0];
+    let stiff = &r.summary.trials[2];
+    assert_eq!((soft.condition.as_str(), stiff.condition.as_str()), ("soft", "stiff"));
+    // With the controller's own tracking term, a 10 cm line is tracked to well under a
+    // centimetre; the stiffer law tracks at least as well (same demonstration, same physics).
+    for t in &r.summary.trials {
+        assert!(t.tool_rmse.iter().all(|e| *e < 0.01), "{}: {:?}", t.condition, t.tool_rmse);
+        assert!(t.error.is_none());
+    }
+    assert!(
+        stiff.tool_rmse[0] <= soft.tool_rmse[0] + 1e-6,
+        "{:?} vs {:?}",
+        stiff.tool_rmse,
+        soft.tool_rmse
+    );
+    assert_eq!(soft.means["k_s"], vec![400.0; 3]);
+    for f in [
+        "summary.json",
+        "summary.md",
+        "timing.json",
+        "config.toml",
+        "figures/position.png",
+        "figures/position.svg",
+        "figures/impedance.png",
+        "figures/force.svg",
+        "figures/glyph.png",
+    ] {
+        assert!(out.join(f).exists(), "{f} missing");
+    }
+    let csv = std::fs::read_to_string(out.join(soft.csv.as_ref().unwrap())).unwrap();
+    assert_eq!(csv.lines().count(), 1 + 1200, "header + one row per tick");
+    assert!(csv.lines().next().unwrap().starts_with("t,phase,x_x,x_y,x_z,x_r_x"));
+    // Never overwritten without --force.
+    let e = run(&p, &opts(&out)).unwrap_err().to_string();
+    assert!(e.contains("--force"), "{e}");
+}
+
+#[test]
+fn shards_merged_equal_the_unsharded_run_and_seeds_repeat() {
+    let (d, p) = setup(CONFIG);
+    let full = d.path().join("full");
+    run(&p, &RunOptions { jobs: Some(1), ..opts(&full) }).unwrap();
+    let again = d.path().join("again");
+    run(&p, &opts(&again)).unwrap();
+    assert_eq!(
+        files(&full),
+        files(&again),
+        "same config and seeds, 1 vs 2 threads: identical outputs"
+    );
+    let mut shards = Vec::new();
+    for i in 0..3 {
+        let s = d.path().join(format!("shard{i}"));
+        run(&p, &RunOptions { shard: Some((i, 3)), ..opts(&s) }).unwrap();
+        let sum = Summary::read(&s.join("summary.json")).unwrap();
+        assert!(sum.trials.iter().all(|t| t.index % 3 == i));
+        shards.push(s);
+    }
+    let e = merge(&shards[..2], &MergeOptions { out: d.path().join("bad"), ..Default::default() })
+        .unwrap_err();
+    assert!(e.to_string().contains("missing trial indices"), "{e}");
+    let merged = d.path().join("merged");
+    merge(&shards, &MergeOptions { out: merged.clone(), ..Default::default() }).unwrap();
+    assert_eq!(files(&full), files(&merged));
+    assert_eq!(
+        std::fs::read(full.join("figures/position.svg")).unwrap(),
+        std::fs::read(merged.join("figures/position.svg")).unwrap()
+    );
+}
+
+fn check_err(config: &str) -> String {
+    let (_d, p) = setup(config);
+    match Experiment::load(&p).and_then(|e| e.check()) {
+        Ok(()) => panic!("config should fail"),
+        Err(e) => e.to_string().replace(&p.display().to_string(), "exp.toml"),
+    }
+}
+
+#[test]
+fn broken_configs_name_file_line_and_key() {
+    let cases = [
+        (
+            CONFIG.replace("type = \"test_fixed\"", "type = \"nope\""),
+            "exp.toml:22: `law.type`: unknown variant `nope`",
+        ),
+        (CONFIG.replace("d = 40.0", "dd = 40.0"), "exp.toml:24: `law.dd`: unknown field `dd`"),
+        (
+            CONFIG.replace("duration = 1.2", "duration = \"long\""),
+            "exp.toml:3: `duration`: invalid type: string",
+        ),
+        (
+            CONFIG.replace("k = 3000.0", "k = -3000.0"),
+            "exp.toml:37: `law.k`: must be a finite number >= 0, got -3000",
+        ),
+        (
+            CONFIG.replace("seeds = [1, 2]", "seeds = [1, 2]\n[metrics]\nforce_windw = 3"),
+            "exp.toml:6: `metrics.force_windw`: unknown field",
+        ),
+        (
+            CONFIG.replace("values = [100.0, 800.0]", "values = [100.0, -8.0]"),
+            "exp.toml:42: `law.k`: must be a finite number >= 0, got -8",
+        ),
+        (CONFIG.replace("n = 15", "n = 15\ncenters = [1.0, 0.5]"), "exp.toml:12: `skill.basis"),
+    ];
+    for (cfg, want) in cases {
+        let e = check_err(&cfg);
+        assert!(e.starts_with(want), "got: {e}\nwant: {want}");
+    }
+}
