@@ -1,6 +1,5 @@
 //! The SQLite skill store: schema, migrations, concurrency.
 
-use std::io::Read;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
@@ -158,9 +157,6 @@ pub struct SqliteStore {
     path: PathBuf,
     opts: OpenOptions,
 }
-
-/// The 16-byte header of every SQLite 3 database file.
-const SQLITE_HEADER: &[u8; 16] = b"SQLite format 3\0";
 
 fn is_busy(e: &SkillDbError) -> bool {
     matches!(
@@ -367,28 +363,25 @@ impl SqliteStore {
     }
 }
 
-/// `Ok(true)` if `path` is an SQLite file, `Ok(false)` if it does not exist or is empty (a new
-/// database), [`SkillDbError::NotADatabase`] otherwise. Only reads the file.
+/// `Ok(true)` if `path` exists and is non-empty (to be inspected by SQLite), `Ok(false)` if it
+/// does not exist or is empty (a new database), [`SkillDbError::NotADatabase`] for a directory.
+///
+/// NOTE: only `stat`, never `open`: closing any descriptor of the database file drops every
+/// POSIX lock this process holds on it, including the locks of other threads' connections,
+/// which lets another process write concurrently and corrupts the database ("How To Corrupt
+/// An SQLite Database File", sec. 2.2). The header is checked by SQLite itself, read-only.
 fn check_header(path: &Path) -> Result<bool, SkillDbError> {
-    let io = |source| SkillDbError::Io { path: path.to_path_buf(), source };
     let meta = match std::fs::metadata(path) {
         Ok(m) => m,
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(false),
-        Err(e) => return Err(io(e)),
+        Err(source) => {
+            return Err(SkillDbError::Io { path: path.to_path_buf(), source });
+        }
     };
     if !meta.is_file() {
         return Err(SkillDbError::NotADatabase { path: path.to_path_buf() });
     }
-    if meta.len() == 0 {
-        return Ok(false);
-    }
-    let mut head = [0u8; 16];
-    let mut f = std::fs::File::open(path).map_err(io)?;
-    let n = f.read(&mut head).map_err(io)?;
-    if n < 16 || &head != SQLITE_HEADER {
-        return Err(SkillDbError::NotADatabase { path: path.to_path_buf() });
-    }
-    Ok(true)
+    Ok(meta.len() > 0)
 }
 
 /// Through a read-only connection: refuse another application's database and a newer schema.
