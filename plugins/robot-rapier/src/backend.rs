@@ -1,0 +1,424 @@
+//! [`RapierBackend`]: the torque-controlled arm in its scene, behind [`RobotBackend`].
+
+use std::sync::Arc;
+
+use compliant_core::{BuildError, Demonstration};
+use compliant_dynamics::{
+    Data, Model, ModelOptions, compute_all_terms, frame_placement, frames_forward_kinematics, robots,
+};
+use compliant_robot::{
+    ArmModel, BackendError, DemoRequest, Push, RobotBackend, RobotSpec, RobotState, SceneReport,
+};
+use nalgebra::{DMatrix, DVector, Isometry3, Matrix6xX, Vector3, Vector6};
+use rapier3d_f64::prelude::*;
+
+use crate::config::{ArmConfig, SceneConfig};
+use crate::scene::{self, SceneState};
+use crate::sensor::Sensor;
+use crate::world::{ArmWorld, WorldSettings, gv};
+
+/// Which arm.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Robot {
+    /// Franka Panda with the Franka Hand (`fer_arm_hand_sc.urdf`, fingers locked at 0).
+    Panda,
+    /// Rethink Sawyer (`sawyer_no_pedestal.urdf`, `head_pan` locked at 0).
+    Sawyer,
+}
+
+/// The paper's catch pose `[0, -90, 0, 0, 0, 90, 45]` deg (Sec. V-A) with joint 4 moved to
+/// -4.5 deg, inside its limit `[-176, -4]` deg, and joint 6 to 94.5 deg so that the hand (and
+/// cup) axis stays exactly vertical (joints 2, 4 and 6 are parallel in this pose).
+pub const CATCH_POSE_DEG: [f64; 7] = [0.0, -90.0, 0.0, -4.5, 0.0, 94.5, 45.0];
+/// Panda "ready" pose [deg].
+pub const PANDA_READY_DEG: [f64; 7] = [0.0, -45.0, 0.0, -135.0, 0.0, 90.0, 45.0];
+/// Sawyer "neutral" pose (`named_poses.yaml`) [deg].
+pub const SAWYER_NEUTRAL_RAD: [f64; 7] = [0.0, -1.18, 0.0, 2.18, 0.0, 0.57, 3.3161];
+
+impl Robot {
+    fn name(self) -> &'static str {
+        match self {
+            Robot::Panda => "panda",
+            Robot::Sawyer => "sawyer",
+        }
+    }
+    fn urdf(self) -> &'static str {
+        match self {
+            Robot::Panda => robots::panda_hand_sc_urdf(),
+            Robot::Sawyer => robots::sawyer_urdf(),
+        }
+    }
+    fn flange(self) -> &'static str {
+        match self {
+            Robot::Panda => "fer_hand_tcp",
+            Robot::Sawyer => "right_hand",
+        }
+    }
+    fn base_options(self) -> ModelOptions {
+        match self {
+            Robot::Panda => {
+                let mut o = ModelOptions::default();
+                o.locked_joints.insert("fer_finger_joint1".into(), 0.0);
+                o.locked_joints.insert("fer_finger_joint2".into(), 0.0);
+                o
+            }
+            Robot::Sawyer => robots::sawyer_options(),
+        }
+    }
+}
+
+/// Model quantities of the arm at the backend's current state (updated after every step).
+#[derive(Debug, Clone)]
+pub struct ArmDynamics {
+    model: Arc<Model>,
+    data: Data,
+    frame: usize,
+}
+
+impl ArmDynamics {
+    /// The model.
+    pub fn model(&self) -> &Model {
+        &self.model
+    }
+    /// The tool frame index in the model.
+    pub fn tool_frame(&self) -> usize {
+        self.frame
+    }
+    /// The dynamics data (valid for the current state).
+    pub fn data(&self) -> &Data {
+        &self.data
+    }
+}
+
+impl ArmModel for ArmDynamics {
+    fn dofs(&self) -> usize {
+        self.model.nv()
+    }
+    fn mass_matrix(&self) -> &DMatrix<f64> {
+        &self.data.mass_matrix
+    }
+    fn bias(&self) -> &DVector<f64> {
+        &self.data.nle
+    }
+    fn gravity(&self) -> &DVector<f64> {
+        &self.data.gravity
+    }
+    fn tool_jacobian(&self) -> &Matrix6xX<f64> {
+        &self.data.jacobian
+    }
+    fn tool_jdot_qd(&self) -> &Vector6<f64> {
+        &self.data.jdot_qd
+    }
+}
+
+/// A rapier-simulated arm in a scene. Built by [`crate::RapierPandaConfig`] or
+/// [`crate::RapierSawyerConfig`].
+pub struct RapierBackend {
+    pub(crate) robot: Robot,
+    pub(crate) cfg: ArmConfig,
+    pub(crate) seed: u64,
+    pub(crate) dynamics: ArmDynamics,
+    pub(crate) spec: RobotSpec,
+    pub(crate) state: RobotState,
+    pub(crate) arm: ArmWorld,
+    pub(crate) scene: SceneState,
+    pub(crate) sensor: Sensor,
+    pub(crate) q0: Vec<f64>,
+    pub(crate) tool_body: usize,
+    pub(crate) tool_in_body: Isometry3<f64>,
+    pub(crate) q_buf: Vec<f64>,
+    pub(crate) qd_buf: Vec<f64>,
+    pub(crate) tau_buf: Vec<f64>,
+    pub(crate) steps: u64,
+}
+
+impl std::fmt::Debug for RapierBackend {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("RapierBackend")
+            .field("robot", &self.robot)
+            .field("t", &self.state.t)
+            .finish_non_exhaustive()
+    }
+}
+
+fn model_error(what: &str, e: impl std::fmt::Display) -> BuildError {
+    BuildError::Resource { what: what.to_owned(), reason: e.to_string() }
+}
+
+impl RapierBackend {
+    /// Build `robot` with `cfg`; `seed` drives sensor noise and tutor variation.
+    ///
+    /// # Errors
+    /// [`BuildError`] naming the offending field.
+    pub fn new(robot: Robot, cfg: &ArmConfig, seed: u64) -> Result<Self, BuildError> {
+        cfg.validate()?;
+        scene::validate(&cfg.scene)?;
+        let what = format!("built-in {} model", robot.name());
+        let mut opts = robot.base_options();
+        let bare = Model::from_urdf_str(robot.urdf(), &opts).map_err(|e| model_error(&what, e))?;
+        let n = bare.nv();
+        let arm = cfg.armature.expand_non_negative("armature", n)?;
+        let damp = cfg.damping.expand_non_negative("damping", n)?;
+        for (j, joint) in bare.joints().iter().enumerate() {
+            opts.armature.insert(joint.name.clone(), arm[j]);
+            opts.damping.insert(joint.name.clone(), damp[j]);
+        }
+        let tool_name = scene::add_tool(&cfg.scene, robot.flange(), &mut opts);
+        let model = Arc::new(Model::from_urdf_str(robot.urdf(), &opts).map_err(|e| model_error(&what, e))?);
+        let frame = model.require_frame(&tool_name).map_err(|e| model_error(&what, e))?;
+        let mut data = Data::new(&model);
+
+        let q0: Vec<f64> = match &cfg.q0_deg {
+            Some(q) => {
+                BuildError::check_len("q0_deg", n, q.len())?;
+                q.iter().map(|d| d.to_radians()).collect()
+            }
+            None => match (&cfg.scene, robot) {
+                (SceneConfig::CatchBall(_), _) if robot == Robot::Panda => {
+                    CATCH_POSE_DEG.iter().map(|d| d.to_radians()).collect()
+                }
+                (SceneConfig::Whiteboard(w), _) => {
+                    let n_out = w.surface_normal().into_inner();
+                    let target = w.start_point() + n_out * w.hover;
+                    crate::ik::solve(&model, &mut data, frame, &target, &(-n_out), robot)
+                        .ok_or_else(|| {
+                            BuildError::invalid(
+                                "scene.start",
+                                format!(
+                                    "the pen cannot reach {:.3?} pointing along {:.3?} (no IK solution); move the board or give q0_deg",
+                                    target.as_slice(),
+                                    (-n_out).as_slice()
+                                ),
+                            )
+                        })?
+                }
+                (_, Robot::Panda) => PANDA_READY_DEG.iter().map(|d| d.to_radians()).collect(),
+                (_, Robot::Sawyer) => SAWYER_NEUTRAL_RAD.to_vec(),
+            },
+        };
+        for (j, joint) in model.joints().iter().enumerate() {
+            let (lo, hi) = (joint.limits.lower, joint.limits.upper);
+            if !q0[j].is_finite() || q0[j] < lo || q0[j] > hi {
+                return Err(BuildError::invalid(
+                    format!("q0_deg[{j}]"),
+                    format!(
+                        "{} = {:.4} deg is outside the limits [{:.4}, {:.4}] deg",
+                        joint.name,
+                        q0[j].to_degrees(),
+                        lo.to_degrees(),
+                        hi.to_degrees()
+                    ),
+                ));
+            }
+        }
+
+        let spec = RobotSpec {
+            name: robot.name().to_owned(),
+            joints: model.joints().iter().map(|j| j.name.clone()).collect(),
+            position_limits: model.joints().iter().map(|j| (j.limits.lower, j.limits.upper)).collect(),
+            velocity_limits: model.velocity_limits().clone(),
+            effort_limits: model.effort_limits().clone(),
+            tool_frame: tool_name,
+            dt: cfg.dt,
+        };
+        let tool_body = model.frames()[frame].body;
+        let tool_in_body = model.frames()[frame].placement;
+        let dynamics = ArmDynamics { model: model.clone(), data, frame };
+        let sensor = Sensor::new(&cfg.sensor, cfg.dt, seed);
+        let (arm, scene) = Self::build_world(&model, &q0, cfg, frame, tool_body, &tool_in_body);
+        let mut b = RapierBackend {
+            robot,
+            cfg: cfg.clone(),
+            seed,
+            dynamics,
+            spec,
+            state: RobotState::zeros(n),
+            arm,
+            scene,
+            sensor,
+            q0,
+            tool_body,
+            tool_in_body,
+            q_buf: vec![0.0; n],
+            qd_buf: vec![0.0; n],
+            tau_buf: vec![0.0; n],
+            steps: 0,
+        };
+        b.refresh(false);
+        Ok(b)
+    }
+
+    fn build_world(
+        model: &Model,
+        q0: &[f64],
+        cfg: &ArmConfig,
+        frame: usize,
+        tool_body: usize,
+        tool_in_body: &Isometry3<f64>,
+    ) -> (ArmWorld, SceneState) {
+        let settings = WorldSettings {
+            dt: cfg.dt,
+            substeps: cfg.substeps,
+            joint_limits: cfg.joint_limits,
+            arm_collisions: cfg.arm_collisions,
+        };
+        let mut arm = ArmWorld::new(model, q0, &settings);
+        let mut data = Data::new(model);
+        frames_forward_kinematics(model, &mut data, q0);
+        let tool_world = data.frame_placements[frame].to_isometry();
+        let scene = scene::build(&cfg.scene, &mut arm, model, tool_body, tool_in_body, &tool_world);
+        (arm, scene)
+    }
+
+    /// The concrete model wrapper (more than [`ArmModel`]: the dynamics model and data).
+    pub fn dynamics(&self) -> &ArmDynamics {
+        &self.dynamics
+    }
+
+    /// The initial joint positions [rad].
+    pub fn initial_q(&self) -> &[f64] {
+        &self.q0
+    }
+
+    /// The rapier world (for tests and figures).
+    pub fn world(&self) -> &PhysicsWorld {
+        &self.arm.world
+    }
+
+    /// The configuration this backend was built from.
+    pub fn config(&self) -> &ArmConfig {
+        &self.cfg
+    }
+
+    /// Joint accelerations rapier used in the last step (free, before contacts) [rad/s^2].
+    pub fn last_acceleration(&self, out: &mut [f64]) {
+        self.arm.last_acceleration(out);
+    }
+
+    /// Position of the ball [m] (catch scene only).
+    pub fn ball_position(&self) -> Option<Vector3<f64>> {
+        match &self.scene {
+            SceneState::Catch(c) => Some(crate::world::nv(self.arm.world.bodies[c.ball].translation())),
+            _ => None,
+        }
+    }
+
+    /// Pose of the board's surface (whiteboard scene only).
+    pub fn board_pose(&self) -> Option<Isometry3<f64>> {
+        match &self.scene {
+            SceneState::Board(b) => Some(crate::world::npose(self.arm.world.bodies[b.board].position())),
+            _ => None,
+        }
+    }
+
+    /// Outward normal of the board now (whiteboard scene only).
+    pub(crate) fn board_normal(&self) -> Option<Vector3<f64>> {
+        self.scene.board_normal(&self.arm.world)
+    }
+
+    /// Read the plant, update the model quantities, the tool kinematics and the wrench.
+    fn refresh(&mut self, after_step: bool) -> bool {
+        self.arm.read_state(&mut self.q_buf, &mut self.qd_buf);
+        let finite = self.q_buf.iter().chain(self.qd_buf.iter()).all(|v| v.is_finite());
+        if !finite {
+            return false;
+        }
+        let model = &self.dynamics.model;
+        let data = &mut self.dynamics.data;
+        compute_all_terms(model, data, &self.q_buf, &self.qd_buf, self.dynamics.frame);
+        let x = frame_placement(model, data, self.dynamics.frame).to_isometry();
+        let st = &mut self.state;
+        st.q.copy_from_slice(&self.q_buf);
+        st.qd.copy_from_slice(&self.qd_buf);
+        st.tool_position = x.translation.vector;
+        st.tool_orientation = x.rotation;
+        let twist: Vector6<f64> = &data.jacobian * &st.qd;
+        st.tool_linear_velocity = twist.fixed_rows::<3>(0).into_owned();
+        st.tool_angular_velocity = twist.fixed_rows::<3>(3).into_owned();
+        if after_step {
+            let (f, t) = scene::contact_wrench(
+                &self.arm.world,
+                self.scene.tool_colliders(),
+                &st.tool_position,
+                self.cfg.dt,
+            );
+            st.wrench_true.fixed_rows_mut::<3>(0).copy_from(&f);
+            st.wrench_true.fixed_rows_mut::<3>(3).copy_from(&t);
+            st.wrench = self.sensor.measure(&st.wrench_true);
+            self.scene.after_step(&self.arm.world, st.t, &x);
+        }
+        true
+    }
+}
+
+impl RobotBackend for RapierBackend {
+    fn spec(&self) -> &RobotSpec {
+        &self.spec
+    }
+
+    fn state(&self) -> &RobotState {
+        &self.state
+    }
+
+    fn model(&self) -> &dyn ArmModel {
+        &self.dynamics
+    }
+
+    fn step(&mut self, tau: &DVector<f64>) -> Result<(), BackendError> {
+        let n = self.spec.dofs();
+        debug_assert_eq!(self.tau_buf.len(), n);
+        if tau.len() != n {
+            return Err(BackendError::TorqueLength { expected: n, found: tau.len() });
+        }
+        if let Some(joint) = tau.iter().position(|v| !v.is_finite()) {
+            return Err(BackendError::NonFiniteTorque { joint });
+        }
+        for j in 0..n {
+            let lim = self.spec.effort_limits[j];
+            self.tau_buf[j] = tau[j].clamp(-lim, lim);
+            self.state.tau_applied[j] = self.tau_buf[j];
+        }
+        self.arm.apply_torques(&self.dynamics.model, &self.tau_buf);
+        let push = Push::total(&self.cfg.pushes, self.state.t);
+        if push != Vector3::zeros() {
+            let h = self.arm.bodies[self.tool_body];
+            let p = gv(&self.state.tool_position);
+            self.arm.world.bodies[h].add_force_at_point(gv(&push), p, true);
+        }
+        self.arm.world.step();
+        self.steps += 1;
+        self.state.t = self.steps as f64 * self.cfg.dt;
+        if !self.refresh(true) {
+            return Err(BackendError::Diverged { t_ms: (self.state.t * 1000.0).round() as u64 });
+        }
+        Ok(())
+    }
+
+    fn reset(&mut self) {
+        let frame = self.dynamics.frame;
+        let (arm, scene) =
+            Self::build_world(&self.dynamics.model, &self.q0, &self.cfg, frame, self.tool_body, &self.tool_in_body);
+        self.arm = arm;
+        self.scene = scene;
+        self.sensor = Sensor::new(&self.cfg.sensor, self.cfg.dt, self.seed);
+        self.steps = 0;
+        let n = self.spec.dofs();
+        self.state = RobotState::zeros(n);
+        self.refresh(false);
+    }
+
+    fn report(&self) -> SceneReport {
+        self.scene.report()
+    }
+
+    fn demonstrate(&mut self, request: &DemoRequest) -> Result<Demonstration, BackendError> {
+        crate::tutor::demonstrate(self, request)
+    }
+
+    fn name(&self) -> &'static str {
+        match self.robot {
+            Robot::Panda => "rapier_panda",
+            Robot::Sawyer => "rapier_sawyer",
+        }
+    }
+}

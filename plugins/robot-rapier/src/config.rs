@@ -1,0 +1,144 @@
+//! Configuration of the rapier backends (`type = "rapier_panda"`, `type = "rapier_sawyer"`) and
+//! of their scenes.
+
+use compliant_core::{BuildError, PerDof};
+use compliant_robot::{BackendContext, Push, RobotBackend, RobotBackendConfig};
+use serde::{Deserialize, Serialize};
+
+use crate::backend::{Robot, RapierBackend};
+use crate::scene::{CatchBallConfig, WhiteboardConfig};
+use crate::sensor::SensorConfig;
+
+/// The scene around the arm, chosen by `kind = "..."`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum SceneConfig {
+    /// The arm alone (a floor under it, nothing else).
+    #[default]
+    Empty,
+    /// A ball dropped into a cup held by the hand (paper Sec. V-A).
+    CatchBall(CatchBallConfig),
+    /// A pen on the hand and a board to draw or write on (paper Sec. V-B, V-C).
+    Whiteboard(WhiteboardConfig),
+}
+
+/// Everything both rapier robots share. Each field's default is documented; robot-dependent
+/// defaults (`q0_deg`) are resolved in `build`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ArmConfig {
+    /// Control and simulation period [s]. Default 0.001 (paper Sec. V-A: "time step 1.0 ms").
+    pub dt: f64,
+    /// rapier solver substeps per step (`IntegrationParameters::num_solver_iterations`).
+    /// Default 1: one semi-implicit Euler step per period (the integrator whose closed form the
+    /// free-fall test checks); more substeps make contacts stiffer and cost proportionally.
+    pub substeps: usize,
+    /// Start joint positions [deg]. Default: the scene's pose (catch_ball: the paper's pose with
+    /// joint 4 moved inside its limit, see `docs/scenes.md`; whiteboard: inverse kinematics to
+    /// hover the pen over the board's start point; empty: Panda `[0,-45,0,-135,0,90,45]`,
+    /// Sawyer "neutral" `[0,-67.6,0,124.9,0,32.7,190]`).
+    pub q0_deg: Option<Vec<f64>>,
+    /// Armature (reflected rotor inertia) per joint [kg m^2], added to the model (so the
+    /// controller's `M` and the plant agree). Default 0.1 for every joint, the value used by the
+    /// MuJoCo Menagerie Panda model; it keeps 1 ms joint impedance of up to 30 x 100 N m/rad
+    /// stable on the light wrist joints.
+    pub armature: PerDof,
+    /// Viscous joint damping [N m s/rad], applied by the plant and known to the model.
+    /// Default 0 ("joint damping off unless configured", issue 5).
+    pub damping: PerDof,
+    /// Enforce the URDF position limits as rapier joint limits. Default true.
+    pub joint_limits: bool,
+    /// Give the arm links their URDF primitive collision shapes (capsules/cylinders/boxes);
+    /// meshes are skipped. Default true. The tool (cup, pen) always collides.
+    pub arm_collisions: bool,
+    /// Sensor noise and filter of the tool wrench. Default: ideal.
+    pub sensor: SensorConfig,
+    /// Force pulses on the tool point (paper V-B conditions D and E). Default none.
+    pub pushes: Vec<Push>,
+    /// The scene. Default empty.
+    pub scene: SceneConfig,
+}
+
+impl Default for ArmConfig {
+    fn default() -> Self {
+        Self {
+            dt: 0.001,
+            substeps: 1,
+            q0_deg: None,
+            armature: PerDof::Scalar(0.1),
+            damping: PerDof::Scalar(0.0),
+            joint_limits: true,
+            arm_collisions: true,
+            sensor: SensorConfig::default(),
+            pushes: Vec::new(),
+            scene: SceneConfig::Empty,
+        }
+    }
+}
+
+impl ArmConfig {
+    /// Check the robot-independent fields.
+    ///
+    /// # Errors
+    /// [`BuildError`] naming the field.
+    pub fn validate(&self) -> Result<(), BuildError> {
+        BuildError::check_positive("dt", self.dt)?;
+        if self.dt > 0.01 {
+            return Err(BuildError::invalid("dt", format!("must be at most 0.01 s, got {}", self.dt)));
+        }
+        if self.substeps == 0 || self.substeps > 64 {
+            return Err(BuildError::invalid("substeps", format!("must be in 1..=64, got {}", self.substeps)));
+        }
+        self.sensor.validate("sensor")?;
+        for (i, p) in self.pushes.iter().enumerate() {
+            p.validate(&format!("pushes[{i}]"))?;
+        }
+        Ok(())
+    }
+}
+
+/// A Franka Panda (FER with the Franka Hand, fingers locked closed) simulated in rapier:
+/// `type = "rapier_panda"`. Fields are those of [`ArmConfig`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[serde(transparent)]
+pub struct RapierPandaConfig(pub ArmConfig);
+
+/// A Rethink Sawyer (`head_pan` locked at 0) simulated in rapier: `type = "rapier_sawyer"`.
+/// Fields are those of [`ArmConfig`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[serde(transparent)]
+pub struct RapierSawyerConfig(pub ArmConfig);
+
+impl RapierPandaConfig {
+    /// Build the concrete backend (for tests and benchmarks that need more than the trait).
+    ///
+    /// # Errors
+    /// [`BuildError`] naming the offending field.
+    pub fn build_backend(&self, ctx: &BackendContext) -> Result<RapierBackend, BuildError> {
+        RapierBackend::new(Robot::Panda, &self.0, ctx.seed)
+    }
+}
+
+impl RapierSawyerConfig {
+    /// Build the concrete backend (for tests and benchmarks that need more than the trait).
+    ///
+    /// # Errors
+    /// [`BuildError`] naming the offending field.
+    pub fn build_backend(&self, ctx: &BackendContext) -> Result<RapierBackend, BuildError> {
+        RapierBackend::new(Robot::Sawyer, &self.0, ctx.seed)
+    }
+}
+
+#[typetag::serde(name = "rapier_panda")]
+impl RobotBackendConfig for RapierPandaConfig {
+    fn build(&self, ctx: &BackendContext) -> Result<Box<dyn RobotBackend>, BuildError> {
+        Ok(Box::new(self.build_backend(ctx)?))
+    }
+}
+
+#[typetag::serde(name = "rapier_sawyer")]
+impl RobotBackendConfig for RapierSawyerConfig {
+    fn build(&self, ctx: &BackendContext) -> Result<Box<dyn RobotBackend>, BuildError> {
+        Ok(Box::new(self.build_backend(ctx)?))
+    }
+}

@@ -1,0 +1,311 @@
+//! The rapier world: an arm built as a reduced-coordinate multibody from a
+//! [`compliant_dynamics::Model`], plus whatever the scene adds.
+//!
+//! # Design
+//! One URDF parse feeds both the controller model and the plant: body `b` of the model becomes
+//! one dynamic rapier body with the model's merged mass, COM and inertia (colliders have zero
+//! density, so they add no mass), joint `j` becomes one multibody joint whose frames reproduce
+//! the model's `origin * Rot(axis, q)`. Joint torques are applied as equal and opposite torques
+//! about the joint axis on the child and parent bodies (a pure couple: its generalized force is
+//! `tau` on joint `j` and zero elsewhere); user forces persist in rapier, so every step clears
+//! them first. Armature and viscous damping come from the model (rapier adds both implicitly to
+//! the diagonal of its mass matrix, which is what keeps stiff impedance at 1 ms stable);
+//! rapier's default joint damping (0.1) is removed.
+
+use compliant_dynamics::{Geometry, JointKind, Model};
+use nalgebra::{Isometry3, Unit, UnitQuaternion, Vector3};
+use rapier3d_f64::prelude::*;
+
+/// nalgebra -> glam vector.
+#[inline]
+pub(crate) fn gv(v: &Vector3<f64>) -> Vector {
+    Vector::new(v.x, v.y, v.z)
+}
+
+/// glam -> nalgebra vector.
+#[inline]
+pub(crate) fn nv(v: Vector) -> Vector3<f64> {
+    Vector3::new(v.x, v.y, v.z)
+}
+
+/// nalgebra isometry -> rapier pose.
+#[inline]
+pub(crate) fn gpose(iso: &Isometry3<f64>) -> Pose {
+    let q = iso.rotation.quaternion();
+    Pose::from_parts(
+        gv(&iso.translation.vector),
+        Rotation::from_xyzw(q.i, q.j, q.k, q.w),
+    )
+}
+
+/// rapier pose -> nalgebra isometry.
+#[inline]
+pub(crate) fn npose(p: &Pose) -> Isometry3<f64> {
+    let r = p.rotation;
+    Isometry3::from_parts(
+        nalgebra::Translation3::new(p.translation.x, p.translation.y, p.translation.z),
+        UnitQuaternion::new_normalize(nalgebra::Quaternion::new(r.w, r.x, r.y, r.z)),
+    )
+}
+
+/// Collision groups: the arm, the tool (pen, cup), the scene's objects.
+pub(crate) const GROUP_ARM: Group = Group::GROUP_1;
+/// The tool attached to the last body.
+pub(crate) const GROUP_TOOL: Group = Group::GROUP_2;
+/// Scene objects (floor, board, ball).
+pub(crate) const GROUP_SCENE: Group = Group::GROUP_3;
+
+/// Numerical settings of the rapier world.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct WorldSettings {
+    /// Step [s].
+    pub dt: f64,
+    /// rapier solver substeps (`num_solver_iterations`).
+    pub substeps: usize,
+    /// Apply the URDF position limits as rapier joint limits.
+    pub joint_limits: bool,
+    /// Build the arm links' primitive collision shapes.
+    pub arm_collisions: bool,
+}
+
+/// An arm in a rapier world.
+pub(crate) struct ArmWorld {
+    /// Everything rapier.
+    pub world: PhysicsWorld,
+    /// Rigid body of each model body (index 0: the fixed root).
+    pub bodies: Vec<RigidBodyHandle>,
+    /// Multibody joint handle of each model joint.
+    pub joints: Vec<MultibodyJointHandle>,
+    /// Generalized-velocity index of each joint in the multibody.
+    pub dof: Vec<usize>,
+    /// Multibody link id of each joint's child body.
+    pub links: Vec<usize>,
+    /// Which coordinate of the joint's spatial coords holds `q` (3 = AngX, 0 = LinX).
+    pub coord: Vec<usize>,
+    /// Joint axes in the child body frame.
+    pub axes: Vec<Vector3<f64>>,
+    /// Joint kinds.
+    pub kinds: Vec<JointKind>,
+}
+
+impl ArmWorld {
+    /// Build the arm of `model` at joint positions `q0` with zero velocity.
+    pub fn new(model: &Model, q0: &[f64], s: &WorldSettings) -> Self {
+        let mut world = PhysicsWorld::new();
+        let g = model.gravity();
+        world.gravity = Vector::new(g.x, g.y, g.z);
+        world.integration_parameters.dt = s.dt;
+        world.integration_parameters.num_solver_iterations = s.substeps.max(1);
+
+        let mut bodies = Vec::with_capacity(model.nbodies());
+        for (b, body) in model.bodies().iter().enumerate() {
+            let builder = if b == 0 {
+                RigidBodyBuilder::fixed()
+            } else {
+                // A massless body would make the multibody mass matrix singular: give it a
+                // negligible mass (documented in docs/scenes.md).
+                let mass = body.mass.max(1e-6);
+                let mut inertia = body.inertia_com;
+                for k in 0..3 {
+                    inertia[(k, k)] = inertia[(k, k)].max(1e-9);
+                }
+                let im = Matrix::from_cols_array(&[
+                    inertia[(0, 0)],
+                    inertia[(1, 0)],
+                    inertia[(2, 0)],
+                    inertia[(0, 1)],
+                    inertia[(1, 1)],
+                    inertia[(2, 1)],
+                    inertia[(0, 2)],
+                    inertia[(1, 2)],
+                    inertia[(2, 2)],
+                ]);
+                RigidBodyBuilder::dynamic()
+                    .additional_mass_properties(MassProperties::with_inertia_matrix(
+                        gv(&body.com),
+                        mass,
+                        im,
+                    ))
+                    .can_sleep(false)
+                    .gyroscopic_forces_enabled(true)
+            };
+            let h = world.bodies.insert(builder);
+            bodies.push(h);
+            if s.arm_collisions || b == 0 {
+                for c in &body.collisions {
+                    if let Some(shape) = shape_of(&c.geometry) {
+                        let col = ColliderBuilder::new(shape.0)
+                            .position(gpose(&c.placement) * shape.1)
+                            .density(0.0)
+                            .collision_groups(InteractionGroups::new(
+                                GROUP_ARM,
+                                GROUP_SCENE,
+                                InteractionTestMode::And,
+                            ));
+                        world.colliders.insert_with_parent(col, h, &mut world.bodies);
+                    }
+                }
+            }
+        }
+
+        let mut joints = Vec::with_capacity(model.nv());
+        let mut coord = Vec::with_capacity(model.nv());
+        let mut axes = Vec::with_capacity(model.nv());
+        let mut kinds = Vec::with_capacity(model.nv());
+        for j in model.joints() {
+            let axis = gv(&j.axis.into_inner());
+            let r = Rotation::from_rotation_arc(Vector::X, axis.normalize());
+            let frame1 = gpose(&j.origin) * Pose::from_rotation(r);
+            let frame2 = Pose::from_rotation(r);
+            let (mask, ax, c) = if j.kind == JointKind::Prismatic {
+                (JointAxesMask::LOCKED_PRISMATIC_AXES, JointAxis::LinX, 0)
+            } else {
+                (JointAxesMask::LOCKED_REVOLUTE_AXES, JointAxis::AngX, 3)
+            };
+            let mut builder = GenericJointBuilder::new(mask)
+                .local_frame1(frame1)
+                .local_frame2(frame2)
+                .contacts_enabled(false);
+            if s.joint_limits && j.limits.lower.is_finite() && j.limits.upper.is_finite() {
+                builder = builder.limits(ax, [j.limits.lower, j.limits.upper]);
+            }
+            let h = world
+                .multibody_joints
+                .insert(bodies[j.parent_body], bodies[j.body], builder.build(), true)
+                .expect("a URDF tree is a valid multibody");
+            joints.push(h);
+            coord.push(c);
+            axes.push(j.axis.into_inner());
+            kinds.push(j.kind);
+        }
+
+        let mut dof = vec![0; model.nv()];
+        let mut links = vec![0; model.nv()];
+        if let Some(&h0) = joints.first() {
+            let (mb, _) = world.multibody_joints.get_mut(h0).expect("joint just inserted");
+            mb.set_self_contacts_enabled(false);
+            // Resolve the fixed root now so that DOF indices are final.
+            mb.forward_kinematics(&world.bodies, true);
+            for (jj, &h) in joints.iter().enumerate() {
+                let link_id = world.multibody_joints.rigid_body_link(bodies[model.joints()[jj].body]);
+                let id = link_id.expect("body is a multibody link").id;
+                let (mb, _) = world.multibody_joints.get_mut(h).expect("joint");
+                let link = mb.link(id).expect("link");
+                dof[jj] = link.assembly_id();
+                links[jj] = id;
+            }
+            let (mb, _) = world.multibody_joints.get_mut(h0).expect("joint");
+            for (jj, j) in model.joints().iter().enumerate() {
+                mb.damping_mut()[dof[jj]] = j.damping;
+                mb.armature_mut()[dof[jj]] = j.armature;
+            }
+        }
+
+        let mut arm = ArmWorld { world, bodies, joints, dof, links, coord, axes, kinds };
+        arm.set_state(q0, None);
+        arm
+    }
+
+    /// Teleport the arm to `q` (and `qd`, zero if `None`), updating the link poses.
+    pub fn set_state(&mut self, q: &[f64], qd: Option<&[f64]>) {
+        let Some(&h0) = self.joints.first() else { return };
+        let (mb, _) = self.world.multibody_joints.get_mut(h0).expect("joint");
+        let n = mb.ndofs();
+        let mut disp = vec![0.0; n];
+        for jj in 0..self.joints.len() {
+            let link = mb.link(self.links[jj]).expect("link");
+            disp[self.dof[jj]] = q[jj] - link.joint().coords()[self.coord[jj]];
+        }
+        mb.apply_displacements(&disp);
+        {
+            let mut v = mb.generalized_velocity_mut();
+            for jj in 0..self.joints.len() {
+                v[self.dof[jj]] = qd.map_or(0.0, |qd| qd[jj]);
+            }
+        }
+        mb.forward_kinematics(&self.world.bodies, true);
+        mb.update_rigid_bodies(&mut self.world.bodies, true);
+    }
+
+    /// Read `q` and `qd` into `q`, `qd`.
+    pub fn read_state(&self, q: &mut [f64], qd: &mut [f64]) {
+        let Some(&h0) = self.joints.first() else { return };
+        let (mb, _) = self.world.multibody_joints.get(h0).expect("joint");
+        let v = mb.generalized_velocity();
+        for jj in 0..self.joints.len() {
+            let link = mb.link(self.links[jj]).expect("link");
+            q[jj] = link.joint().coords()[self.coord[jj]];
+            qd[jj] = v[self.dof[jj]];
+        }
+    }
+
+    /// Clear the user forces of the arm's bodies and apply joint torques `tau` (already
+    /// saturated) as couples about the joint axes.
+    pub fn apply_torques(&mut self, model: &Model, tau: &[f64]) {
+        for &h in &self.bodies[1..] {
+            let rb = &mut self.world.bodies[h];
+            rb.reset_forces(false);
+            rb.reset_torques(false);
+        }
+        for (jj, j) in model.joints().iter().enumerate() {
+            let child = self.bodies[j.body];
+            let rot = self.world.bodies[child].position().rotation;
+            let axis_w = rot * gv(&self.axes[jj]);
+            if self.kinds[jj] == JointKind::Prismatic {
+                let f = axis_w * tau[jj];
+                self.world.bodies[child].add_force(f, true);
+                if j.parent_body != 0 {
+                    self.world.bodies[self.bodies[j.parent_body]].add_force(-f, true);
+                }
+            } else {
+                let t = axis_w * tau[jj];
+                self.world.bodies[child].add_torque(t, true);
+                if j.parent_body != 0 {
+                    self.world.bodies[self.bodies[j.parent_body]].add_torque(-t, true);
+                }
+            }
+        }
+    }
+
+    /// Joint accelerations rapier computed in its last step (free accelerations before
+    /// constraints, semi-implicit in the Coriolis terms).
+    pub fn last_acceleration(&self, out: &mut [f64]) {
+        let Some(&h0) = self.joints.first() else { return };
+        let (mb, _) = self.world.multibody_joints.get(h0).expect("joint");
+        let a = mb.generalized_acceleration();
+        for jj in 0..self.joints.len() {
+            out[jj] = a[self.dof[jj]];
+        }
+    }
+}
+
+/// rapier shape (and its placement correction) of a URDF geometry; meshes are skipped.
+pub(crate) fn shape_of(g: &Geometry) -> Option<(SharedShape, Pose)> {
+    // URDF cylinders and capsules are along z; rapier's cylinder is along y.
+    let y_to_z = Pose::from_rotation(Rotation::from_rotation_arc(Vector::Y, Vector::Z));
+    match g {
+        Geometry::Box { size } => Some((
+            SharedShape::cuboid(size.x / 2.0, size.y / 2.0, size.z / 2.0),
+            Pose::IDENTITY,
+        )),
+        Geometry::Cylinder { radius, length } => {
+            Some((SharedShape::cylinder(length / 2.0, *radius), y_to_z))
+        }
+        Geometry::Capsule { radius, length } => Some((
+            SharedShape::capsule_z(length / 2.0, *radius),
+            Pose::IDENTITY,
+        )),
+        Geometry::Sphere { radius } => Some((SharedShape::ball(*radius), Pose::IDENTITY)),
+        _ => None,
+    }
+}
+
+/// Unit vector, or `None` for a zero or non-finite one.
+pub(crate) fn unit(v: [f64; 3]) -> Option<Unit<Vector3<f64>>> {
+    let v = Vector3::from(v);
+    if v.iter().all(|x| x.is_finite()) && v.norm() > 1e-12 {
+        Some(Unit::new_normalize(v))
+    } else {
+        None
+    }
+}
