@@ -61,6 +61,10 @@ pub struct Experiment {
 /// What the demonstration phase produced.
 #[derive(Debug, Clone)]
 pub struct LearnedSkill {
+    /// Robot the demonstrations were made on (`RobotSpec::name`).
+    pub robot: String,
+    /// Hash of what the skill was learned from (demo, skill and base backend config).
+    pub source_hash: String,
     /// Control space.
     pub space: ControlSpace,
     /// DOF names.
@@ -385,7 +389,17 @@ pub fn learn_skill(exp: &Experiment, i: usize) -> anyhow::Result<LearnedSkill> {
     let demo_series = Series { columns, rows };
 
     let (motion, force, fit) = fit_skill(c, &dofs, &demos)?;
-    Ok(LearnedSkill { space: c.controller.space, dofs, motion, force, fit, demos, demo_series })
+    Ok(LearnedSkill {
+        robot: backend.spec().name.clone(),
+        source_hash: crate::outputs::fnv_hex(skill_key(exp, i)?.as_bytes()),
+        space: c.controller.space,
+        dofs,
+        motion,
+        force,
+        fit,
+        demos,
+        demo_series,
+    })
 }
 
 /// Fit the motion and desired-force profiles to the demonstrations.
@@ -425,10 +439,7 @@ fn fit_skill(
 type SampledPath = (Vec<f64>, Vec<Vector3<f64>>, Vec<bool>);
 
 /// The tutor's path sampled at `dt`: times, points, and whether the pen is down.
-fn tutor_path(
-    path: &TutorPath,
-    dt: f64,
-) -> anyhow::Result<SampledPath> {
+fn tutor_path(path: &TutorPath, dt: f64) -> anyhow::Result<SampledPath> {
     match path {
         TutorPath::Line { from, to, duration } => {
             let n = (duration / dt).round() as usize + 1;

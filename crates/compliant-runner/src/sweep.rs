@@ -42,6 +42,10 @@ pub struct RunOptions {
     pub no_figures: bool,
     /// Show a progress bar even when stderr is not a terminal (`Some(false)` hides it).
     pub progress: Option<bool>,
+    /// Skill database (overrides `outputs.db`, `$COMPLIANT_DB` and `./compliant.db`).
+    pub db: Option<PathBuf>,
+    /// Do not write the skill and trials to a database.
+    pub no_db: bool,
 }
 
 /// Parse `I/N`.
@@ -126,7 +130,7 @@ pub fn run(config: &Path, opts: &RunOptions) -> anyhow::Result<RunResult> {
     let dir = RunDir::create(&out, opts.force)?;
     let result = run_into(&exp, &selected, opts, &dir, config);
     match result {
-        Ok(summary) => {
+        Ok((summary, skills, cond_skill, learned)) => {
             let wall_s = start.elapsed().as_secs_f64();
             let timing = serde_json::json!({
                 "wall_s": wall_s,
@@ -135,6 +139,14 @@ pub fn run(config: &Path, opts: &RunOptions) -> anyhow::Result<RunResult> {
             });
             dir.write("timing.json", serde_json::to_string_pretty(&timing)?.as_bytes())?;
             let path = dir.commit()?;
+            store_in_db(&exp, opts, &path, &summary, &skills, &cond_skill, &learned).with_context(
+                || {
+                    format!(
+                        "the run is in {}, but storing it in the skill database failed",
+                        path.display()
+                    )
+                },
+            )?;
             Ok(RunResult { dir: path, summary, wall_s })
         }
         Err(e) => {
@@ -150,7 +162,7 @@ fn run_into(
     opts: &RunOptions,
     dir: &RunDir,
     config: &Path,
-) -> anyhow::Result<Summary> {
+) -> anyhow::Result<RunParts> {
     let mut builder = rayon::ThreadPoolBuilder::new();
     if let Some(j) = opts.jobs {
         builder = builder.num_threads(j.max(1));
@@ -280,7 +292,107 @@ fn run_into(
         draw_figures(dir, &summary, |rel| load_series_mem(&series, &summary, rel))?;
     }
     let _ = config;
-    Ok(summary)
+    let learned = outcomes.into_iter().map(|o| o.learned).collect();
+    Ok((summary, skills, cond_skill, learned))
+}
+
+/// What a run hands to the database step: summary, skills, condition -> skill, learned
+/// profiles per trial (in summary order).
+type RunParts = (
+    Summary,
+    Vec<LearnedSkill>,
+    BTreeMap<usize, usize>,
+    Vec<Option<compliant_adapt::LearnedProfiles>>,
+);
+
+/// Store the run's skills and trials (Algorithm 1: "add the learned parametric vectors to the
+/// skill database"). The skill is named `<experiment>-<hash of its sources>`, so rerunning a
+/// config adds trials to the same skill.
+fn store_in_db(
+    exp: &Experiment,
+    opts: &RunOptions,
+    run_dir: &Path,
+    summary: &Summary,
+    skills: &[LearnedSkill],
+    cond_skill: &BTreeMap<usize, usize>,
+    learned: &[Option<compliant_adapt::LearnedProfiles>],
+) -> anyhow::Result<()> {
+    use compliant_skilldb::{Metric as DbMetric, SkillStore, SqliteStore, Trial};
+    let c0 = &exp.configs[0];
+    if opts.no_db || c0.outputs.db.as_ref().is_some_and(|p| p.as_os_str().is_empty()) {
+        return Ok(());
+    }
+    let path = compliant_skilldb::resolve_db_path(opts.db.as_deref().or(c0.outputs.db.as_deref()));
+    let mut store = SqliteStore::open(&path).map_err(|e| anyhow!("{}: {e}", path.display()))?;
+    let name_of = |k: usize| format!("{}-{}", exp.name(), &skills[k].source_hash[..8]);
+    for (cond, k) in cond_skill {
+        let name = name_of(*k);
+        if store.skill(&name).map_err(|e| anyhow!("{e}"))?.is_some() {
+            continue;
+        }
+        let c = &exp.configs[*cond];
+        let s = &skills[*k];
+        let n = c.skill.basis.len();
+        let skill = compliant_skilldb::Skill {
+            format_version: compliant_skilldb::SKILL_FORMAT_VERSION,
+            name: name.clone(),
+            task: if c.task.is_empty() { exp.name().to_string() } else { c.task.clone() },
+            robot: s.robot.clone(),
+            space: s.space,
+            dofs: s.dofs.clone(),
+            phase: c.skill.encoder.phase(),
+            basis: serde_json::to_value(&c.skill.basis)?,
+            encoder: serde_json::to_value(&c.skill.encoder)?,
+            force_encoder: serde_json::to_value(&c.skill.force_encoder)?,
+            motion: s.motion.clone(),
+            force: s.force.clone().unwrap_or(compliant_encoder::ProfileParams {
+                weights: nalgebra::DMatrix::zeros(s.dofs.len(), n),
+            }),
+            fit: s.fit.clone(),
+            created: compliant_skilldb::utc_now_rfc3339(),
+            source_hash: s.source_hash.clone(),
+        };
+        let tags = vec![exp.name().to_string()];
+        store.add_skill(&skill, &tags).map_err(|e| anyhow!("{e}"))?;
+    }
+    let now = compliant_skilldb::utc_now_rfc3339();
+    let mut trials = Vec::new();
+    for (t, l) in summary.trials.iter().zip(learned) {
+        let cond = exp.trials[t.index].condition;
+        let mut tr = Trial::new(name_of(cond_skill[&cond]), t.condition.clone(), t.seed);
+        tr.sweep = Some(format!("{}-{}", exp.name(), summary.config_hash));
+        tr.robot = Some(skills[cond_skill[&cond]].robot.clone());
+        tr.law = serde_json::to_value(&exp.configs[cond].law)?
+            .get("type")
+            .and_then(|v| v.as_str())
+            .map(String::from);
+        tr.learned = l.clone();
+        for (d, v) in t.dofs.iter().zip(&t.rmse) {
+            tr.metrics.insert(format!("rmse_{d}"), DbMetric::from(*v));
+        }
+        for (a, v) in ["x", "y", "z"].iter().zip(t.tool_rmse) {
+            tr.metrics.insert(format!("tool_rmse_{a}_m"), DbMetric::from(v));
+        }
+        for (d, v) in t.dofs.iter().zip(&t.force_rmse) {
+            tr.metrics.insert(format!("force_rmse_{d}_n"), DbMetric::from(*v));
+        }
+        if let Some(ck) = t.contact_kept {
+            tr.metrics.insert("contact_kept".into(), DbMetric::from(ck));
+        }
+        for (k, v) in &t.scene {
+            let m = match v {
+                compliant_robot::Metric::Flag(b) => DbMetric::from(*b),
+                compliant_robot::Metric::Value(x) => DbMetric::from(*x),
+            };
+            tr.metrics.insert(k.clone(), m);
+        }
+        tr.metrics.retain(|_, m| m.as_f64().is_none_or(f64::is_finite));
+        tr.output = t.csv.as_ref().map(|rel| run_dir.join(rel).display().to_string());
+        tr.finished = now.clone();
+        trials.push(tr);
+    }
+    store.add_trials(&trials).map_err(|e| anyhow!("{e}"))?;
+    Ok(())
 }
 
 fn load_series_mem(

@@ -155,6 +155,7 @@ fn opts(out: &Path) -> RunOptions {
         out: Some(out.to_path_buf()),
         jobs: Some(2),
         progress: Some(false),
+        db: Some(out.with_extension("db")),
         ..Default::default()
     }
 }
@@ -225,6 +226,13 @@ fn a_run_tracks_the_demonstration_and_writes_its_outputs() {
     let csv = std::fs::read_to_string(out.join(soft.csv.as_ref().unwrap())).unwrap();
     assert_eq!(csv.lines().count(), 1 + 1200, "header + one row per tick");
     assert!(csv.lines().next().unwrap().starts_with("t,phase,x_x,x_y,x_z,x_r_x"));
+    // The skill and its 8 trials are in the database, with their learned profiles absent
+    // (fixed law) and their metrics.
+    use compliant_skilldb::{SkillStore, SqliteStore, TrialQuery};
+    let store = SqliteStore::open(out.with_extension("db")).unwrap();
+    let trials = store.trials(&TrialQuery::default()).unwrap();
+    assert_eq!(trials.len(), 8);
+    assert!(trials[0].trial.metrics.contains_key("tool_rmse_x_m"));
     // Never overwritten without --force.
     let e = run(&p, &opts(&out)).unwrap_err().to_string();
     assert!(e.contains("--force"), "{e}");

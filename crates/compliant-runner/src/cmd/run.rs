@@ -29,6 +29,13 @@ pub struct Args {
     /// Do not draw figures.
     #[arg(long)]
     pub no_figures: bool,
+    /// Skill database for the learned skill and the trials (default: `outputs.db` of the
+    /// config, else `$COMPLIANT_DB`, else `./compliant.db`).
+    #[arg(long)]
+    pub db: Option<PathBuf>,
+    /// Do not store the skill and trials in a database.
+    #[arg(long)]
+    pub no_db: bool,
     /// Never show the progress bar (it is shown only on a terminal anyway).
     #[arg(long)]
     pub quiet: bool,
@@ -47,6 +54,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         only: args.only,
         no_figures: args.no_figures,
         progress: if args.quiet { Some(false) } else { None },
+        db: args.db,
+        no_db: args.no_db,
     };
     let r = crate::sweep::run(&args.config, &opts)?;
     if !args.quiet {
