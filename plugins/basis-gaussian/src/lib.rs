@@ -10,9 +10,12 @@
 //!   `n = 0..N-1`, with `alpha_s` from [`BasisContext::phase`] (so `c_0 = 1` at `t = 0` and
 //!   `c_{N-1} = exp(-alpha_s)` at `t = tau`);
 //! - widths from the centre spacing: `h_n = -2 ln(overlap) / (c_{n+1} - c_n)^2` (the last one
-//!   uses the last spacing), i.e. each Gaussian has fallen to `overlap` (default 0.5) at its
-//!   neighbour's centre. This is the rule of `movement_primitives` (there with `exp(-h d^2)`;
-//!   the factor 2 accounts for eq 29's `0.5`).
+//!   uses the last spacing), i.e. each Gaussian has fallen to `overlap` (default 0.2) at its
+//!   neighbour's centre. This is the rule of `movement_primitives` (there with `exp(-h d^2)` and
+//!   overlap 0.5; the factor 2 accounts for eq 29's `0.5`). The default 0.2 was chosen from the
+//!   DMP reproduction of the six writing glyphs with the paper's LWR fit (docs/equations.md):
+//!   with N = 15, RMSE 3.9-7.7 mm at overlap 0.2 against 7.5-13.6 mm at 0.5; least squares is
+//!   insensitive to it.
 //!
 //! # Numerics
 //! The normalization is computed stably: with `a_n = 0.5 h_n (s - c_n)^2` and `a_min = min_n a_n`,
@@ -47,14 +50,14 @@ pub struct GaussianConfig {
     /// Explicit widths `h_n` of eq 29 (length `N`, each > 0). Default:
     /// `h_n = -2 ln(overlap) / (c_{n+1} - c_n)^2`.
     pub widths: Option<Vec<f64>>,
-    /// Activation of a default-width Gaussian at its neighbour's centre, in `(0, 1)`. Default 0.5
-    /// (the `movement_primitives` default). Ignored when `widths` is given.
+    /// Activation of a default-width Gaussian at its neighbour's centre, in `(0, 1)`. Default 0.2
+    /// (measured best for LWR, see the crate docs). Ignored when `widths` is given.
     pub overlap: f64,
 }
 
 impl Default for GaussianConfig {
     fn default() -> Self {
-        Self { n: 15, centers: None, widths: None, overlap: 0.5 }
+        Self { n: 15, centers: None, widths: None, overlap: 0.2 }
     }
 }
 
@@ -255,7 +258,7 @@ mod tests {
         let mut w3 = vec![0.0; 10];
         b.eval_unnormalized(b.centers()[3], &mut w3);
         b.eval_unnormalized(b.centers()[4], &mut w);
-        assert!((w[3] - 0.5).abs() < 1e-12, "w_3(c_4) = {}", w[3]);
+        assert!((w[3] - 0.2).abs() < 1e-12, "w_3(c_4) = {}", w[3]);
     }
 
     #[test]

@@ -88,7 +88,16 @@ pub struct DmpConfig {
     /// Demonstrated `|x_goal - x_0|` below which a DOF is not scaled by eq 28's amplitude (m or
     /// rad, > 0). Default `1e-3` (1 mm or 1 mrad). See the crate docs.
     pub min_amplitude: f64,
+    /// Rest period appended to every demonstration for the fit, as a fraction of its duration
+    /// (>= 0): the goal held with zero velocity, target `f = 0`. Default 0.5. It keeps the
+    /// rollout at the goal after `t = tau` instead of drifting while the phase decays below the
+    /// last centre (measured on the glyphs: several mm at `1.5 tau` without it). 0 gives the
+    /// plain eq 30 fit.
+    pub settle: f64,
 }
+
+/// Cap on the number of rest samples per demonstration grid.
+const MAX_REST_SAMPLES: usize = 500;
 
 impl Default for DmpConfig {
     fn default() -> Self {
@@ -99,6 +108,7 @@ impl Default for DmpConfig {
             fit: FitMethod::Lwr,
             regularization: 1e-8,
             min_amplitude: 1e-3,
+            settle: 0.5,
         }
     }
 }
@@ -119,6 +129,7 @@ impl DmpConfig {
         BuildError::check_positive("alpha_s", self.alpha_s)?;
         BuildError::check_non_negative("regularization", self.regularization)?;
         BuildError::check_positive("min_amplitude", self.min_amplitude)?;
+        BuildError::check_non_negative("settle", self.settle)?;
         if ctx.dofs.is_empty() {
             return Err(BuildError::invalid("dofs", "a DMP needs at least one DOF"));
         }
@@ -243,27 +254,38 @@ impl Dmp {
             FitMethod::Lwr => Vec::new(),
             FitMethod::LeastSquares => (0..m).map(|_| faer::Mat::zeros(n, n)).collect(),
         };
-        let mut forcing: Vec<DMatrix<f64>> = vec![DMatrix::zeros(0, 0); demos.len()];
         let mut bases: Vec<Vec<f64>> = Vec::with_capacity(groups.len());
         let mut group_of = vec![0usize; demos.len()];
+        let settle = self.cfg.settle;
         for (gi, group) in groups.iter().enumerate() {
             let first = &demos[group[0]];
             let len = first.len();
             let t0 = first.t[0];
             let big_t = first.duration();
-            let phases: Vec<f64> =
+            // Rest samples after the end: normalized times 1 + settle (p+1)/pad, weighted to
+            // stand for the time they cover at the demonstration's mean sample spacing.
+            let pad = if settle > 0.0 {
+                ((settle * len as f64).round() as usize).clamp(1, MAX_REST_SAMPLES)
+            } else {
+                0
+            };
+            let pad_weight = if pad > 0 { settle / pad as f64 * (len - 1) as f64 } else { 0.0 };
+            let rows = len + pad;
+            let mut phases: Vec<f64> =
                 first.t.iter().map(|t| (-als * (t - t0) / big_t).exp()).collect();
-            let mut gmat = vec![0.0; len * n];
+            phases.extend(
+                (0..pad).map(|p| (-als * (1.0 + settle * (p + 1) as f64 / pad as f64)).exp()),
+            );
+            let mut gmat = vec![0.0; rows * n];
             for (k, s) in phases.iter().enumerate() {
                 self.basis.eval(*s, &mut gmat[k * n..(k + 1) * n]);
             }
-            let mut a = vec![0.0; len];
-            let mut b = vec![0.0; len];
+            let mut a = vec![0.0; rows];
+            let mut b = vec![0.0; rows];
             let mut xd = vec![0.0; len];
             let mut xdd = vec![0.0; len];
             for &i in group {
                 group_of[i] = gi;
-                forcing[i] = DMatrix::zeros(len, m);
             }
             for j in 0..m {
                 a.fill(0.0);
@@ -277,14 +299,19 @@ impl Dmp {
                     let (x0, xg) = (x[0], x[len - 1]);
                     let amp = if scaled[j] { xg - x0 } else { 1.0 };
                     for k in 0..len {
+                        // Target of eq 30.
                         let f = tau * tau * xdd[k] + az * tau * xd[k] - az * bz * (xg - x[k]);
-                        forcing[i][(k, j)] = f;
                         let xi = phases[k] * amp;
                         a[k] += xi * f;
                         b[k] += xi * xi;
                     }
+                    // Rest period: x = goal, xd = xdd = 0, so the target is 0 (a[k] += 0).
+                    for k in len..rows {
+                        let xi = phases[k] * amp;
+                        b[k] += pad_weight * xi * xi;
+                    }
                 }
-                for k in 0..len {
+                for k in 0..rows {
                     let row = &gmat[k * n..(k + 1) * n];
                     for (nn, gv) in row.iter().enumerate() {
                         num[(j, nn)] += gv * a[k];
@@ -298,7 +325,7 @@ impl Dmp {
                 if !normal.is_empty() {
                     // G^T diag(b) G via H = diag(sqrt b) G.
                     let h =
-                        faer::Mat::<f64>::from_fn(len, n, |k, nn| gmat[k * n + nn] * b[k].sqrt());
+                        faer::Mat::<f64>::from_fn(rows, n, |k, nn| gmat[k * n + nn] * b[k].sqrt());
                     normal[j] += h.transpose() * &h;
                 }
             }
@@ -439,7 +466,8 @@ fn group_by_grid(demos: &[Demonstration]) -> Vec<Vec<usize>> {
 }
 
 /// First and second derivatives of `x(t)` by finite differences on a non-uniform grid:
-/// second-order central differences inside, first-order one-sided at the ends.
+/// second-order central differences inside, the end parabolas' derivatives at the ends (exact
+/// for quadratics everywhere).
 fn derivatives(t: &[f64], x: &[f64], xd: &mut [f64], xdd: &mut [f64]) {
     let len = t.len();
     debug_assert!(len >= 3);
@@ -452,8 +480,9 @@ fn derivatives(t: &[f64], x: &[f64], xd: &mut [f64], xdd: &mut [f64]) {
         xd[k] = (h2 * d1 + h1 * d2) / (h1 + h2);
         xdd[k] = 2.0 * (d2 - d1) / (h1 + h2);
     }
-    xd[0] = (x[1] - x[0]) / (t[1] - t[0]);
-    xd[len - 1] = (x[len - 1] - x[len - 2]) / (t[len - 1] - t[len - 2]);
+    // Ends: derivatives of the parabola through the first (last) three samples.
+    xd[0] = xd[1] - (t[1] - t[0]) * xdd[1];
+    xd[len - 1] = xd[len - 2] + (t[len - 1] - t[len - 2]) * xdd[len - 2];
     xdd[0] = xdd[1];
     xdd[len - 1] = xdd[len - 2];
 }
@@ -619,7 +648,7 @@ mod tests {
         let x: Vec<f64> = t.iter().map(|t| 3.0 * t * t - t + 2.0).collect();
         let (mut xd, mut xdd) = (vec![0.0; 5], vec![0.0; 5]);
         derivatives(&t, &x, &mut xd, &mut xdd);
-        for k in 1..4 {
+        for k in 0..5 {
             assert!((xd[k] - (6.0 * t[k] - 1.0)).abs() < 1e-12, "xd[{k}] = {}", xd[k]);
             assert!((xdd[k] - 6.0).abs() < 1e-10, "xdd[{k}] = {}", xdd[k]);
         }

@@ -1,0 +1,2 @@
+//! DMP benchmarks (filled in below).
+fn main() {}

@@ -1,0 +1,57 @@
+//! One DMP integration step does not allocate (counting allocator).
+
+use compliant_encoder::{Reference, TrajectoryEncoder};
+use compliant_testkit::alloc::{CountingAlloc, allocations_in};
+
+use compliant_basis::Basis;
+use compliant_encoder_dmp::{Dmp, DmpConfig};
+use std::sync::Arc;
+
+use crate::common::{demo_from_fn, min_jerk};
+
+#[global_allocator]
+static ALLOC: CountingAlloc = CountingAlloc;
+
+/// A basis that does not allocate (the test basis of `common` does, for clarity).
+#[derive(Debug)]
+struct Flat(Vec<f64>);
+impl Basis for Flat {
+    fn len(&self) -> usize {
+        self.0.len()
+    }
+    fn eval(&self, s: f64, g: &mut [f64]) {
+        let mut sum = 0.0;
+        for (o, c) in g.iter_mut().zip(&self.0) {
+            *o = (-50.0 * (s - c) * (s - c)).exp();
+            sum += *o;
+        }
+        for o in g.iter_mut() {
+            *o /= sum;
+        }
+    }
+    fn centers(&self) -> &[f64] {
+        &self.0
+    }
+    fn name(&self) -> &'static str {
+        "flat"
+    }
+}
+
+#[test]
+fn dmp_step_does_not_allocate() {
+    let basis: Arc<dyn Basis> =
+        Arc::new(Flat((0..15).map(|i| (-4.0 * i as f64 / 14.0).exp()).collect()));
+    let mut enc = Dmp::new(DmpConfig::default(), basis, vec!["x".into(), "y".into(), "z".into()]);
+    let demo =
+        demo_from_fn(&["x", "y", "z"], 1.0, 1000.0, |r| vec![min_jerk(r), 0.5 * min_jerk(r), 0.0]);
+    enc.fit(&[demo]).unwrap();
+    enc.begin_demonstrated().unwrap();
+    let mut out = Reference::zeros(3);
+    let n = allocations_in(|| {
+        for _ in 0..2000 {
+            enc.step(1e-3, &mut out);
+        }
+    });
+    assert_eq!(n, 0);
+    assert!(out.x.iter().all(|v| v.is_finite()));
+}
