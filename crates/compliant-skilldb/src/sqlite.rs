@@ -871,6 +871,30 @@ impl SkillStore for SqliteStore {
         self.write("storing a skill", |tx| insert_skill(tx, skill, tags).map(|_| ()))
     }
 
+    fn ensure_skill(&mut self, skill: &Skill, tags: &[String]) -> Result<bool, SkillDbError> {
+        validate_skill(skill)?;
+        for t in tags {
+            check_name("tag", t)?;
+        }
+        // One immediate transaction: the check and the insert cannot interleave with another
+        // writer's.
+        self.write("storing a skill", |tx| {
+            let stored: Option<String> = tx
+                .query_row(
+                    "SELECT source_hash FROM skills WHERE name = ?1",
+                    params![skill.name],
+                    |r| r.get(0),
+                )
+                .optional()
+                .map_err(SkillDbError::sqlite("looking up a skill"))?;
+            match stored {
+                None => insert_skill(tx, skill, tags).map(|_| true),
+                Some(h) if h == skill.source_hash => Ok(false),
+                Some(_) => Err(SkillDbError::SkillExists { name: skill.name.clone() }),
+            }
+        })
+    }
+
     fn skill(&self, name: &str) -> Result<Option<Skill>, SkillDbError> {
         self.read(|c| load_skill(c, name))
     }

@@ -106,6 +106,15 @@ pub trait SkillStore: Send {
     /// [`SkillDbError::Shape`] or [`SkillDbError::InvalidName`] for an inconsistent skill.
     fn add_skill(&mut self, skill: &Skill, tags: &[String]) -> Result<(), SkillDbError>;
 
+    /// Store `skill` unless a skill of that name is already stored with the same
+    /// `source_hash` (same demonstrations and configuration): what parallel shards of one run
+    /// call, racing to register the same skill. Returns `true` if this call stored it.
+    ///
+    /// # Errors
+    /// [`SkillDbError::SkillExists`] if the stored skill of that name has another
+    /// `source_hash`; the errors of [`SkillStore::add_skill`].
+    fn ensure_skill(&mut self, skill: &Skill, tags: &[String]) -> Result<bool, SkillDbError>;
+
     /// The skill of that name, if stored.
     ///
     /// # Errors

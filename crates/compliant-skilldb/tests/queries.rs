@@ -141,3 +141,16 @@ fn the_schema_itself_refuses_to_orphan_trials() {
     c.pragma_update(None, "foreign_keys", true).unwrap();
     assert!(c.execute("DELETE FROM skills WHERE name = 'k'", []).is_err());
 }
+
+#[test]
+fn ensure_skill_stores_once_and_refuses_a_different_skill_of_the_same_name() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut db = SqliteStore::open(dir.path().join("e.db")).unwrap();
+    let s = skill("k", 3, 15, 1);
+    assert!(db.ensure_skill(&s, &["run".into()]).unwrap());
+    assert!(!db.ensure_skill(&s, &[]).unwrap(), "same source: kept");
+    let mut other = skill("k", 3, 15, 2);
+    other.source_hash = "different".into();
+    assert!(matches!(db.ensure_skill(&other, &[]), Err(SkillDbError::SkillExists { .. })));
+    assert!(crate::common::skill_bit_eq(&db.skill("k").unwrap().unwrap(), &s));
+}
