@@ -1,0 +1,177 @@
+//! Batch least squares and RLS (eq 33): agreement, recovery of a known sum of Gaussians,
+//! forgetting, errors.
+
+use compliant_encoder::{
+    EncoderError, ProfileContext, ProfileEncoder, ProfileEncoderConfig, ProfileParams,
+};
+use compliant_encoder_force::{ForceProfile, ForceProfileConfig};
+use nalgebra::DMatrix;
+
+use crate::common::TestBasis;
+
+const N: usize = 15;
+
+fn profile(cfg: ForceProfileConfig, m: usize) -> ForceProfile {
+    cfg.build_profile(&ProfileContext { basis: TestBasis::new(N), dofs: m }).unwrap()
+}
+
+/// Phases of a 2 s movement sampled at 1 kHz (`s = exp(-4 t / T)`).
+fn phases(samples: usize) -> Vec<f64> {
+    (0..samples).map(|k| (-4.0 * k as f64 / (samples - 1) as f64).exp()).collect()
+}
+
+/// Force data: a contact force that ramps up, a sinusoid, and a deterministic "noise".
+fn forces(s: &[f64]) -> DMatrix<f64> {
+    DMatrix::from_fn(s.len(), 3, |k, j| {
+        let t = -s[k].ln() / 4.0;
+        let noise = ((k * 7919 + j * 104729) % 1000) as f64 / 1000.0 - 0.5;
+        match j {
+            0 => 5.0 * (1.0 - (-10.0 * t).exp()) + 0.2 * noise,
+            1 => 2.0 * (6.0 * t).sin() + 0.1 * noise,
+            _ => -1.0 + 0.05 * noise,
+        }
+    })
+}
+
+#[test]
+fn batch_and_recursive_least_squares_agree_to_1e_9() {
+    let s = phases(2001);
+    let y = forces(&s);
+    let mut batch = profile(ForceProfileConfig::default(), 3);
+    batch.fit(&s, &y).unwrap();
+    let mut rls = profile(ForceProfileConfig::default(), 3);
+    for k in 0..s.len() {
+        rls.update(s[k], &[y[(k, 0)], y[(k, 1)], y[(k, 2)]]).unwrap();
+    }
+    let dw = (batch.weights() - rls.weights()).amax();
+    let dp = (batch.covariance() - rls.covariance()).amax() / batch.covariance().amax();
+    eprintln!(
+        "batch vs RLS: max weight difference {dw:.2e} N, relative covariance difference {dp:.2e}"
+    );
+    // Same problem (ridge prior rho = 1/P_0), so the difference is rounding only.
+    assert!(dw < 1e-9, "weights differ by {dw}");
+    assert!(dp < 1e-6, "covariances differ by {dp}");
+}
+
+#[test]
+fn batch_and_recursive_agree_with_forgetting() {
+    let s = phases(2001);
+    let y = forces(&s);
+    let cfg = ForceProfileConfig { forgetting: 0.999, ..Default::default() };
+    let mut batch = profile(cfg.clone(), 3);
+    batch.fit(&s, &y).unwrap();
+    let mut rls = profile(cfg, 3);
+    for k in 0..s.len() {
+        rls.update(s[k], &[y[(k, 0)], y[(k, 1)], y[(k, 2)]]).unwrap();
+    }
+    let dw = (batch.weights() - rls.weights()).amax();
+    assert!(dw < 1e-9, "weights differ by {dw}");
+}
+
+#[test]
+fn a_known_sum_of_gaussians_is_recovered() {
+    // y(s) = theta^T g(s) exactly: least squares must return theta (to the ridge prior's bias,
+    // rho / (G^T G) ~ 1e-6 / 10 relative, times |theta|).
+    let theta =
+        DMatrix::from_fn(
+            2,
+            N,
+            |j, n| if j == 0 { 3.0 + (n as f64).sin() } else { -0.5 * n as f64 },
+        );
+    let s = phases(2001);
+    let basis = TestBasis::new(N);
+    let mut g = vec![0.0; N];
+    let y = DMatrix::from_fn(s.len(), 2, |k, j| {
+        basis.eval(s[k], &mut g);
+        (0..N).map(|n| theta[(j, n)] * g[n]).sum()
+    });
+    let mut enc = profile(ForceProfileConfig::default(), 2);
+    enc.fit(&s, &y).unwrap();
+    let err = (enc.weights() - &theta).amax();
+    eprintln!("known sum of Gaussians: max weight error {err:.2e}");
+    assert!(err < 1e-6, "weight error {err}");
+    // And the profile evaluates back to the data.
+    let mut out = [0.0; 2];
+    for k in (0..s.len()).step_by(97) {
+        enc.eval(s[k], &mut out);
+        assert!((out[0] - y[(k, 0)]).abs() < 1e-6 && (out[1] - y[(k, 1)]).abs() < 1e-6);
+    }
+}
+
+#[test]
+fn forgetting_tracks_a_change_that_plain_rls_averages_away() {
+    // The force at every phase jumps from 2 N to 6 N after 5 passes; with lambda = 0.99 the RLS
+    // estimate follows, without forgetting it stays near the average.
+    let s = phases(200);
+    let run = |lambda: f64| {
+        let mut enc = profile(ForceProfileConfig { forgetting: lambda, ..Default::default() }, 1);
+        for pass in 0..10 {
+            let f = if pass < 5 { 2.0 } else { 6.0 };
+            for &sk in &s {
+                enc.update(sk, &[f]).unwrap();
+            }
+        }
+        let mut out = [0.0];
+        enc.eval(0.5, &mut out);
+        out[0]
+    };
+    let (forget, plain) = (run(0.99), run(1.0));
+    assert!((forget - 6.0).abs() < 0.05, "forgetting: {forget}");
+    assert!((plain - 4.0).abs() < 0.2, "plain: {plain}");
+}
+
+#[test]
+fn rls_continues_from_a_batch_fit() {
+    let s = phases(2001);
+    let y = forces(&s);
+    let (half_s, half_y) = (&s[..1000], y.rows(0, 1000).into_owned());
+    let mut a = profile(ForceProfileConfig::default(), 3);
+    a.fit(half_s, &half_y).unwrap();
+    for k in 1000..s.len() {
+        a.update(s[k], &[y[(k, 0)], y[(k, 1)], y[(k, 2)]]).unwrap();
+    }
+    let mut b = profile(ForceProfileConfig::default(), 3);
+    b.fit(&s, &y).unwrap();
+    assert!((a.weights() - b.weights()).amax() < 1e-9);
+}
+
+#[test]
+fn bad_input_is_an_error() {
+    let mut enc = profile(ForceProfileConfig::default(), 2);
+    assert!(matches!(enc.update(0.5, &[1.0]), Err(EncoderError::Dimension { .. })));
+    let s = phases(10);
+    assert!(matches!(enc.fit(&s, &DMatrix::zeros(9, 2)), Err(EncoderError::Dimension { .. })));
+    assert!(matches!(enc.fit(&s, &DMatrix::zeros(10, 3)), Err(EncoderError::Dimension { .. })));
+    let mut y = DMatrix::zeros(10, 2);
+    y[(3, 1)] = f64::INFINITY;
+    assert!(matches!(enc.fit(&s, &y), Err(EncoderError::InvalidArgument { .. })));
+    assert!(enc.load_params(&ProfileParams { weights: DMatrix::zeros(2, N + 1) }).is_err());
+    assert!(enc.load_params(&ProfileParams { weights: DMatrix::from_element(2, N, 1.5) }).is_ok());
+    let mut out = [0.0; 2];
+    enc.eval(0.3, &mut out);
+    assert!((out[0] - 1.5).abs() < 1e-12, "constant weights give a constant profile (sum g = 1)");
+    for (bad, field) in [
+        (ForceProfileConfig { forgetting: 0.0, ..Default::default() }, "forgetting"),
+        (ForceProfileConfig { forgetting: 1.1, ..Default::default() }, "forgetting"),
+        (ForceProfileConfig { regularization: 0.0, ..Default::default() }, "regularization"),
+    ] {
+        let e =
+            bad.build_profile(&ProfileContext { basis: TestBasis::new(N), dofs: 1 }).unwrap_err();
+        assert!(
+            matches!(e, compliant_core::BuildError::InvalidField { field: ref f, .. } if f == field),
+            "{e}"
+        );
+    }
+}
+
+#[test]
+fn config_is_selected_by_type_and_rejects_unknown_keys() {
+    let c: Box<dyn ProfileEncoderConfig> =
+        toml::from_str("type = \"force_profile\"\nforgetting = 0.995\n").unwrap();
+    let enc = c.build(&ProfileContext { basis: TestBasis::new(N), dofs: 3 }).unwrap();
+    assert_eq!((enc.dofs(), enc.name()), (3, "force_profile"));
+    let e =
+        toml::from_str::<Box<dyn ProfileEncoderConfig>>("type = \"force_profile\"\nlambda = 0.9\n")
+            .unwrap_err();
+    assert!(e.to_string().contains("lambda"), "{e}");
+}
