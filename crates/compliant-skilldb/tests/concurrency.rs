@@ -104,3 +104,30 @@ fn four_processes_by_four_threads_lose_no_trial() {
         }
     }
 }
+
+#[test]
+fn threads_racing_to_create_a_new_database_all_succeed() {
+    // Eight stores open a file that does not exist yet: one creates the schema, the others
+    // wait (busy timeout, retries) and find it migrated; each then registers the same skill
+    // (ensure_skill: stored once) and adds a trial.
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("fresh.db");
+    let stored: usize = std::thread::scope(|s| {
+        let hs: Vec<_> = (0..8)
+            .map(|i| {
+                let path = &path;
+                s.spawn(move || {
+                    let mut db = SqliteStore::open(path).unwrap();
+                    let first = db.ensure_skill(&skill("shared", 3, 15, 1), &[]).unwrap();
+                    db.add_trial(&trial("shared", 3, 15, i)).unwrap();
+                    usize::from(first)
+                })
+            })
+            .collect();
+        hs.into_iter().map(|h| h.join().unwrap()).sum()
+    });
+    assert_eq!(stored, 1, "the skill is stored exactly once");
+    let db = SqliteStore::open_existing(&path).unwrap();
+    assert_eq!(db.trial_count("shared").unwrap(), 8);
+    assert!(db.check_integrity().unwrap().is_empty());
+}

@@ -108,3 +108,24 @@ fn non_finite_metrics_survive_export_import() {
     let back = SkillBundle::from_json(&b.to_json_pretty().unwrap()).unwrap();
     assert!(t.bit_eq(&back.trials[0]));
 }
+
+#[test]
+fn every_shape_round_trips_bit_exact_including_empty_profiles() {
+    // M = 1..7 DOFs (a 7-joint arm), N = 0..40 basis functions: shapes, not just values,
+    // must survive (an N = 0 profile is an empty, zero-length blob).
+    let dir = tempfile::tempdir().unwrap();
+    let mut db = SqliteStore::open(dir.path().join("shapes.db")).unwrap();
+    for (k, (m, n)) in [(1, 0), (1, 1), (2, 7), (3, 15), (6, 40), (7, 25)].into_iter().enumerate() {
+        let name = format!("s{k}");
+        let s = skill(&name, m, n, 100 + k as u64);
+        let t = trial(&name, m, n, 200 + k as u64);
+        db.add_skill(&s, &[]).unwrap();
+        db.add_trial(&t).unwrap();
+        assert!(skill_bit_eq(&s, &db.skill(&name).unwrap().unwrap()), "M={m} N={n}");
+        let back = db.latest_trial(&name).unwrap().unwrap().trial;
+        assert!(t.bit_eq(&back), "M={m} N={n}");
+        let b =
+            SkillBundle::from_json(&db.export(&name).unwrap().to_json_pretty().unwrap()).unwrap();
+        assert!(skill_bit_eq(&s, &b.skill) && t.bit_eq(&b.trials[0]), "JSON M={m} N={n}");
+    }
+}
