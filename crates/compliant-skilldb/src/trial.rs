@@ -5,7 +5,7 @@ use std::collections::BTreeMap;
 use compliant_adapt::LearnedProfiles;
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
-/// One metric of a trial: a number (RMSE [m], peak force [N], ...) or a flag (caught, rebound).
+/// One metric of a trial: a number (RMSE in m, peak force in N, ...) or a flag (caught, rebound).
 ///
 /// In JSON a number is a JSON number, a flag a JSON boolean; the non-finite numbers, which JSON
 /// cannot hold, are written as the strings `"NaN"`, `"inf"` and `"-inf"` (a diverged trial may
