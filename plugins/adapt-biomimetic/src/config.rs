@@ -36,11 +36,30 @@ pub enum Update {
     /// `Omega - theta^T g` (about one tick's step), so profiles do not persist along the phase.
     PaperPractical,
     /// Minimum-norm change making `theta(t+1)^T g = Omega`: `theta <- theta + g (Omega -
-    /// theta^T g) / (g^T g)` (normalized LMS). Reproduces the trajectory-level law exactly at
+    /// theta^T g) / (g^T g)` (normalized LMS) over the weights with `g_n >= active_threshold`
+    /// (the others are frozen). Reproduces the trajectory-level law exactly at
     /// the current phase and leaves inactive weights (tiny `g_n`) alone. The default: the only
     /// variant whose learned profiles mean what eq 34 says.
     #[default]
     Projection,
+}
+
+/// How the reference term of eq 19, `Q_F Q_r^T Delta xi_r`, enters the force update.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Coupling {
+    /// The bracket of eq 19 read as a rate, like eqs 11-13: `dF/dt = q_f (eps - beta F +
+    /// q_r xidot_r)`, i.e. `Delta F = h q_f (eps - beta F + q_r Delta xi_r / h)`. The
+    /// default: on the stiff-wall test it slows the drift of the reference loop the most
+    /// (docs/adaptation.md, "Reference adaptation on a passive wall").
+    #[default]
+    Rate,
+    /// `Delta xi_r` read as the per-tick increment inside the per-tick bracket:
+    /// `Delta F = h q_f (eps - beta F) + h q_f q_r Delta xi_r` (the numpy peer's reading;
+    /// the term is `O(h^2)` and practically off).
+    Increment,
+    /// Eq 13 without the eq 19 term.
+    Off,
 }
 
 /// Structure of `K_S`, `K_D` in the trajectory form.
@@ -87,6 +106,9 @@ pub struct BiomimeticConfig {
     /// `Q_r` (= `Q_R`) [1/s], reference adaptation rate (eqs 15, 19). `0` disables reference
     /// adaptation (catching). Drawing: 0.05.
     pub q_r: PerDof,
+    /// How eq 19 couples the reference adaptation into the force update: `rate`,
+    /// `increment` or `off` (default `rate`; see [`Coupling`]).
+    pub coupling: Coupling,
     /// `beta` of eqs 11-13, the forgetting factor. Drawing: 0.05; catching: 0.01. It biases the
     /// equilibrium: see docs/adaptation.md (the residual force fraction is about
     /// `Gamma beta / (Gamma beta + 1 + |x|^2 + |xd|^2)`).
@@ -123,6 +145,10 @@ pub struct BiomimeticConfig {
     /// `paper_exact` only: smallest denominator `1 - sum_{j!=n} g_j` (= `g_n`) divided by;
     /// weights below it are not updated in that tick. Ours: 1e-2 (amplification <= 100).
     pub exact_guard: f64,
+    /// `projection` only: basis functions with `g_n(s) < active_threshold` are frozen in that
+    /// tick (the minimum-norm change is taken over the active weights), so weights far from
+    /// the current phase never move. Ours: 1e-6.
+    pub active_threshold: f64,
     /// Optional rate limit on the reference correction `|Delta x_r| / dt` per DOF [m/s or
     /// rad/s] (eq 18 safety). `None` (default): unlimited.
     pub reference_rate_limit: Option<PerDof>,
@@ -149,6 +175,7 @@ impl BiomimeticConfig {
             q_d: PerDof::Scalar(2.0),
             q_f: PerDof::Scalar(4.0),
             q_r: PerDof::Scalar(0.05),
+            coupling: Coupling::Rate,
             beta_forget: 0.05,
             alpha_track: 30.0,
             k_s_init: PerDof::Scalar(300.0),
@@ -161,6 +188,7 @@ impl BiomimeticConfig {
             regressor: Regressor::State,
             update_period: 1,
             exact_guard: 1e-2,
+            active_threshold: 1e-6,
             reference_rate_limit: None,
             reference_offset_limit: None,
         }

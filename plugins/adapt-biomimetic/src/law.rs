@@ -10,7 +10,7 @@ use compliant_basis::Basis;
 use compliant_core::BuildError;
 use nalgebra::{DMatrix, DVector};
 
-use crate::config::{BiomimeticConfig, Form, Matrix, Update};
+use crate::config::{BiomimeticConfig, Coupling, Form, Matrix, Update};
 
 /// One explicit-Euler step of a trajectory-level update (eqs 11-13 per entry):
 /// `k + h q (drive - beta k)`, with `h` the step [s] and `q` the rate [1/s].
@@ -22,6 +22,10 @@ pub fn trajectory_step(k: f64, drive: f64, q: f64, beta: f64, h: f64) -> f64 {
 /// The parametric update of one profile row `theta` towards the target `omega` at the basis
 /// values `g` (sum of `g` = `g_sum`, `g^T g` = `g_sq`). Returns nothing; `theta` is updated.
 #[inline]
+///
+/// `guard` is `exact_guard` for [`Update::PaperExact`] and the activity threshold for
+/// [`Update::Projection`]; `g_sq` is `sum g_n^2` over the weights with `g_n >= guard` for the
+/// projection (over all weights otherwise).
 pub fn parametric_update(
     update: Update,
     theta: &mut [f64],
@@ -34,9 +38,13 @@ pub fn parametric_update(
     let y: f64 = theta.iter().zip(g).map(|(t, g)| t * g).sum();
     match update {
         Update::Projection => {
+            // Minimum-norm change over the active weights (g_n >= guard); the inactive ones
+            // are frozen, so theta^T g still becomes exactly omega.
             let k = (omega - y) / g_sq;
             for (t, g) in theta.iter_mut().zip(g) {
-                *t += g * k;
+                if *g >= guard {
+                    *t += g * k;
+                }
             }
         }
         Update::PaperPractical => {
@@ -97,9 +105,11 @@ pub struct Biomimetic {
     origin: DVector<f64>,
     period: u32,
     guard: f64,
+    active: f64,
     rate_limit: Option<DVector<f64>>,
     offset_limit: Option<DVector<f64>>,
     reference_on: bool,
+    coupling: Coupling,
     basis: Arc<dyn Basis>,
     k_s0: DVector<f64>,
     k_d0: DVector<f64>,
@@ -169,12 +179,6 @@ impl Biomimetic {
                     ),
                 ));
             }
-            if let Some(v) = q.iter().find(|v| h * **v >= 1.0) {
-                return Err(BuildError::invalid(
-                    name,
-                    format!("dt * update_period * {name} = {} >= 1 (gains are rates [1/s])", h * v),
-                ));
-            }
         }
         let k_s0 = c.k_s_init.expand("k_s_init", m)?;
         let k_d0 = c.k_d_init.expand("k_d_init", m)?;
@@ -222,6 +226,9 @@ impl Biomimetic {
         if !(c.exact_guard > 0.0 && c.exact_guard <= 1.0) {
             return Err(BuildError::invalid("exact_guard", "must be in (0, 1]"));
         }
+        if !(c.active_threshold >= 0.0 && c.active_threshold < 0.5) {
+            return Err(BuildError::invalid("active_threshold", "must be in [0, 0.5)"));
+        }
         let rate_limit = match &c.reference_rate_limit {
             Some(p) => Some(p.expand_non_negative("reference_rate_limit", m)?),
             None => None,
@@ -259,9 +266,11 @@ impl Biomimetic {
             origin,
             period: c.update_period,
             guard: c.exact_guard,
+            active: c.active_threshold,
             rate_limit,
             offset_limit,
             reference_on,
+            coupling: c.coupling,
             basis: ctx.basis.clone(),
             k_s0,
             k_d0,
@@ -321,6 +330,16 @@ impl Biomimetic {
         &self.theta_f
     }
 
+    /// The eq 19 term inside the bracket of the force update (see [`Coupling`]).
+    #[inline]
+    fn coupled(&self, i: usize, xidot: f64, h: f64) -> f64 {
+        match self.coupling {
+            Coupling::Rate => self.q_r[i] * xidot,
+            Coupling::Increment => self.q_r[i] * xidot * h,
+            Coupling::Off => 0.0,
+        }
+    }
+
     fn limit_reference(&mut self, i: usize, mut d: f64, h: f64) {
         if let Some(l) = &self.rate_limit {
             let lim = l[i] * h;
@@ -346,14 +365,21 @@ impl Biomimetic {
         if parametric {
             self.basis.eval(input.phase, &mut self.g);
             g_sum = self.g.iter().sum();
-            g_sq = dot(&self.g, &self.g);
+            g_sq = match self.update {
+                Update::Projection => {
+                    self.g.iter().filter(|g| **g >= self.active).map(|g| g * g).sum()
+                }
+                _ => dot(&self.g, &self.g),
+            };
         }
         for i in 0..self.m {
             let (ks, kd, f) = if parametric {
                 let g = &self.g;
                 (
-                    dot(self.theta_ks.column(i).as_slice(), g),
-                    dot(self.theta_kd.column(i).as_slice(), g),
+                    dot(self.theta_ks.column(i).as_slice(), g)
+                        .clamp(self.k_s_min[i], self.k_s_max[i]),
+                    dot(self.theta_kd.column(i).as_slice(), g)
+                        .clamp(self.k_d_min[i], self.k_d_max[i]),
                     dot(self.theta_f.column(i).as_slice(), g),
                 )
             } else {
@@ -381,13 +407,15 @@ impl Biomimetic {
                 }
                 xidot = self.q_r[i] * (input.f_d[i] - f - self.xi[i]); // eq 15 (rate)
             }
-            // eq 19 as a rate: dF/dt = q_f (eps - beta F + q_r xidot_r).
-            let om3 = trajectory_step(f, eps + self.q_r[i] * xidot, self.q_f[i], self.beta, h);
+            // eq 19 (coupling term per `coupling`).
+            let om3 =
+                trajectory_step(f, eps + self.coupled(i, xidot, h), self.q_f[i], self.beta, h);
             if !(om1.is_finite() && om2.is_finite() && om3.is_finite() && xidot.is_finite()) {
                 return Err(LawError::NonFinite { dof: i });
             }
             let (ks_new, kd_new, f_new) = if parametric {
-                let (up, g, gd) = (self.update, &self.g, self.guard);
+                let gd = if self.update == Update::Projection { self.active } else { self.guard };
+                let (up, g) = (self.update, &self.g);
                 let ks_new = update_row(
                     up,
                     self.theta_ks.column_mut(i).as_mut_slice(),
@@ -486,7 +514,13 @@ impl Biomimetic {
                 xidot = self.q_r[i] * (input.f_d[i] - self.f[i] - self.xi[i]);
             }
             let f = self.f[i];
-            let fnew = f + h * self.q_f[i] * (self.eps[i] - self.beta * f + self.q_r[i] * xidot);
+            let fnew = trajectory_step(
+                f,
+                self.eps[i] + self.coupled(i, xidot, h),
+                self.q_f[i],
+                self.beta,
+                h,
+            );
             if !(fnew.is_finite() && xidot.is_finite()) {
                 return Err(LawError::NonFinite { dof: i });
             }
@@ -543,7 +577,8 @@ fn update_row(
         *t = t.clamp(bounds.0, bounds.1);
         y += *t * g;
     }
-    y
+    // sum g = 1 only to rounding: keep the value itself inside the bounds too.
+    y.clamp(bounds.0, bounds.1)
 }
 
 /// Solve `A x = b` in place by Gaussian elimination with partial pivoting (small `M`).

@@ -1,0 +1,39 @@
+//! A full control tick (law + controller + backend) does not allocate.
+
+use compliant_adapt_biomimetic::{BiomimeticConfig, Form, Matrix, Update};
+use compliant_control::{ControlLoop, ControllerConfig, LoopParts};
+use compliant_robot::RobotBackend;
+use compliant_testkit::alloc::{CountingAlloc, allocations_in};
+use compliant_testkit::mock::{ConstantProfile, MockRobot, MockTrajectory};
+
+use crate::common::*;
+
+#[global_allocator]
+static ALLOC: CountingAlloc = CountingAlloc;
+
+#[test]
+fn full_law_and_controller_tick_does_not_allocate() {
+    let variants = [
+        (Form::Parametric, Update::Projection, Matrix::Diagonal),
+        (Form::Parametric, Update::PaperExact, Matrix::Diagonal),
+        (Form::Parametric, Update::PaperPractical, Matrix::Diagonal),
+        (Form::Trajectory, Update::Projection, Matrix::Diagonal),
+        (Form::Trajectory, Update::Projection, Matrix::Full),
+    ];
+    for (form, update, matrix) in variants {
+        let cfg = BiomimeticConfig { form, update, matrix, ..BiomimeticConfig::drawing() };
+        let mut robot = MockRobot::point_mass(3, 2.0, 1e-3);
+        let traj = MockTrajectory::constant(vec![0.0; 3], 2.0).with_wave(vec![0.05; 3], 3.0, 0.0);
+        let parts = LoopParts {
+            encoder: Box::new(traj),
+            force: Some(Box::new(ConstantProfile(vec![0.0, 0.0, -5.0]))),
+            law: Box::new(cfg.build_law(&ctx(3, 15)).unwrap()),
+            controller: ControllerConfig::default(),
+        };
+        let mut lp = ControlLoop::new(parts, robot.spec(), 1000).unwrap();
+        lp.begin_demonstrated().unwrap();
+        lp.run(&mut robot, 10).unwrap();
+        let n = allocations_in(|| lp.run(&mut robot, 990).unwrap());
+        assert_eq!(n, 0, "{form:?} {update:?} {matrix:?}: {n} allocations");
+    }
+}
