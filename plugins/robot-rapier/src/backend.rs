@@ -261,6 +261,10 @@ impl RapierBackend {
             substeps: cfg.substeps,
             joint_limits: cfg.joint_limits,
             arm_collisions: cfg.arm_collisions,
+            tool_body: match cfg.scene {
+                SceneConfig::Empty => None,
+                _ => Some(tool_body),
+            },
         };
         let mut arm = ArmWorld::new(model, q0, &settings);
         let mut data = Data::new(model);
@@ -288,6 +292,23 @@ impl RapierBackend {
     /// The configuration this backend was built from.
     pub fn config(&self) -> &ArmConfig {
         &self.cfg
+    }
+
+    /// Teleport the arm to joint positions `q` [rad] and velocities `qd` (for tests and
+    /// cross-checks; the scene is left as it is).
+    ///
+    /// # Errors
+    /// [`BackendError::TorqueLength`] (reused for state vectors) if a length is wrong.
+    pub fn set_joint_state(&mut self, q: &[f64], qd: &[f64]) -> Result<(), BackendError> {
+        let n = self.spec.dofs();
+        for len in [q.len(), qd.len()] {
+            if len != n {
+                return Err(BackendError::TorqueLength { expected: n, found: len });
+            }
+        }
+        self.arm.set_state(q, Some(qd));
+        self.refresh(false);
+        Ok(())
     }
 
     /// Joint accelerations rapier used in the last step (free, before contacts) [rad/s^2].

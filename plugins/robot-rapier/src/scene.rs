@@ -21,10 +21,12 @@ use crate::world::{ArmWorld, GROUP_SCENE, GROUP_TOOL, gpose, gv, nv, unit};
 pub struct CatchBallConfig {
     /// Ball radius [m]. Default 0.05 (the MuJoCo peer scene's 5 cm ball).
     pub ball_radius: f64,
-    /// Ball mass [kg]. Default 0.1.
+    /// Ball mass [kg]. Default 1.0: heavy enough (against about 3 kg of arm inertia at the
+    /// cup) that the hold's impedance decides whether the cup throws the ball back up.
     pub ball_mass: f64,
     /// Ball restitution (0 = no bounce, 1 = elastic); rapier combines it with the cup's 0 by
-    /// taking the maximum. Default 0.5.
+    /// taking the maximum. Default 0: rapier's restitution is a velocity-level impact law that
+    /// would make every hold rebound alike; with 0, a rebound is the arm's own spring-back.
     pub ball_restitution: f64,
     /// Ball Coulomb friction coefficient (combined with the cup's by the average). Default 0.5.
     pub ball_friction: f64,
@@ -51,8 +53,8 @@ impl Default for CatchBallConfig {
     fn default() -> Self {
         Self {
             ball_radius: 0.05,
-            ball_mass: 0.1,
-            ball_restitution: 0.5,
+            ball_mass: 1.0,
+            ball_restitution: 0.0,
             ball_friction: 0.5,
             drop_height: 1.6,
             drop_offset: [0.0, 0.0],
@@ -357,8 +359,12 @@ pub(crate) enum SceneState {
 
 fn floor(arm: &mut ArmWorld) {
     let h = arm.world.bodies.insert(RigidBodyBuilder::fixed().translation(Vector::new(0.0, 0.0, -0.05)));
-    let c = ColliderBuilder::cuboid(3.0, 3.0, 0.05)
-        .collision_groups(InteractionGroups::new(GROUP_SCENE, Group::ALL, InteractionTestMode::And));
+    // The floor does not collide with the arm: the base links' capsules reach it.
+    let c = ColliderBuilder::cuboid(3.0, 3.0, 0.05).collision_groups(InteractionGroups::new(
+        GROUP_SCENE,
+        GROUP_SCENE | GROUP_TOOL,
+        InteractionTestMode::And,
+    ));
     arm.world.colliders.insert_with_parent(c, h, &mut arm.world.bodies);
 }
 
@@ -681,11 +687,15 @@ pub(crate) fn contact_wrench(
         for pair in world.narrow_phase.contact_pairs_with(c) {
             // Force on collider2 is +impulse * normal; on collider1 the opposite.
             let sign = if pair.collider2 == c { 1.0 } else { -1.0 };
+            let Some(c1) = world.colliders.get(pair.collider1) else { continue };
+            let x1 = *c1.position();
             for m in pair.solver_manifolds() {
                 let n = nv(m.data.normal);
-                for sc in &m.data.solver_contacts {
-                    let Some(pt) = m.points.get(sc.contact_id[0] as usize) else { continue };
+                for pt in &m.points {
                     let d = &pt.data;
+                    if d.impulse == 0.0 {
+                        continue;
+                    }
                     let mut imp = n * d.impulse;
                     let (a, b) = (d.warmstart_tangent_impulse.x, d.warmstart_tangent_impulse.y);
                     let w = nv(d.warmstart_tangent_world);
@@ -696,8 +706,7 @@ pub(crate) fn contact_wrench(
                         imp += t1 * d.tangent_impulse.x + t2 * d.tangent_impulse.y;
                     }
                     let fc = imp * (sign / dt);
-                    let (p1, p2) = m.data.solver_contact_world_points(sc, &world.bodies);
-                    let p = (nv(p1) + nv(p2)) * 0.5;
+                    let p = nv(x1.transform_point(pt.local_p1));
                     f += fc;
                     tq += (p - origin).cross(&fc);
                 }

@@ -66,6 +66,8 @@ pub(crate) struct WorldSettings {
     pub joint_limits: bool,
     /// Build the arm links' primitive collision shapes.
     pub arm_collisions: bool,
+    /// Body carrying a scene tool (cup, pen): its own URDF shapes are replaced by the tool's.
+    pub tool_body: Option<usize>,
 }
 
 /// An arm in a rapier world.
@@ -131,7 +133,7 @@ impl ArmWorld {
             };
             let h = world.bodies.insert(builder);
             bodies.push(h);
-            if s.arm_collisions || b == 0 {
+            if (s.arm_collisions || b == 0) && s.tool_body != Some(b) {
                 for c in &body.collisions {
                     if let Some(shape) = shape_of(&c.geometry) {
                         let col = ColliderBuilder::new(shape.0)

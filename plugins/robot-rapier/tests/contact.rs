@@ -1,0 +1,101 @@
+//! Contacts: free fall before contact, the catch scene's outcome, the pen's sensed force.
+
+use compliant_robot::{Metric, RobotBackend};
+use compliant_robot_rapier::{ArmConfig, CatchBallConfig, SceneConfig};
+
+use crate::common::{joint_pd, panda};
+
+fn catch_cfg(ball: CatchBallConfig, substeps: usize) -> ArmConfig {
+    ArmConfig { substeps, scene: SceneConfig::CatchBall(ball), ..ArmConfig::default() }
+}
+
+/// Before contact the ball follows the closed form of rapier's integrator, semi-implicit
+/// (symplectic) Euler: with `k` substeps of `h = dt / k`, after `N = n k` substeps
+/// `z = z0 - g h^2 N (N + 1) / 2` (to 1e-9 m: rounding only), and so `g t^2 / 2` within
+/// `g h t / 2`.
+#[test]
+fn free_fall_matches_semi_implicit_euler() {
+    for substeps in [1, 4] {
+        let mut b = panda(catch_cfg(CatchBallConfig::default(), substeps));
+        let q0 = b.initial_q().to_vec();
+        let z0 = b.ball_position().unwrap().z;
+        let g = 9.81;
+        let h = 1e-3 / substeps as f64;
+        for n in 1..=300usize {
+            let tau = joint_pd(&b, &q0, 3000.0, 100.0);
+            b.step(&tau).unwrap();
+            let nn = (n * substeps) as f64;
+            let z = b.ball_position().unwrap().z;
+            let closed = z0 - g * h * h * nn * (nn + 1.0) / 2.0;
+            assert!((z - closed).abs() < 1e-9, "substeps {substeps}, step {n}: z {z} closed {closed}");
+            let t = n as f64 * 1e-3;
+            let exact = z0 - g * t * t / 2.0;
+            assert!((z - exact).abs() <= g * h * t / 2.0 + 1e-12);
+        }
+        // The ball has not reached the cup yet (it would take about 0.44 s).
+        assert!(matches!(b.report()["contact"], Metric::Flag(false)));
+    }
+}
+
+fn run_catch(ball: CatchBallConfig, k: f64, d: f64, steps: usize) -> compliant_robot::SceneReport {
+    let mut b = panda(catch_cfg(ball, 1));
+    let q0 = b.initial_q().to_vec();
+    for _ in 0..steps {
+        let tau = joint_pd(&b, &q0, k, d);
+        b.step(&tau).unwrap();
+    }
+    b.report()
+}
+
+/// Hand-made case 1: a stiff, lightly damped joint hold (3000 N m/rad, 10 N m s/rad) is
+/// pushed down by the 1 kg ball and springs back fast enough (deceleration above g) to throw it:
+/// contact at the free-fall time, a gap of more than 20 ms, and the ball back in the cup.
+#[test]
+fn stiff_hold_rebounds() {
+    let r = run_catch(CatchBallConfig::default(), 3000.0, 10.0, 1500);
+    assert_eq!(r["contact"], Metric::Flag(true));
+    let Metric::Value(t) = r["first_contact_s"] else { panic!() };
+    // Free fall from 1.6 m to the cup: the ball's bottom meets the cup floor at
+    // sqrt(2 (1.6 - 0.05 - 0.586) / 9.81) = 0.443 s (+1 step).
+    assert!((t - 0.444).abs() < 0.003, "first contact at {t}");
+    assert_eq!(r["rebound"], Metric::Flag(true), "{r:?}");
+    assert_eq!(r["caught"], Metric::Flag(true), "{r:?}");
+}
+
+/// Hand-made case 2: a soft, well damped hold (300 N m/rad, 60 N m s/rad) absorbs the impact:
+/// contact, caught, no rebound.
+#[test]
+fn soft_hold_catches_without_rebound() {
+    let r = run_catch(CatchBallConfig::default(), 300.0, 60.0, 1500);
+    assert_eq!(r["contact"], Metric::Flag(true));
+    assert_eq!(r["rebound"], Metric::Flag(false), "{r:?}");
+    assert_eq!(r["caught"], Metric::Flag(true), "{r:?}");
+}
+
+/// A ball released 0.3 m beside the cup never touches it and is not caught.
+#[test]
+fn missed_ball_is_not_caught() {
+    let ball = CatchBallConfig { drop_offset: [0.0, 0.3], ..Default::default() };
+    let r = run_catch(ball, 3000.0, 100.0, 800);
+    assert_eq!(r["contact"], Metric::Flag(false));
+    assert_eq!(r["caught"], Metric::Flag(false));
+    assert_eq!(r["rebound"], Metric::Flag(false));
+}
+
+/// The ball resting in the cup weighs on the tool: the sensed force is its weight, straight
+/// down (m g = 9.81 N on the robot along -z), to 1 %, once the cup has settled (2 s after
+/// the release, stiff critically damped hold), and the torque about the cup centre is small
+/// (the ball rests on the axis).
+#[test]
+fn resting_ball_weighs_on_the_tool() {
+    let mut b = panda(catch_cfg(CatchBallConfig::default(), 1));
+    let q0 = b.initial_q().to_vec();
+    for _ in 0..2500 {
+        let tau = joint_pd(&b, &q0, 3000.0, 100.0);
+        b.step(&tau).unwrap();
+    }
+    let w = b.state().wrench_true;
+    assert!((w[2] + 9.81).abs() < 0.1, "{w:?}");
+    assert!(w[0].abs() < 0.05 && w[1].abs() < 0.05, "{w:?}");
+    assert!(w.fixed_rows::<3>(3).norm() < 0.05, "{w:?}");
+}

@@ -1,0 +1,124 @@
+//! The plant against the model: gravity hold, free fall of the arm, one-step accelerations.
+
+use compliant_dynamics::forward_dynamics;
+use compliant_robot::RobotBackend;
+use compliant_robot_rapier::{ArmConfig, RapierBackend};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+use crate::common::{panda, sawyer};
+
+fn hold_with_gravity(mut b: RapierBackend) -> f64 {
+    let q0 = b.initial_q().to_vec();
+    let mut drift: f64 = 0.0;
+    for _ in 0..2000 {
+        let g = b.model().gravity().clone();
+        b.step(&g).unwrap();
+        for j in 0..q0.len() {
+            drift = drift.max((b.state().q[j] - q0[j]).abs());
+        }
+    }
+    drift
+}
+
+/// g(q) from the dynamics crate, applied every 1 ms for 2 s, holds the start pose: the plant's
+/// gravity torques equal the model's up to rounding, so the pose drifts by far less than the
+/// issue's 1e-6 rad.
+#[test]
+fn gravity_compensation_holds_panda_and_sawyer() {
+    let d = hold_with_gravity(panda(ArmConfig::default()));
+    assert!(d < 1e-6, "panda drift {d:e} rad");
+    let d = hold_with_gravity(sawyer(ArmConfig::default()));
+    assert!(d < 1e-6, "sawyer drift {d:e} rad");
+}
+
+fn fall(mut b: RapierBackend) -> f64 {
+    let q0 = b.initial_q().to_vec();
+    let zero = nalgebra::DVector::zeros(q0.len());
+    for _ in 0..300 {
+        b.step(&zero).unwrap();
+    }
+    (0..q0.len()).map(|j| (b.state().q[j] - q0[j]).abs()).fold(0.0, f64::max)
+}
+
+/// Without torques the arms sag under gravity: within 0.3 s some joint moves by more than
+/// 0.05 rad (gravity torques of 10-40 N m on inertias below 2 kg m^2).
+#[test]
+fn zero_torque_makes_the_arm_fall() {
+    let d = fall(panda(ArmConfig::default()));
+    assert!(d > 0.05, "panda moved only {d} rad");
+    let d = fall(sawyer(ArmConfig::default()));
+    assert!(d > 0.05, "sawyer moved only {d} rad");
+}
+
+/// For random states and torques, rapier's acceleration over one step of 0.1 ms matches the
+/// dynamics crate's forward dynamics (CRBA + RNEA + Cholesky, armature included).
+///
+/// Tolerance: rapier integrates the Coriolis and gyroscopic terms semi-implicitly, solving
+/// `(M + dt dC/dqd) qdd = tau - C qd - g`, so its acceleration differs from the explicit one by
+/// `O(dt |dC/dqd| / M)`: with |qd| < 1 rad/s and dt = 1e-4 s this is below 1e-3 relative.
+/// The bound used is `1e-3 (1 + |qdd|_inf)` per joint; the largest error seen is printed.
+#[test]
+fn one_step_acceleration_matches_forward_dynamics() {
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    let mut worst: f64 = 0.0;
+    for robot in 0..2 {
+        // No arm colliders: a random pose may put a link into the floor.
+        let cfg = ArmConfig { dt: 1e-4, arm_collisions: false, ..ArmConfig::default() };
+        let mut b = if robot == 0 { panda(cfg) } else { sawyer(cfg) };
+        let model = b.dynamics().model().clone();
+        let mut data = compliant_dynamics::Data::new(&model);
+        let n = model.nv();
+        for _ in 0..20 {
+            let q: Vec<f64> = model
+                .joints()
+                .iter()
+                .map(|j| {
+                    let (lo, hi) = (j.limits.lower + 0.3, j.limits.upper - 0.3);
+                    rng.random_range(lo..hi)
+                })
+                .collect();
+            let qd: Vec<f64> = (0..n).map(|_| rng.random_range(-1.0..1.0)).collect();
+            let tau: Vec<f64> = (0..n)
+                .map(|j| 0.3 * model.effort_limits()[j] * rng.random_range(-1.0..1.0))
+                .collect();
+            b.set_joint_state(&q, &qd).unwrap();
+            b.step(&nalgebra::DVector::from_column_slice(&tau)).unwrap();
+            let mut a_rapier = vec![0.0; n];
+            for j in 0..n {
+                a_rapier[j] = (b.state().qd[j] - qd[j]) / 1e-4;
+            }
+            let a = forward_dynamics(&model, &mut data, &q, &qd, &tau).unwrap().clone();
+            let scale = 1.0 + a.amax();
+            for j in 0..n {
+                let err = (a_rapier[j] - a[j]).abs() / scale;
+                worst = worst.max(err);
+                assert!(err < 1e-3, "robot {robot} joint {j}: rapier {} model {} (q {q:?} qd {qd:?})", a_rapier[j], a[j]);
+            }
+        }
+    }
+    println!("worst relative acceleration error {worst:e}");
+}
+
+/// Torques beyond the URDF effort limits are clipped, and the applied value is reported.
+#[test]
+fn torques_are_saturated_at_effort_limits() {
+    let mut b = panda(ArmConfig::default());
+    let tau = nalgebra::DVector::from_element(7, 1000.0);
+    b.step(&tau).unwrap();
+    let lim = b.spec().effort_limits.clone();
+    assert_eq!(b.state().tau_applied, lim);
+}
+
+/// Bad torques are refused with a clear error and nothing is applied.
+#[test]
+fn bad_torque_is_an_error() {
+    use compliant_robot::BackendError;
+    let mut b = panda(ArmConfig::default());
+    let e = b.step(&nalgebra::DVector::zeros(3)).unwrap_err();
+    assert_eq!(e, BackendError::TorqueLength { expected: 7, found: 3 });
+    let mut tau = nalgebra::DVector::zeros(7);
+    tau[2] = f64::NAN;
+    assert_eq!(b.step(&tau).unwrap_err(), BackendError::NonFiniteTorque { joint: 2 });
+    assert_eq!(b.state().t, 0.0);
+}

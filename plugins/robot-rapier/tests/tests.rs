@@ -1,0 +1,7 @@
+//! Integration tests of the rapier backends (issue 5).
+
+mod common;
+mod config;
+mod contact;
+mod determinism;
+mod plant;
