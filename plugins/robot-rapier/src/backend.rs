@@ -4,7 +4,8 @@ use std::sync::Arc;
 
 use compliant_core::{BuildError, Demonstration};
 use compliant_dynamics::{
-    Data, Model, ModelOptions, compute_all_terms, frame_placement, frames_forward_kinematics, robots,
+    Data, Model, ModelOptions, compute_all_terms, frame_placement, frames_forward_kinematics,
+    robots,
 };
 use compliant_robot::{
     ArmModel, BackendError, DemoRequest, Push, RobotBackend, RobotSpec, RobotState, SceneReport,
@@ -164,7 +165,8 @@ impl RapierBackend {
             opts.damping.insert(joint.name.clone(), damp[j]);
         }
         let tool_name = scene::add_tool(&cfg.scene, robot.flange(), &mut opts);
-        let model = Arc::new(Model::from_urdf_str(robot.urdf(), &opts).map_err(|e| model_error(&what, e))?);
+        let model =
+            Arc::new(Model::from_urdf_str(robot.urdf(), &opts).map_err(|e| model_error(&what, e))?);
         let frame = model.require_frame(&tool_name).map_err(|e| model_error(&what, e))?;
         let mut data = Data::new(&model);
 
@@ -215,7 +217,11 @@ impl RapierBackend {
         let spec = RobotSpec {
             name: robot.name().to_owned(),
             joints: model.joints().iter().map(|j| j.name.clone()).collect(),
-            position_limits: model.joints().iter().map(|j| (j.limits.lower, j.limits.upper)).collect(),
+            position_limits: model
+                .joints()
+                .iter()
+                .map(|j| (j.limits.lower, j.limits.upper))
+                .collect(),
             velocity_limits: model.velocity_limits().clone(),
             effort_limits: model.effort_limits().clone(),
             tool_frame: tool_name,
@@ -319,7 +325,9 @@ impl RapierBackend {
     /// Position of the ball [m] (catch scene only).
     pub fn ball_position(&self) -> Option<Vector3<f64>> {
         match &self.scene {
-            SceneState::Catch(c) => Some(crate::world::nv(self.arm.world.bodies[c.ball].translation())),
+            SceneState::Catch(c) => {
+                Some(crate::world::nv(self.arm.world.bodies[c.ball].translation()))
+            }
             _ => None,
         }
     }
@@ -327,7 +335,9 @@ impl RapierBackend {
     /// Pose of the board's surface (whiteboard scene only).
     pub fn board_pose(&self) -> Option<Isometry3<f64>> {
         match &self.scene {
-            SceneState::Board(b) => Some(crate::world::npose(self.arm.world.bodies[b.board].position())),
+            SceneState::Board(b) => {
+                Some(crate::world::npose(self.arm.world.bodies[b.board].position()))
+            }
             _ => None,
         }
     }
@@ -417,8 +427,14 @@ impl RobotBackend for RapierBackend {
 
     fn reset(&mut self) {
         let frame = self.dynamics.frame;
-        let (arm, scene) =
-            Self::build_world(&self.dynamics.model, &self.q0, &self.cfg, frame, self.tool_body, &self.tool_in_body);
+        let (arm, scene) = Self::build_world(
+            &self.dynamics.model,
+            &self.q0,
+            &self.cfg,
+            frame,
+            self.tool_body,
+            &self.tool_in_body,
+        );
         self.arm = arm;
         self.scene = scene;
         self.sensor = Sensor::new(&self.cfg.sensor, self.cfg.dt, self.seed);

@@ -5,7 +5,7 @@ use compliant_core::{BuildError, PerDof};
 use compliant_robot::{BackendContext, Push, RobotBackend, RobotBackendConfig};
 use serde::{Deserialize, Serialize};
 
-use crate::backend::{Robot, RapierBackend};
+use crate::backend::{RapierBackend, Robot};
 use crate::scene::{CatchBallConfig, WhiteboardConfig};
 use crate::sensor::SensorConfig;
 
@@ -84,10 +84,16 @@ impl ArmConfig {
     pub fn validate(&self) -> Result<(), BuildError> {
         BuildError::check_positive("dt", self.dt)?;
         if self.dt > 0.01 {
-            return Err(BuildError::invalid("dt", format!("must be at most 0.01 s, got {}", self.dt)));
+            return Err(BuildError::invalid(
+                "dt",
+                format!("must be at most 0.01 s, got {}", self.dt),
+            ));
         }
         if self.substeps == 0 || self.substeps > 64 {
-            return Err(BuildError::invalid("substeps", format!("must be in 1..=64, got {}", self.substeps)));
+            return Err(BuildError::invalid(
+                "substeps",
+                format!("must be in 1..=64, got {}", self.substeps),
+            ));
         }
         self.sensor.validate("sensor")?;
         for (i, p) in self.pushes.iter().enumerate() {

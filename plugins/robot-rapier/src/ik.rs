@@ -1,7 +1,9 @@
 //! Damped-least-squares inverse kinematics, used once at build time to place the pen over the
 //! board (position of the tool point and direction of the tool z axis).
 
-use compliant_dynamics::{Data, Model, Reference, frame_jacobian, frame_placement, forward_kinematics};
+use compliant_dynamics::{
+    Data, Model, Reference, forward_kinematics, frame_jacobian, frame_placement,
+};
 use nalgebra::{DVector, Matrix6, Vector3, Vector6};
 
 use crate::backend::{Robot, SAWYER_NEUTRAL_RAD};
@@ -24,9 +26,9 @@ pub(crate) fn solve(
             vec![0.5, -0.8, 0.0, 1.8, 0.0, 0.5, 3.3161],
             vec![-0.5, -0.8, 0.0, 1.8, 0.0, 0.5, 3.3161],
         ],
-        Robot::Panda => vec![
-            crate::backend::PANDA_READY_DEG.iter().map(|d| d.to_radians()).collect(),
-        ],
+        Robot::Panda => {
+            vec![crate::backend::PANDA_READY_DEG.iter().map(|d| d.to_radians()).collect()]
+        }
     };
     let n = model.nv();
     let lo = model.lower_limits();
@@ -49,7 +51,8 @@ pub(crate) fn solve(
                 let perp = if z.x.abs() < 0.9 { Vector3::x() } else { Vector3::y() };
                 e.fixed_rows_mut::<3>(3).copy_from(&z.cross(&perp).normalize());
             }
-            let j = frame_jacobian(model, data, q.as_slice(), frame, Reference::WorldAligned).clone();
+            let j =
+                frame_jacobian(model, data, q.as_slice(), frame, Reference::WorldAligned).clone();
             let jjt: Matrix6<f64> = &j * j.transpose() + Matrix6::identity() * 1e-3;
             let Some(y) = jjt.lu().solve(&e) else { break };
             let dq: DVector<f64> = j.transpose() * y;

@@ -189,10 +189,16 @@ impl WhiteboardConfig {
             }
         }
         if unit(self.normal).is_none() {
-            return Err(BuildError::invalid(format!("{p}normal"), "must be a finite non-zero vector"));
+            return Err(BuildError::invalid(
+                format!("{p}normal"),
+                "must be a finite non-zero vector",
+            ));
         }
         if self.tilt_deg != 0.0 && unit(self.tilt_axis).is_none() {
-            return Err(BuildError::invalid(format!("{p}tilt_axis"), "must be a finite non-zero vector"));
+            return Err(BuildError::invalid(
+                format!("{p}tilt_axis"),
+                "must be a finite non-zero vector",
+            ));
         }
         if !self.height_offset.is_finite() || !self.tilt_deg.is_finite() {
             return Err(BuildError::invalid(format!("{p}height_offset"), "must be finite"));
@@ -240,10 +246,14 @@ impl WhiteboardConfig {
     /// height offset and the tilt).
     pub fn surface_pose(&self) -> Isometry3<f64> {
         let n = unit(self.normal).unwrap_or(Vector3::z_axis());
-        let r0 = UnitQuaternion::rotation_between_axis(&Vector3::z_axis(), &n)
-            .unwrap_or_else(|| UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI));
+        let r0 =
+            UnitQuaternion::rotation_between_axis(&Vector3::z_axis(), &n).unwrap_or_else(|| {
+                UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI)
+            });
         let tilt = match unit(self.tilt_axis) {
-            Some(a) if self.tilt_deg != 0.0 => UnitQuaternion::from_axis_angle(&a, self.tilt_deg.to_radians()),
+            Some(a) if self.tilt_deg != 0.0 => {
+                UnitQuaternion::from_axis_angle(&a, self.tilt_deg.to_radians())
+            }
             _ => UnitQuaternion::identity(),
         };
         let c = Vector3::from(self.center) + Vector3::new(0.0, 0.0, self.height_offset);
@@ -358,7 +368,10 @@ pub(crate) enum SceneState {
 }
 
 fn floor(arm: &mut ArmWorld) {
-    let h = arm.world.bodies.insert(RigidBodyBuilder::fixed().translation(Vector::new(0.0, 0.0, -0.05)));
+    let h = arm
+        .world
+        .bodies
+        .insert(RigidBodyBuilder::fixed().translation(Vector::new(0.0, 0.0, -0.05)));
     // The floor does not collide with the arm: the base links' capsules reach it.
     let c = ColliderBuilder::cuboid(3.0, 3.0, 0.05).collision_groups(InteractionGroups::new(
         GROUP_SCENE,
@@ -430,7 +443,11 @@ pub(crate) fn build(
             let p = tool_world.translation.vector;
             let ball = arm.world.bodies.insert(
                 RigidBodyBuilder::dynamic()
-                    .translation(Vector::new(p.x + c.drop_offset[0], p.y + c.drop_offset[1], c.drop_height))
+                    .translation(Vector::new(
+                        p.x + c.drop_offset[0],
+                        p.y + c.drop_offset[1],
+                        c.drop_height,
+                    ))
                     .can_sleep(false),
             );
             let volume = 4.0 / 3.0 * std::f64::consts::PI * c.ball_radius.powi(3);
@@ -440,7 +457,11 @@ pub(crate) fn build(
                     .restitution(c.ball_restitution)
                     .restitution_combine_rule(CoefficientCombineRule::Max)
                     .friction(c.ball_friction)
-                    .collision_groups(InteractionGroups::new(GROUP_SCENE, Group::ALL, InteractionTestMode::And)),
+                    .collision_groups(InteractionGroups::new(
+                        GROUP_SCENE,
+                        Group::ALL,
+                        InteractionTestMode::And,
+                    )),
                 ball,
                 &mut arm.world.bodies,
             );
@@ -463,23 +484,36 @@ pub(crate) fn build(
             floor(arm);
             // Pen: capsule from the flange (z = 0) to the tip (z = pen_length) of the tool frame.
             let r = wc.pen_radius;
-            let flange_in_body = tool_in_body * nalgebra::Translation3::new(0.0, 0.0, -wc.pen_length);
+            let flange_in_body =
+                tool_in_body * nalgebra::Translation3::new(0.0, 0.0, -wc.pen_length);
             let pen = ColliderBuilder::capsule_z((wc.pen_length - 2.0 * r) / 2.0, r)
-                .position(gpose(&flange_in_body) * Pose::from_translation(Vector::new(0.0, 0.0, wc.pen_length / 2.0)))
+                .position(
+                    gpose(&flange_in_body)
+                        * Pose::from_translation(Vector::new(0.0, 0.0, wc.pen_length / 2.0)),
+                )
                 .density(0.0)
                 .friction(wc.friction)
                 .collision_groups(groups_tool());
             let pen = arm.world.colliders.insert_with_parent(pen, body, &mut arm.world.bodies);
             let rest = wc.surface_pose();
-            let board_collider = ColliderBuilder::cuboid(wc.size[0] / 2.0, wc.size[1] / 2.0, wc.thickness / 2.0)
-                .translation(Vector::new(0.0, 0.0, -wc.thickness / 2.0))
-                .density(0.0)
-                .friction(wc.friction)
-                .collision_groups(InteractionGroups::new(GROUP_SCENE, Group::ALL, InteractionTestMode::And));
+            let board_collider =
+                ColliderBuilder::cuboid(wc.size[0] / 2.0, wc.size[1] / 2.0, wc.thickness / 2.0)
+                    .translation(Vector::new(0.0, 0.0, -wc.thickness / 2.0))
+                    .density(0.0)
+                    .friction(wc.friction)
+                    .collision_groups(InteractionGroups::new(
+                        GROUP_SCENE,
+                        Group::ALL,
+                        InteractionTestMode::And,
+                    ));
             let board = match &wc.mount {
                 BoardMount::Fixed => {
                     let b = arm.world.bodies.insert(RigidBodyBuilder::fixed().pose(gpose(&rest)));
-                    arm.world.colliders.insert_with_parent(board_collider, b, &mut arm.world.bodies);
+                    arm.world.colliders.insert_with_parent(
+                        board_collider,
+                        b,
+                        &mut arm.world.bodies,
+                    );
                     b
                 }
                 BoardMount::Compliant {
@@ -509,16 +543,26 @@ pub(crate) fn build(
                             .gravity_scale(0.0)
                             .can_sleep(false),
                     );
-                    arm.world.colliders.insert_with_parent(board_collider, board, &mut arm.world.bodies);
+                    arm.world.colliders.insert_with_parent(
+                        board_collider,
+                        board,
+                        &mut arm.world.bodies,
+                    );
                     // Joint frame: x along the normal (free translation), y along the torsion
                     // axis (free rotation).
                     let n = rest.rotation * Vector3::z();
                     let ta = Vector3::from(*torsion_axis);
                     let ta = (ta - n * n.dot(&ta)).normalize();
                     let rj = Rotation3::from_basis_unchecked(&[n, ta, n.cross(&ta)]);
-                    let joint_world = Isometry3::from_parts(rest.translation, UnitQuaternion::from_rotation_matrix(&rj));
+                    let joint_world = Isometry3::from_parts(
+                        rest.translation,
+                        UnitQuaternion::from_rotation_matrix(&rj),
+                    );
                     let frame2 = rest.inverse() * joint_world;
-                    let locked = JointAxesMask::LIN_Y | JointAxesMask::LIN_Z | JointAxesMask::ANG_X | JointAxesMask::ANG_Z;
+                    let locked = JointAxesMask::LIN_Y
+                        | JointAxesMask::LIN_Z
+                        | JointAxesMask::ANG_X
+                        | JointAxesMask::ANG_Z;
                     let joint = GenericJointBuilder::new(locked)
                         .local_frame1(gpose(&joint_world))
                         .local_frame2(gpose(&frame2))
@@ -555,10 +599,7 @@ pub(crate) fn build(
 
 /// True if the two colliders have a contact the solver pushed on in the last step.
 fn touching(world: &PhysicsWorld, a: ColliderHandle, b: ColliderHandle) -> bool {
-    world
-        .narrow_phase
-        .contact_pair(a, b)
-        .is_some_and(|p| p.total_impulse_magnitude() > 0.0)
+    world.narrow_phase.contact_pair(a, b).is_some_and(|p| p.total_impulse_magnitude() > 0.0)
 }
 
 impl SceneState {
@@ -592,7 +633,8 @@ impl SceneState {
                 let ball = nv(world.bodies[c.ball].translation());
                 let local = tool.inverse_transform_point(&ball.into());
                 if c.first_contact.is_some() {
-                    c.max_height_after_contact = c.max_height_after_contact.max(local.z - c.cfg.ball_radius);
+                    c.max_height_after_contact =
+                        c.max_height_after_contact.max(local.z - c.cfg.ball_radius);
                 }
                 if let Some(last) = c.last_contact {
                     // An ongoing gap counts too (the ball may be in flight at the end).
@@ -624,7 +666,10 @@ impl SceneState {
             SceneState::Empty => {}
             SceneState::Catch(c) => {
                 r.insert("contact".into(), Metric::Flag(c.first_contact.is_some()));
-                r.insert("first_contact_s".into(), Metric::Value(c.first_contact.unwrap_or(f64::NAN)));
+                r.insert(
+                    "first_contact_s".into(),
+                    Metric::Value(c.first_contact.unwrap_or(f64::NAN)),
+                );
                 r.insert("caught".into(), Metric::Flag(c.in_cup));
                 r.insert(
                     "rebound".into(),
@@ -634,13 +679,21 @@ impl SceneState {
                 r.insert("rebound_height_m".into(), Metric::Value(c.max_height_after_contact));
                 r.insert(
                     "contact_fraction".into(),
-                    Metric::Value(if c.steps > 0 { c.contact_steps as f64 / c.steps as f64 } else { 0.0 }),
+                    Metric::Value(if c.steps > 0 {
+                        c.contact_steps as f64 / c.steps as f64
+                    } else {
+                        0.0
+                    }),
                 );
             }
             SceneState::Board(b) => {
                 r.insert(
                     "contact_fraction".into(),
-                    Metric::Value(if b.steps > 0 { b.contact_steps as f64 / b.steps as f64 } else { 0.0 }),
+                    Metric::Value(if b.steps > 0 {
+                        b.contact_steps as f64 / b.steps as f64
+                    } else {
+                        0.0
+                    }),
                 );
                 r.insert("board_max_displacement_m".into(), Metric::Value(b.max_displacement));
                 r.insert("board_max_rotation_rad".into(), Metric::Value(b.max_rotation));
@@ -662,10 +715,7 @@ impl SceneState {
 }
 
 fn touching_any(world: &PhysicsWorld, c: ColliderHandle) -> bool {
-    world
-        .narrow_phase
-        .contact_pairs_with(c)
-        .any(|p| p.total_impulse_magnitude() > 0.0)
+    world.narrow_phase.contact_pairs_with(c).any(|p| p.total_impulse_magnitude() > 0.0)
 }
 
 /// World-frame wrench exerted by the environment on the colliders `tool` during the last step
@@ -703,7 +753,10 @@ pub(crate) fn contact_wrench(
                     if s2 > 0.0 {
                         let t1 = (w * a - n.cross(&w) * b) / s2;
                         let t2 = n.cross(&t1);
-                        imp += t1 * d.tangent_impulse.x + t2 * d.tangent_impulse.y;
+                        // rapier's friction impulse acts on body 1 along +t (the normal impulse along -n):
+                        // the opposite convention, hence the minus sign (checked by the test
+                        // `tutor_draws_a_line_with_contact`: friction opposes the pen's motion).
+                        imp -= t1 * d.tangent_impulse.x + t2 * d.tangent_impulse.y;
                     }
                     let fc = imp * (sign / dt);
                     let p = nv(x1.transform_point(pt.local_p1));

@@ -36,7 +36,10 @@ impl SensorConfig {
     /// [`BuildError::InvalidField`] for a negative or non-finite value.
     pub fn validate(&self, field: &str) -> Result<(), BuildError> {
         BuildError::check_non_negative(&format!("{field}.force_noise_std"), self.force_noise_std)?;
-        BuildError::check_non_negative(&format!("{field}.torque_noise_std"), self.torque_noise_std)?;
+        BuildError::check_non_negative(
+            &format!("{field}.torque_noise_std"),
+            self.torque_noise_std,
+        )?;
         BuildError::check_non_negative(&format!("{field}.cutoff_hz"), self.cutoff_hz)
     }
 }

@@ -191,7 +191,10 @@ fn min_jerk(s: f64) -> (f64, f64) {
 }
 
 /// Run one demonstration on `b` (reset before and after).
-pub(crate) fn demonstrate(b: &mut RapierBackend, req: &DemoRequest) -> Result<Demonstration, BackendError> {
+pub(crate) fn demonstrate(
+    b: &mut RapierBackend,
+    req: &DemoRequest,
+) -> Result<Demonstration, BackendError> {
     check(req)?;
     let cfg = match &b.cfg.scene {
         SceneConfig::Whiteboard(w) => w.tutor.clone(),

@@ -32,10 +32,7 @@ pub(crate) fn nv(v: Vector) -> Vector3<f64> {
 #[inline]
 pub(crate) fn gpose(iso: &Isometry3<f64>) -> Pose {
     let q = iso.rotation.quaternion();
-    Pose::from_parts(
-        gv(&iso.translation.vector),
-        Rotation::from_xyzw(q.i, q.j, q.k, q.w),
-    )
+    Pose::from_parts(gv(&iso.translation.vector), Rotation::from_xyzw(q.i, q.j, q.k, q.w))
 }
 
 /// rapier pose -> nalgebra isometry.
@@ -189,7 +186,8 @@ impl ArmWorld {
             // Resolve the fixed root now so that DOF indices are final.
             mb.forward_kinematics(&world.bodies, true);
             for (jj, &h) in joints.iter().enumerate() {
-                let link_id = world.multibody_joints.rigid_body_link(bodies[model.joints()[jj].body]);
+                let link_id =
+                    world.multibody_joints.rigid_body_link(bodies[model.joints()[jj].body]);
                 let id = link_id.expect("body is a multibody link").id;
                 let (mb, _) = world.multibody_joints.get_mut(h).expect("joint");
                 let link = mb.link(id).expect("link");
@@ -286,17 +284,15 @@ pub(crate) fn shape_of(g: &Geometry) -> Option<(SharedShape, Pose)> {
     // URDF cylinders and capsules are along z; rapier's cylinder is along y.
     let y_to_z = Pose::from_rotation(Rotation::from_rotation_arc(Vector::Y, Vector::Z));
     match g {
-        Geometry::Box { size } => Some((
-            SharedShape::cuboid(size.x / 2.0, size.y / 2.0, size.z / 2.0),
-            Pose::IDENTITY,
-        )),
+        Geometry::Box { size } => {
+            Some((SharedShape::cuboid(size.x / 2.0, size.y / 2.0, size.z / 2.0), Pose::IDENTITY))
+        }
         Geometry::Cylinder { radius, length } => {
             Some((SharedShape::cylinder(length / 2.0, *radius), y_to_z))
         }
-        Geometry::Capsule { radius, length } => Some((
-            SharedShape::capsule_z(length / 2.0, *radius),
-            Pose::IDENTITY,
-        )),
+        Geometry::Capsule { radius, length } => {
+            Some((SharedShape::capsule_z(length / 2.0, *radius), Pose::IDENTITY))
+        }
         Geometry::Sphere { radius } => Some((SharedShape::ball(*radius), Pose::IDENTITY)),
         _ => None,
     }

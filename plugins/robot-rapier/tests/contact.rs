@@ -27,7 +27,10 @@ fn free_fall_matches_semi_implicit_euler() {
             let nn = (n * substeps) as f64;
             let z = b.ball_position().unwrap().z;
             let closed = z0 - g * h * h * nn * (nn + 1.0) / 2.0;
-            assert!((z - closed).abs() < 1e-9, "substeps {substeps}, step {n}: z {z} closed {closed}");
+            assert!(
+                (z - closed).abs() < 1e-9,
+                "substeps {substeps}, step {n}: z {z} closed {closed}"
+            );
             let t = n as f64 * 1e-3;
             let exact = z0 - g * t * t / 2.0;
             assert!((z - exact).abs() <= g * h * t / 2.0 + 1e-12);

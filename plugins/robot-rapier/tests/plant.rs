@@ -93,7 +93,12 @@ fn one_step_acceleration_matches_forward_dynamics() {
             for j in 0..n {
                 let err = (a_rapier[j] - a[j]).abs() / scale;
                 worst = worst.max(err);
-                assert!(err < 1e-3, "robot {robot} joint {j}: rapier {} model {} (q {q:?} qd {qd:?})", a_rapier[j], a[j]);
+                assert!(
+                    err < 1e-3,
+                    "robot {robot} joint {j}: rapier {} model {} (q {q:?} qd {qd:?})",
+                    a_rapier[j],
+                    a[j]
+                );
             }
         }
     }

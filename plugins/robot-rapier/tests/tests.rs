@@ -1,5 +1,6 @@
 //! Integration tests of the rapier backends (issue 5).
 
+mod board;
 mod common;
 mod config;
 mod contact;
