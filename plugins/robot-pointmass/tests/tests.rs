@@ -1,0 +1,160 @@
+//! Integration tests of the point-mass backend against closed forms.
+
+use compliant_core::PerDof;
+use compliant_robot::{BackendError, Metric, Push, RobotBackend, RobotBackendConfig};
+use compliant_robot_pointmass::{EnvironmentSegment, PointMassConfig, Wall};
+use compliant_testkit::alloc::{CountingAlloc, allocations_in};
+use nalgebra::DVector;
+
+#[global_allocator]
+static ALLOC: CountingAlloc = CountingAlloc;
+
+/// Constant force (gravity + push + constant torque): RK4 is exact for a parabola.
+#[test]
+fn constant_forces_give_exact_parabola() {
+    let cfg = PointMassConfig {
+        dofs: 3,
+        mass: PerDof::Scalar(2.0),
+        gravity: [0.0, 0.0, -9.81],
+        pushes: vec![Push { start: 0.0, duration: 10.0, force: [4.0, 0.0, 0.0] }],
+        ..Default::default()
+    };
+    let mut pm = cfg.build_backend().unwrap();
+    let tau = DVector::from_vec(vec![0.0, 1.0, 0.0]);
+    for _ in 0..1000 {
+        pm.step(&tau).unwrap();
+    }
+    let s = pm.state();
+    let t: f64 = 1.0;
+    let want = [0.5 * 2.0 * t * t, 0.5 * 0.5 * t * t, -0.5 * 9.81 * t * t];
+    for i in 0..3 {
+        // Rounding of 4000 RK4 sub-steps.
+        assert!((s.q[i] - want[i]).abs() < 1e-10, "{i}: {} vs {}", s.q[i], want[i]);
+    }
+    // Sensed force = f_ext (push only: gravity is not an external contact force).
+    assert_eq!(s.wrench[0], 4.0);
+    // G = -M g is the model's bias.
+    assert!((pm.model().gravity()[2] - 2.0 * 9.81).abs() < 1e-12);
+}
+
+/// Restoring spring via eq 7 (k_s = -k): x(t) = x0 cos(w t), w = sqrt(k/m). RK4 with four
+/// sub-steps per ms has a global error ~ (w h)^4 w t x0 ~ 1e-12 for w = 10.
+#[test]
+fn eq7_spring_oscillates_as_closed_form() {
+    let cfg = PointMassConfig {
+        dofs: 1,
+        mass: PerDof::Scalar(1.0),
+        initial_position: PerDof::Scalar(0.1),
+        environment: vec![EnvironmentSegment { k_s: PerDof::Scalar(-100.0), ..Default::default() }],
+        ..Default::default()
+    };
+    let mut pm = cfg.build_backend().unwrap();
+    let tau = DVector::zeros(1);
+    for _ in 0..2000 {
+        pm.step(&tau).unwrap();
+    }
+    let want = 0.1 * (10.0f64 * 2.0).cos();
+    assert!((pm.state().q[0] - want).abs() < 1e-9, "{} vs {want}", pm.state().q[0]);
+    assert!((pm.state().wrench[0] + 100.0 * pm.state().q[0]).abs() < 1e-12);
+}
+
+/// Environment segments switch at their start time: F* = 3 N from t = 0.5 s.
+#[test]
+fn environment_segments_are_piecewise_in_time() {
+    let cfg = PointMassConfig {
+        dofs: 1,
+        environment: vec![
+            EnvironmentSegment::default(),
+            EnvironmentSegment { start: 0.5, f: PerDof::Scalar(3.0), ..Default::default() },
+        ],
+        ..Default::default()
+    };
+    let mut pm = cfg.build_backend().unwrap();
+    let tau = DVector::zeros(1);
+    for _ in 0..499 {
+        pm.step(&tau).unwrap();
+    }
+    assert_eq!(pm.state().wrench[0], 0.0);
+    pm.step(&tau).unwrap();
+    assert_eq!(pm.state().wrench[0], 3.0);
+}
+
+/// Resting on a wall under gravity: the equilibrium depth is m g / k.
+#[test]
+fn mass_settles_on_wall_at_static_depth() {
+    let cfg = PointMassConfig {
+        dofs: 3,
+        mass: PerDof::Scalar(1.0),
+        gravity: [0.0, 0.0, -10.0],
+        walls: vec![Wall { dof: 2, position: 0.0, normal: 1.0, stiffness: 1e4, damping: 100.0 }],
+        ..Default::default()
+    };
+    let mut pm = cfg.build_backend().unwrap();
+    let tau = DVector::zeros(3);
+    for _ in 0..3000 {
+        pm.step(&tau).unwrap();
+    }
+    assert!((pm.state().q[2] + 1e-3).abs() < 1e-6, "{}", pm.state().q[2]);
+    assert!((pm.state().wrench[2] - 10.0).abs() < 1e-3);
+    let r = pm.report();
+    assert!(matches!(r.get("contact_fraction"), Some(Metric::Value(v)) if *v > 0.9));
+}
+
+#[test]
+fn bad_torque_is_an_error_and_nothing_moves() {
+    let mut pm = PointMassConfig::default().build_backend().unwrap();
+    let e = pm.step(&DVector::from_vec(vec![0.0, f64::NAN, 0.0]));
+    assert_eq!(e, Err(BackendError::NonFiniteTorque { joint: 1 }));
+    assert_eq!(
+        pm.step(&DVector::zeros(2)),
+        Err(BackendError::TorqueLength { expected: 3, found: 2 })
+    );
+    assert_eq!(pm.state().t, 0.0);
+    // Saturation at the effort limit.
+    pm.step(&DVector::from_vec(vec![1e9, 0.0, 0.0])).unwrap();
+    assert_eq!(pm.state().tau_applied[0], 1000.0);
+}
+
+#[test]
+fn step_does_not_allocate() {
+    let cfg = PointMassConfig {
+        walls: vec![Wall { dof: 0, position: 0.0, normal: 1.0, stiffness: 1e3, damping: 1.0 }],
+        pushes: vec![Push { start: 0.0, duration: 1.0, force: [1.0, 2.0, 3.0] }],
+        environment: vec![EnvironmentSegment { k_s: PerDof::Scalar(5.0), ..Default::default() }],
+        ..Default::default()
+    };
+    let mut pm = cfg.build_backend().unwrap();
+    let tau = DVector::from_element(3, 0.5);
+    pm.step(&tau).unwrap();
+    let n = allocations_in(|| {
+        for _ in 0..1000 {
+            pm.step(&tau).unwrap();
+        }
+    });
+    assert_eq!(n, 0);
+}
+
+#[test]
+fn toml_config_and_errors() {
+    #[derive(serde::Deserialize)]
+    struct W {
+        robot: Box<dyn RobotBackendConfig>,
+    }
+    let w: W = toml::from_str(
+        "[robot]\ntype = \"point_mass\"\ndofs = 2\n[[robot.environment]]\nf = [1.0, 2.0]\n\
+         [[robot.walls]]\ndof = 1\nposition = 0.0\nstiffness = 100.0\n",
+    )
+    .unwrap();
+    let b = w.robot.build(&Default::default()).unwrap();
+    assert_eq!(b.spec().joints, vec!["x", "y"]);
+    let e = toml::from_str::<PointMassConfig>("mas = 1.0").unwrap_err().to_string();
+    assert!(e.contains("mas"), "{e}");
+    let bad = PointMassConfig { dofs: 4, ..Default::default() };
+    assert!(bad.build_backend().err().unwrap().to_string().contains("dofs"));
+    let bad = PointMassConfig {
+        mass_matrix: Some(vec![vec![1.0, 2.0], vec![2.0, 1.0]]),
+        dofs: 2,
+        ..Default::default()
+    };
+    assert!(bad.build_backend().err().unwrap().to_string().contains("positive definite"));
+}
