@@ -589,6 +589,11 @@ fn insert_skill(c: &Connection, s: &Skill, tags: &[String]) -> Result<i64, Skill
     if skill_id(c, &s.name)?.is_some() {
         return Err(SkillDbError::SkillExists { name: s.name.clone() });
     }
+    let dofs = to_json("dofs", &s.dofs)?;
+    let basis = to_json("basis", &s.basis)?;
+    let encoder = to_json("encoder", &s.encoder)?;
+    let force_encoder = to_json("force_encoder", &s.force_encoder)?;
+    let fit_dofs = to_json("fit.dofs", &s.fit.dofs)?;
     c.prepare_cached(
         "INSERT INTO skills (name, task, robot, space, dofs, n_dofs, n_basis, alpha_s, basis,
              encoder, force_encoder, motion_encoder, duration, fit_dofs, format_version,
@@ -601,16 +606,16 @@ fn insert_skill(c: &Connection, s: &Skill, tags: &[String]) -> Result<i64, Skill
             s.task,
             s.robot,
             space_str(s.space),
-            to_json("dofs", &s.dofs).unwrap_or_default(),
+            dofs,
             s.dofs.len() as i64,
             s.force.weights.ncols() as i64,
             s.phase.alpha_s,
-            to_json("basis", &s.basis).unwrap_or_default(),
-            to_json("encoder", &s.encoder).unwrap_or_default(),
-            to_json("force_encoder", &s.force_encoder).unwrap_or_default(),
+            basis,
+            encoder,
+            force_encoder,
             s.motion.encoder,
             s.motion.duration,
-            to_json("fit.dofs", &s.fit.dofs).unwrap_or_default(),
+            fit_dofs,
             i64::from(s.format_version),
             s.created,
             s.source_hash,
