@@ -1,2 +1,64 @@
-//! `encoder/rls_update`: one recursive least-squares update of the force profile (eq 33).
-fn main() {}
+//! `encoder/rls_update`: one recursive least-squares update of the force profile (eq 33) for
+//! M = 3 DOFs and N in {15, 50}; `encoder/profile_eval`: one evaluation of F_d = theta^T g.
+
+use std::hint::black_box;
+use std::sync::Arc;
+
+use compliant_basis::Basis;
+use compliant_encoder::{ProfileContext, ProfileEncoder};
+use compliant_encoder_force::ForceProfileConfig;
+use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
+
+#[derive(Debug)]
+struct Gauss(Vec<f64>, f64);
+
+impl Basis for Gauss {
+    fn len(&self) -> usize {
+        self.0.len()
+    }
+    fn eval(&self, s: f64, g: &mut [f64]) {
+        let mut sum = 0.0;
+        for (o, c) in g.iter_mut().zip(&self.0) {
+            *o = (-self.1 * (s - c) * (s - c)).exp();
+            sum += *o;
+        }
+        g.iter_mut().for_each(|o| *o /= sum);
+    }
+    fn centers(&self) -> &[f64] {
+        &self.0
+    }
+    fn name(&self) -> &'static str {
+        "gauss"
+    }
+}
+
+fn bench(c: &mut Criterion) {
+    let mut group = c.benchmark_group("encoder/rls_update");
+    for n in [15usize, 50] {
+        let basis: Arc<dyn Basis> = Arc::new(Gauss(
+            (0..n).map(|i| (-4.0 * i as f64 / (n - 1) as f64).exp()).collect(),
+            2.0 * (n * n) as f64,
+        ));
+        let mut enc = ForceProfileConfig { forgetting: 0.999, ..Default::default() }
+            .build_profile(&ProfileContext { basis, dofs: 3 })
+            .unwrap();
+        let mut s = 1.0f64;
+        group.bench_with_input(BenchmarkId::new("m3", n), &n, |b, _| {
+            b.iter(|| {
+                s = if s < 0.02 { 1.0 } else { s * 0.999 };
+                enc.update(black_box(s), black_box(&[1.0, 2.0, 3.0])).unwrap();
+            })
+        });
+        let mut out = [0.0; 3];
+        group.bench_with_input(BenchmarkId::new("eval_m3", n), &n, |b, _| {
+            b.iter(|| {
+                s = if s < 0.02 { 1.0 } else { s * 0.999 };
+                enc.eval(black_box(s), black_box(&mut out));
+            })
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);

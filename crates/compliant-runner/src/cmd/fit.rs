@@ -1,10 +1,102 @@
-//! `compliant fit`.
+//! `compliant fit`: phase 1 from demonstration files to a skill JSON.
+//!
+//! `compliant fit --demo FILE.csv [--demo more.csv] [--config skill.toml] [--name NAME]
+//! --out skill.json` loads the demonstrations (CSV format of `compliant-data`,
+//! `docs/data-formats.md`), fits the DMP and the desired force with the skill config
+//! (`crate::skill`; every key optional), writes the skill JSON atomically (temporary file, then
+//! rename) and prints the per-DOF reproduction RMSE. Errors exit with code 2.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, anyhow, bail};
+
+use crate::skill::{SkillConfig, fit_skill};
 
 /// Arguments of `compliant fit`.
 #[derive(Debug, clap::Args)]
-pub struct Args {}
+pub struct Args {
+    /// Demonstration CSV file (`t,x,y,z,fx,fy,fz`, any subset of DOFs); repeat for several
+    /// demonstrations of the same skill (they are time-normalized).
+    #[arg(long = "demo", value_name = "FILE.csv", required = true)]
+    pub demos: Vec<PathBuf>,
+    /// Skill config (TOML: `[basis]`, `[encoder]`, `[force]`, name, task, robot, space); every
+    /// key is optional.
+    #[arg(long, value_name = "skill.toml")]
+    pub config: Option<PathBuf>,
+    /// Skill name (overrides the config's `name`). Default: the first demonstration's file stem.
+    #[arg(long)]
+    pub name: Option<String>,
+    /// Where to write the skill (JSON with a format version).
+    #[arg(long, value_name = "skill.json")]
+    pub out: PathBuf,
+}
+
+/// Write `text` to `path` through a temporary file in the same directory and a rename, so a
+/// reader never sees a partial file.
+pub fn write_atomic(path: &Path, text: &str) -> anyhow::Result<()> {
+    let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    let file = path.file_name().ok_or_else(|| anyhow!("{}: not a file path", path.display()))?;
+    let tmp = dir.join(format!(".{}.{}.tmp", file.to_string_lossy(), std::process::id()));
+    let result = (|| -> std::io::Result<()> {
+        let mut f = std::fs::File::create(&tmp)?;
+        f.write_all(text.as_bytes())?;
+        f.sync_all()?;
+        std::fs::rename(&tmp, path)
+    })();
+    if let Err(e) = result {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(anyhow!("{}: cannot write: {e}", path.display()));
+    }
+    Ok(())
+}
 
 /// Run `compliant fit`.
-pub fn run(_args: Args) -> anyhow::Result<()> {
-    anyhow::bail!("`compliant fit` is not built yet")
+///
+/// # Errors
+/// Unreadable or invalid demonstrations or config, a failed fit, an unwritable output; each as
+/// one message naming the file (and line, column or key where it applies).
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let mut config = match &args.config {
+        Some(p) => SkillConfig::load(p)?,
+        None => SkillConfig::default(),
+    };
+    if let Some(n) = &args.name {
+        config.name = Some(n.clone());
+    }
+    let mut demos = Vec::with_capacity(args.demos.len());
+    for p in &args.demos {
+        demos.push(compliant_data::load_demo(p).map_err(|e| anyhow!("{e}"))?);
+    }
+    let stem = args.demos[0]
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "skill".into());
+    if args.out.is_dir() {
+        bail!("--out {}: is a directory, give a file name such as skill.json", args.out.display());
+    }
+    let fitted = fit_skill(&demos, &config, &stem).context("compliant fit")?;
+    let skill = &fitted.skill;
+    let json = serde_json::to_string_pretty(skill).context("serializing the skill")?;
+    write_atomic(&args.out, &json)?;
+
+    let total: usize = demos.iter().map(|d| d.len()).sum();
+    println!(
+        "skill `{}`: {} demonstration(s), {total} samples, {} DOF(s), N = {} basis functions, duration {:.3} s",
+        skill.name,
+        demos.len(),
+        skill.dofs.len(),
+        skill.motion.weights.ncols(),
+        skill.motion.duration
+    );
+    println!("{:<6} {:>16} {:>16}", "dof", "position RMSE", "force RMSE");
+    for (j, dof) in skill.dofs.iter().enumerate() {
+        let force = match &fitted.force_rmse {
+            Some(f) => format!("{:.4} N", f[j]),
+            None => "-".into(),
+        };
+        println!("{dof:<6} {:>14.3} mm {force:>16}", skill.fit.rmse[j] * 1e3);
+    }
+    println!("wrote {}", args.out.display());
+    Ok(())
 }
