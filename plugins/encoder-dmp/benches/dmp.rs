@@ -21,7 +21,7 @@ struct Gauss {
 }
 
 impl Gauss {
-    fn new(n: usize) -> Arc<dyn Basis> {
+    fn shared(n: usize) -> Arc<dyn Basis> {
         let c: Vec<f64> = (0..n).map(|i| (-4.0 * i as f64 / (n - 1) as f64).exp()).collect();
         let h = (0..n)
             .map(|i| {
@@ -95,7 +95,7 @@ fn fit(c: &mut Criterion) {
     for n in [15usize, 50] {
         for (label, method) in [("lwr", FitMethod::Lwr), ("least_squares", FitMethod::LeastSquares)]
         {
-            let basis = Gauss::new(n);
+            let basis = Gauss::shared(n);
             let mut dmp = Dmp::new(
                 DmpConfig { fit: method, ..Default::default() },
                 basis,
@@ -124,7 +124,7 @@ fn step(c: &mut Criterion) {
                 d
             })
             .collect();
-        let mut dmp = Dmp::new(DmpConfig::default(), Gauss::new(n), names.clone());
+        let mut dmp = Dmp::new(DmpConfig::default(), Gauss::shared(n), names.clone());
         dmp.fit(&data).unwrap();
         dmp.begin_demonstrated().unwrap();
         let mut out = Reference::zeros(dofs);

@@ -18,7 +18,7 @@ pub struct TestBasis {
 }
 
 impl TestBasis {
-    pub fn new(n: usize, alpha_s: f64) -> Arc<dyn Basis> {
+    pub fn shared(n: usize, alpha_s: f64) -> Arc<dyn Basis> {
         Self::with_overlap(n, alpha_s, 0.2)
     }
 
@@ -58,7 +58,7 @@ impl Basis for TestBasis {
 
 pub fn dmp(n: usize, dofs: &[&str], fit: FitMethod) -> Dmp {
     let cfg = DmpConfig { fit, ..Default::default() };
-    Dmp::new(cfg, TestBasis::new(n, 4.0), dofs.iter().map(|s| s.to_string()).collect())
+    Dmp::new(cfg, TestBasis::shared(n, 4.0), dofs.iter().map(|s| s.to_string()).collect())
 }
 
 /// Roll the encoder out (after `begin`) for `steps` steps of `dt`, returning positions `steps+1 x M`

@@ -74,7 +74,7 @@ fn demo_from_known_weights(weights: &DMatrix<f64>) -> (Demonstration, DMatrix<f6
 fn plain(fit: FitMethod) -> Dmp {
     // settle = 0: the plain eq 30 fit (the known-weight demonstration does not rest at its end).
     let cfg = DmpConfig { fit, settle: 0.0, ..Default::default() };
-    Dmp::new(cfg, TestBasis::new(N, 4.0), vec!["x".into(), "y".into()])
+    Dmp::new(cfg, TestBasis::shared(N, 4.0), vec!["x".into(), "y".into()])
 }
 
 #[test]
@@ -203,8 +203,10 @@ fn config_is_selected_by_type_and_rejects_unknown_keys() {
         .unwrap_err();
     assert!(e.to_string().contains("lwr2"), "{e}");
     let bad = DmpConfig { alpha_z: -1.0, ..Default::default() };
-    let ctx =
-        compliant_encoder::EncoderContext { basis: TestBasis::new(5, 4.0), dofs: vec!["x".into()] };
+    let ctx = compliant_encoder::EncoderContext {
+        basis: TestBasis::shared(5, 4.0),
+        dofs: vec!["x".into()],
+    };
     assert!(
         matches!(bad.build(&ctx), Err(compliant_core::BuildError::InvalidField { field, .. }) if field == "alpha_z")
     );

@@ -12,7 +12,7 @@ static ALLOC: CountingAlloc = CountingAlloc;
 #[test]
 fn update_and_eval_do_not_allocate() {
     let mut enc = ForceProfileConfig::default()
-        .build_profile(&ProfileContext { basis: TestBasis::new(15), dofs: 3 })
+        .build_profile(&ProfileContext { basis: TestBasis::shared(15), dofs: 3 })
         .unwrap();
     let mut out = [0.0; 3];
     let n = allocations_in(|| {

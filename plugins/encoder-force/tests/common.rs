@@ -12,7 +12,7 @@ pub struct TestBasis {
 }
 
 impl TestBasis {
-    pub fn new(n: usize) -> Arc<dyn Basis> {
+    pub fn shared(n: usize) -> Arc<dyn Basis> {
         let c: Vec<f64> = (0..n).map(|i| (-4.0 * i as f64 / (n - 1) as f64).exp()).collect();
         let h = (0..n)
             .map(|i| {

@@ -12,7 +12,7 @@ use crate::common::TestBasis;
 const N: usize = 15;
 
 fn profile(cfg: ForceProfileConfig, m: usize) -> ForceProfile {
-    cfg.build_profile(&ProfileContext { basis: TestBasis::new(N), dofs: m }).unwrap()
+    cfg.build_profile(&ProfileContext { basis: TestBasis::shared(N), dofs: m }).unwrap()
 }
 
 /// Phases of a 2 s movement sampled at 1 kHz (`s = exp(-4 t / T)`).
@@ -79,7 +79,7 @@ fn a_known_sum_of_gaussians_is_recovered() {
             |j, n| if j == 0 { 3.0 + (n as f64).sin() } else { -0.5 * n as f64 },
         );
     let s = phases(2001);
-    let basis = TestBasis::new(N);
+    let basis = TestBasis::shared(N);
     let mut g = vec![0.0; N];
     let y = DMatrix::from_fn(s.len(), 2, |k, j| {
         basis.eval(s[k], &mut g);
@@ -155,8 +155,9 @@ fn bad_input_is_an_error() {
         (ForceProfileConfig { forgetting: 1.1, ..Default::default() }, "forgetting"),
         (ForceProfileConfig { regularization: 0.0, ..Default::default() }, "regularization"),
     ] {
-        let e =
-            bad.build_profile(&ProfileContext { basis: TestBasis::new(N), dofs: 1 }).unwrap_err();
+        let e = bad
+            .build_profile(&ProfileContext { basis: TestBasis::shared(N), dofs: 1 })
+            .unwrap_err();
         assert!(
             matches!(e, compliant_core::BuildError::InvalidField { field: ref f, .. } if f == field),
             "{e}"
@@ -168,7 +169,7 @@ fn bad_input_is_an_error() {
 fn config_is_selected_by_type_and_rejects_unknown_keys() {
     let c: Box<dyn ProfileEncoderConfig> =
         toml::from_str("type = \"force_profile\"\nforgetting = 0.995\n").unwrap();
-    let enc = c.build(&ProfileContext { basis: TestBasis::new(N), dofs: 3 }).unwrap();
+    let enc = c.build(&ProfileContext { basis: TestBasis::shared(N), dofs: 3 }).unwrap();
     assert_eq!((enc.dofs(), enc.name()), (3, "force_profile"));
     let e =
         toml::from_str::<Box<dyn ProfileEncoderConfig>>("type = \"force_profile\"\nlambda = 0.9\n")
