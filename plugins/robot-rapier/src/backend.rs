@@ -295,6 +295,12 @@ impl RapierBackend {
         &self.arm.world
     }
 
+    /// The rapier world, mutably: for profiling (`physics_pipeline.counters`) only; changing
+    /// bodies here bypasses the backend's bookkeeping.
+    pub fn world_mut(&mut self) -> &mut PhysicsWorld {
+        &mut self.arm.world
+    }
+
     /// The configuration this backend was built from.
     pub fn config(&self) -> &ArmConfig {
         &self.cfg

@@ -19,7 +19,7 @@ pub enum SceneConfig {
     /// A ball dropped into a cup held by the hand (paper Sec. V-A).
     CatchBall(CatchBallConfig),
     /// A pen on the hand and a board to draw or write on (paper Sec. V-B, V-C).
-    Whiteboard(WhiteboardConfig),
+    Whiteboard(Box<WhiteboardConfig>),
 }
 
 /// Everything both rapier robots share. Each field's default is documented; robot-dependent

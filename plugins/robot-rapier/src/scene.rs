@@ -210,7 +210,7 @@ impl WhiteboardConfig {
         BuildError::check_positive(&format!("{p}pen_radius"), self.pen_radius)?;
         BuildError::check_positive(&format!("{p}pen_mass"), self.pen_mass)?;
         BuildError::check_non_negative(&format!("{p}hover"), self.hover)?;
-        if !(self.pen_length > 2.0 * self.pen_radius) || !self.pen_length.is_finite() {
+        if !self.pen_length.is_finite() || self.pen_length <= 2.0 * self.pen_radius {
             return Err(BuildError::invalid(
                 format!("{p}pen_length"),
                 format!("must exceed twice the pen radius, got {}", self.pen_length),

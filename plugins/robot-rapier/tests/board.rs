@@ -16,7 +16,7 @@ pub fn quiet_tutor() -> TutorConfig {
 }
 
 pub fn board_cfg(w: WhiteboardConfig) -> ArmConfig {
-    ArmConfig { scene: SceneConfig::Whiteboard(w), ..ArmConfig::default() }
+    ArmConfig { scene: SceneConfig::Whiteboard(Box::new(w)), ..ArmConfig::default() }
 }
 
 /// A straight line along y on the board, pen down, pressing with `f` newtons, over `t_s`.
@@ -143,4 +143,93 @@ fn demonstrations_vary_with_the_seed() {
     let d1b = b.demonstrate(&line_request(&w, 0.2, 2.0, 5.0, 1)).unwrap();
     assert_eq!(d1, d1b);
     assert!(d1.len() != d2.len() || d1.force != d2.force);
+}
+
+/// The start pose comes from inverse kinematics for any board orientation the experiments
+/// use: horizontal (V-B), raised and tilted 10 deg about x (V-B condition C), vertical facing
+/// the robot (V-C, normal -x) and vertical in the x-z plane (normal -y). The pen tip starts
+/// `hover` above the start point (to 0.1 mm) pointing into the board (to 1 mrad).
+#[test]
+fn start_pose_places_the_pen_over_any_board() {
+    let boards = [
+        WhiteboardConfig::default(),
+        WhiteboardConfig { height_offset: 0.05, tilt_deg: 10.0, ..Default::default() },
+        WhiteboardConfig {
+            center: [0.75, 0.0, 0.35],
+            normal: [-1.0, 0.0, 0.0],
+            ..Default::default()
+        },
+        WhiteboardConfig {
+            center: [0.55, 0.55, 0.35],
+            normal: [0.0, -1.0, 0.0],
+            ..Default::default()
+        },
+    ];
+    for w in boards {
+        let b = sawyer(board_cfg(w.clone()));
+        let n = w.surface_normal().into_inner();
+        let target = w.start_point() + n * w.hover;
+        let st = b.state();
+        assert!(
+            (st.tool_position - target).norm() < 1e-4,
+            "{:?}: tip {:?}",
+            w.normal,
+            st.tool_position
+        );
+        let z = st.tool_orientation * Vector3::z();
+        assert!((z + n).norm() < 1e-3, "pen axis {z:?} for normal {n:?}");
+    }
+}
+
+/// Glyph strokes: a pen-up hop between two pen-down strokes (press force 0, path 2 cm off the
+/// board) lifts the pen (sensed force near 0 in the middle of the hop) and it lands again.
+#[test]
+fn pen_up_moves_between_strokes() {
+    let w = WhiteboardConfig { tutor: quiet_tutor(), ..WhiteboardConfig::default() };
+    let mut b = sawyer(board_cfg(w.clone()));
+    let p0 = w.start_point();
+    let up = Vector3::new(0.0, 0.0, 0.02);
+    let pts = [
+        (0.0, p0, 4.0),
+        (1.0, p0 + Vector3::new(0.0, 0.05, 0.0), 4.0),
+        (1.3, p0 + Vector3::new(0.0, 0.05, 0.0) + up, 0.0),
+        (1.7, p0 + Vector3::new(0.03, 0.05, 0.0) + up, 0.0),
+        (2.0, p0 + Vector3::new(0.03, 0.05, 0.0), 4.0),
+        (3.0, p0 + Vector3::new(0.03, 0.0, 0.0), 4.0),
+    ];
+    let req = DemoRequest {
+        t: pts.iter().map(|p| p.0).collect(),
+        path: pts.iter().map(|p| p.1).collect(),
+        press_force: pts.iter().map(|p| p.2).collect(),
+        seed: 0,
+    };
+    let demo = b.demonstrate(&req).unwrap();
+    let f = demo.force.as_ref().unwrap();
+    let at = |t: f64| (t / 1e-3).round() as usize;
+    assert!((f[(at(0.8), 2)] - 4.0).abs() < 0.4, "first stroke {}", f[(at(0.8), 2)]);
+    assert!(f[(at(1.5), 2)].abs() < 0.05, "hop {}", f[(at(1.5), 2)]);
+    assert!(demo.position[(at(1.5), 2)] > p0.z + 0.015);
+    assert!((f[(at(2.6), 2)] - 4.0).abs() < 0.4, "second stroke {}", f[(at(2.6), 2)]);
+}
+
+/// A push on the tool (V-B conditions D, E) moves a held arm along the push and is not
+/// reported as contact (it is an external force, not a contact with the scene).
+#[test]
+fn push_moves_the_tool_along_its_direction() {
+    use compliant_robot::Push;
+    let cfg = ArmConfig {
+        pushes: vec![Push { start: 0.1, duration: 0.3, force: [0.0, 20.0, 0.0] }],
+        ..ArmConfig::default()
+    };
+    let mut b = sawyer(cfg);
+    let q0 = b.initial_q().to_vec();
+    let y0 = b.state().tool_position.y;
+    let mut y_max: f64 = 0.0;
+    for _ in 0..400 {
+        let tau = crate::common::joint_pd(&b, &q0, 300.0, 30.0);
+        b.step(&tau).unwrap();
+        y_max = y_max.max(b.state().tool_position.y - y0);
+        assert_eq!(b.state().wrench_true, nalgebra::Vector6::zeros());
+    }
+    assert!(y_max > 0.005, "the push moved the tool by {y_max} m");
 }

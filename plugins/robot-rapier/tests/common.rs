@@ -4,10 +4,12 @@ use compliant_robot::{BackendContext, RobotBackend};
 use compliant_robot_rapier::{ArmConfig, RapierBackend, RapierPandaConfig, RapierSawyerConfig};
 use nalgebra::DVector;
 
+/// A Panda backend with seed 0.
 pub fn panda(cfg: ArmConfig) -> RapierBackend {
     RapierPandaConfig(cfg).build_backend(&BackendContext::default()).expect("panda builds")
 }
 
+/// A Sawyer backend with seed 0.
 pub fn sawyer(cfg: ArmConfig) -> RapierBackend {
     RapierSawyerConfig(cfg).build_backend(&BackendContext::default()).expect("sawyer builds")
 }
