@@ -99,8 +99,7 @@ pub struct ControlLoop {
 
 impl ControlLoop {
     /// Check sizes and preallocate everything, with room for `record_capacity` rows (one per
-    /// tick; `0` disables recording... and makes every tick fail with `RecordFull`, so pass
-    /// the number of ticks you will run).
+    /// tick; pass the number of ticks you will run). `0` disables recording.
     ///
     /// # Errors
     /// [`BuildError`] if the encoder, force profile, law and controller disagree on `M`, or the
@@ -182,7 +181,8 @@ impl ControlLoop {
     /// # Errors
     /// [`TickError`]; on `RecordFull`, `Law` or `Control` nothing was sent to the robot.
     pub fn tick(&mut self, robot: &mut dyn RobotBackend) -> Result<(), TickError> {
-        if self.record.is_full() {
+        let recording = self.record.capacity() > 0;
+        if recording && self.record.is_full() {
             return Err(TickError::RecordFull { capacity: self.record.capacity() });
         }
         let (m, n) = (self.m, self.n);
@@ -223,21 +223,23 @@ impl ControlLoop {
             self.k_s[i] = self.imp.k_s[(i, i)];
             self.k_d[i] = self.imp.k_d[(i, i)];
         }
-        self.record.push_parts(
-            t,
-            self.reference.phase,
-            [
-                self.x.as_slice(),
-                self.imp.x_r.as_slice(),
-                self.xd.as_slice(),
-                self.f_ext.as_slice(),
-                self.f_d.as_slice(),
-                self.k_s.as_slice(),
-                self.k_d.as_slice(),
-                self.imp.f.as_slice(),
-                self.tau.as_slice(),
-            ],
-        );
+        if recording {
+            self.record.push_parts(
+                t,
+                self.reference.phase,
+                [
+                    self.x.as_slice(),
+                    self.imp.x_r.as_slice(),
+                    self.xd.as_slice(),
+                    self.f_ext.as_slice(),
+                    self.f_d.as_slice(),
+                    self.k_s.as_slice(),
+                    self.k_d.as_slice(),
+                    self.imp.f.as_slice(),
+                    self.tau.as_slice(),
+                ],
+            );
+        }
         robot.step(&self.tau)?;
         self.ticks += 1;
         Ok(())

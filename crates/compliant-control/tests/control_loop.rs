@@ -96,3 +96,13 @@ fn csv_has_header_and_rows() {
     assert!(lines[0].starts_with("t,phase,x_x,x_y,x_z,x_r_x"), "{}", lines[0]);
     assert_eq!(lines[1].split(',').count(), 2 + 8 * 3 + 3);
 }
+
+#[test]
+fn zero_capacity_disables_recording() {
+    let mut robot = MockRobot::point_mass(3, 1.0, 1e-3);
+    let mut lp = ControlLoop::new(parts(ControlSpace::Task, 3, 0.0), robot.spec(), 0).unwrap();
+    lp.begin_demonstrated().unwrap();
+    lp.run(&mut robot, 50).unwrap();
+    assert!(lp.record().is_empty());
+    assert_eq!(lp.ticks(), 50);
+}

@@ -20,8 +20,7 @@ pub fn trajectory_step(k: f64, drive: f64, q: f64, beta: f64, h: f64) -> f64 {
 }
 
 /// The parametric update of one profile row `theta` towards the target `omega` at the basis
-/// values `g` (sum of `g` = `g_sum`, `g^T g` = `g_sq`). Returns nothing; `theta` is updated.
-#[inline]
+/// values `g` (sum of `g` = `g_sum`, `g^T g` = `g_sq`), without bounds.
 ///
 /// `guard` is `exact_guard` for [`Update::PaperExact`] and the activity threshold for
 /// [`Update::Projection`]; `g_sq` is `sum g_n^2` over the weights with `g_n >= guard` for the
@@ -35,7 +34,34 @@ pub fn parametric_update(
     g_sq: f64,
     guard: f64,
 ) {
-    let y: f64 = theta.iter().zip(g).map(|(t, g)| t * g).sum();
+    let y = dot(theta, g);
+    update_row(
+        update,
+        theta,
+        g,
+        omega,
+        y,
+        (g_sum, g_sq, guard),
+        (f64::NEG_INFINITY, f64::INFINITY),
+    );
+}
+
+/// One fused pass: update `theta` (whose current value is `y = theta^T g`) towards `omega`,
+/// clamp every weight to `bounds`, and return the new `theta^T g` (clamped too: `sum g = 1`
+/// only to rounding). `basis` is `(sum g, g^T g, guard)` as in [`parametric_update`].
+#[inline]
+fn update_row(
+    update: Update,
+    theta: &mut [f64],
+    g: &[f64],
+    omega: f64,
+    y: f64,
+    basis: (f64, f64, f64),
+    bounds: (f64, f64),
+) -> f64 {
+    let (g_sum, g_sq, guard) = basis;
+    let (lo, hi) = bounds;
+    let mut y_new = 0.0;
     match update {
         Update::Projection => {
             // Minimum-norm change over the active weights (g_n >= guard); the inactive ones
@@ -43,14 +69,16 @@ pub fn parametric_update(
             let k = (omega - y) / g_sq;
             for (t, g) in theta.iter_mut().zip(g) {
                 if *g >= guard {
-                    *t += g * k;
+                    *t = (*t + g * k).clamp(lo, hi);
                 }
+                y_new += *t * g;
             }
         }
         Update::PaperPractical => {
             // theta_n(t+1) = Omega - sum_{j != n} theta_j(t) g_j, all n from theta(t).
             for (t, g) in theta.iter_mut().zip(g) {
-                *t = omega - (y - *t * g);
+                *t = (omega - (y - *t * g)).clamp(lo, hi);
+                y_new += *t * g;
             }
         }
         Update::PaperExact => {
@@ -58,11 +86,13 @@ pub fn parametric_update(
             for (t, g) in theta.iter_mut().zip(g) {
                 let den = 1.0 - (g_sum - g);
                 if den >= guard {
-                    *t = (omega - (y - *t * g)) / den;
+                    *t = ((omega - (y - *t * g)) / den).clamp(lo, hi);
                 }
+                y_new += *t * g;
             }
         }
     }
+    y_new.clamp(lo, hi)
 }
 
 #[inline]
@@ -373,18 +403,19 @@ impl Biomimetic {
             };
         }
         for i in 0..self.m {
-            let (ks, kd, f) = if parametric {
+            // Raw theta^T g (the update's y) and the bounded values used by the law.
+            let (yks, ykd, f) = if parametric {
                 let g = &self.g;
                 (
-                    dot(self.theta_ks.column(i).as_slice(), g)
-                        .clamp(self.k_s_min[i], self.k_s_max[i]),
-                    dot(self.theta_kd.column(i).as_slice(), g)
-                        .clamp(self.k_d_min[i], self.k_d_max[i]),
+                    dot(self.theta_ks.column(i).as_slice(), g),
+                    dot(self.theta_kd.column(i).as_slice(), g),
                     dot(self.theta_f.column(i).as_slice(), g),
                 )
             } else {
                 (self.k_s[(i, i)], self.k_d[(i, i)], self.f[i])
             };
+            let ks = yks.clamp(self.k_s_min[i], self.k_s_max[i]);
+            let kd = ykd.clamp(self.k_d_min[i], self.k_d_max[i]);
             if !update {
                 self.k_s[(i, i)] = ks;
                 self.k_d[(i, i)] = kd;
@@ -421,6 +452,7 @@ impl Biomimetic {
                     self.theta_ks.column_mut(i).as_mut_slice(),
                     g,
                     om1,
+                    yks,
                     (g_sum, g_sq, gd),
                     (self.k_s_min[i], self.k_s_max[i]),
                 );
@@ -429,6 +461,7 @@ impl Biomimetic {
                     self.theta_kd.column_mut(i).as_mut_slice(),
                     g,
                     om2,
+                    ykd,
                     (g_sum, g_sq, gd),
                     (self.k_d_min[i], self.k_d_max[i]),
                 );
@@ -437,6 +470,7 @@ impl Biomimetic {
                     self.theta_f.column_mut(i).as_mut_slice(),
                     g,
                     om3,
+                    f,
                     (g_sum, g_sq, gd),
                     (f64::NEG_INFINITY, f64::INFINITY),
                 );
@@ -560,27 +594,6 @@ impl Biomimetic {
     }
 }
 
-/// Update one `theta` row, clamp every weight to `bounds`, and return the new `theta^T g`.
-/// `basis` is `(sum g, g^T g, exact_guard)`.
-#[inline]
-fn update_row(
-    update: Update,
-    theta: &mut [f64],
-    g: &[f64],
-    omega: f64,
-    basis: (f64, f64, f64),
-    bounds: (f64, f64),
-) -> f64 {
-    parametric_update(update, theta, g, omega, basis.0, basis.1, basis.2);
-    let mut y = 0.0;
-    for (t, g) in theta.iter_mut().zip(g) {
-        *t = t.clamp(bounds.0, bounds.1);
-        y += *t * g;
-    }
-    // sum g = 1 only to rounding: keep the value itself inside the bounds too.
-    y.clamp(bounds.0, bounds.1)
-}
-
 /// Solve `A x = b` in place by Gaussian elimination with partial pivoting (small `M`).
 /// Returns `false` for a (numerically) singular `A`; `b` is then unspecified.
 fn solve_in_place(a: &mut DMatrix<f64>, b: &mut DVector<f64>) -> bool {
@@ -645,7 +658,15 @@ impl AdaptationLaw for Biomimetic {
             out.x_r[i] = input.x_r[i] + self.dx_r[i];
             out.xd_r[i] = input.xd_r[i];
         }
-        self.regressor.feedback(input, out);
+        if self.full {
+            self.regressor.feedback(input, out);
+        } else {
+            // Diagonal K_S, K_D: eq 6 per DOF (same result as `feedback`, without the M^2 loop).
+            for i in 0..self.m {
+                let (xs, xds) = self.regressor.at(i, input, out.x_r[i], out.xd_r[i]);
+                out.w[i] = -self.f[i] - self.k_s[(i, i)] * xs - self.k_d[(i, i)] * xds;
+            }
+        }
         if let Some(dof) = out.w.iter().position(|v| !v.is_finite()) {
             return Err(LawError::NonFinite { dof });
         }

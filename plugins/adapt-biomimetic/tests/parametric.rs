@@ -192,3 +192,43 @@ fn paper_exact_guards_small_denominators() {
         assert!(out.w.iter().chain(out.f.iter()).all(|v| v.is_finite()));
     }
 }
+
+/// `update_period = 3`: the profiles change only on every third tick, by a step of 3 dt.
+#[test]
+fn update_period_skips_ticks_and_scales_the_step() {
+    let cfg = BiomimeticConfig {
+        update_period: 3,
+        q_r: PerDof::Scalar(0.0),
+        ..BiomimeticConfig::drawing()
+    };
+    let mut l = law(&cfg, 1, 15);
+    let v = |x: f64| DVector::from_element(1, x);
+    let (x, xd, xr, xdr, z) = (v(0.05), v(0.1), v(0.0), v(0.0), v(0.0));
+    let mut out = Impedance::zeros(1);
+    let mut prev = l.learned().unwrap();
+    for k in 0..9 {
+        let input = LawInput {
+            t: 0.0,
+            dt: 1e-3,
+            phase: 0.5,
+            x: &x,
+            xd: &xd,
+            x_r: &xr,
+            xd_r: &xdr,
+            f_d: &z,
+            f_ext: &z,
+        };
+        let ks_before = out.k_s[(0, 0)];
+        l.step(&input, &mut out).unwrap();
+        let now = l.learned().unwrap();
+        assert_eq!(now != prev, k % 3 == 0, "tick {k}");
+        if k == 0 {
+            let eps = 0.1 + 30.0 * 0.05;
+            let want = 300.0 + 3e-3 * 40.0 * (eps * 0.05 - 0.05 * 300.0);
+            assert!((out.k_s[(0, 0)] - want).abs() < 1e-9, "{} vs {want}", out.k_s[(0, 0)]);
+        } else if k % 3 != 0 {
+            assert_eq!(out.k_s[(0, 0)], ks_before);
+        }
+        prev = now;
+    }
+}
