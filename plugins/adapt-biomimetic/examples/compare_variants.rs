@@ -16,6 +16,9 @@ use plotters::prelude::*;
 const SECONDS: f64 = 4.0;
 const DT: f64 = 1e-3;
 
+/// A plot panel: label, the series it shows, y range.
+type Panel = (&'static str, fn(&Trial) -> &Vec<f64>, (f64, f64));
+
 struct Trial {
     t: Vec<f64>,
     err: Vec<f64>,
@@ -104,14 +107,36 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         results.push((name, trials));
     }
 
+    // plotters' ab_glyph text needs a registered font: the runner's bundled DejaVu Sans.
+    static FONT: &[u8] = include_bytes!("../../../crates/compliant-runner/assets/DejaVuSans.ttf");
+    let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT);
     let root = SVGBackend::new(&out, (1100, 800)).into_drawing_area();
+    draw(&root, &results)?;
+    root.present()?;
+    let png = out.replace(".svg", ".png");
+    let root = BitMapBackend::new(&png, (1100, 800)).into_drawing_area();
+    draw(&root, &results)?;
+    root.present()?;
+    println!("wrote {out} and {png}");
+    Ok(())
+}
+
+type Results = Vec<(&'static str, Vec<Trial>)>;
+
+fn draw<DB: DrawingBackend>(
+    root: &DrawingArea<DB, plotters::coord::Shift>,
+    results: &Results,
+) -> Result<(), Box<dyn std::error::Error>>
+where
+    DB::ErrorType: 'static,
+{
     root.fill(&WHITE)?;
     let areas = root.split_evenly((3, 2));
     let colors = [BLACK, BLUE, RED, GREEN];
-    let panels: [(&str, fn(&Trial) -> &Vec<f64>, (f64, f64)); 3] = [
-        ("tracking error x - x_r [mm]", |t| &t.err, (-15.0, 15.0)),
-        ("stiffness K_S [N/m]", |t| &t.k, (0.0, 120.0)),
-        ("feedforward F [N]", |t| &t.f, (-2.0, 12.0)),
+    let panels: [Panel; 3] = [
+        ("tracking error x - x_r [mm]", |t| &t.err, (-30.0, 30.0)),
+        ("stiffness K_S [N/m]", |t| &t.k, (0.0, 60.0)),
+        ("feedforward F [N]", |t| &t.f, (-5.0, 20.0)),
     ];
     for (row, (label, get, yr)) in panels.iter().enumerate() {
         for trial in 0..2 {
@@ -146,7 +171,5 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             }
         }
     }
-    root.present()?;
-    println!("wrote {out}");
     Ok(())
 }
