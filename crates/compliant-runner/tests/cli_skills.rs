@@ -259,3 +259,49 @@ fn tags_are_added_removed_and_queried() {
     let json = ok(&compliant(d, &["skills", "list", "--tag", "soft", "--json", "--db", "s.db"]));
     assert!(json.contains("\"k\""), "{json}");
 }
+
+#[test]
+fn fit_with_db_stores_the_skill_once() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../examples/demos");
+    let demo = root.join("draw_line.csv");
+    let demo = demo.to_str().unwrap();
+    let fit = |name: &str| {
+        compliant(d, &["fit", "--demo", demo, "--name", name, "--out", "line.json", "--db", "s.db"])
+    };
+    let out = ok(&fit("line"));
+    assert!(out.contains("stored skill `line` in s.db"), "{out}");
+    // The stored skill is the written one, bit for bit.
+    let written: compliant_skilldb::Skill =
+        serde_json::from_str(&std::fs::read_to_string(d.join("line.json")).unwrap()).unwrap();
+    let db = SqliteStore::open_existing(d.join("s.db")).unwrap();
+    let stored = db.skill("line").unwrap().unwrap();
+    assert_eq!(serde_json::to_string(&stored).unwrap(), serde_json::to_string(&written).unwrap());
+    drop(db);
+    // Refitting the same demonstration is a no-op in the database.
+    let again = ok(&fit("line"));
+    assert!(again.contains("already in s.db"), "{again}");
+    let list = ok(&compliant(d, &["skills", "list", "--json", "--db", "s.db"]));
+    let list: serde_json::Value = serde_json::from_str(&list).unwrap();
+    assert_eq!(list.as_array().unwrap().len(), 1);
+    // A different skill under a taken name is refused, and no file is written.
+    let other = root.join("write_b.csv");
+    let o = compliant(
+        d,
+        &[
+            "fit",
+            "--demo",
+            other.to_str().unwrap(),
+            "--name",
+            "line",
+            "--out",
+            "b.json",
+            "--db",
+            "s.db",
+        ],
+    );
+    let err = fails(&o);
+    assert!(err.contains("already stored") && err.contains("--name"), "{err}");
+    assert!(!d.join("b.json").exists());
+}

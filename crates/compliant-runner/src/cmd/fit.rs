@@ -30,6 +30,11 @@ pub struct Args {
     /// Where to write the skill (JSON with a format version).
     #[arg(long, value_name = "skill.json")]
     pub out: PathBuf,
+    /// Also store the skill in this skill database (created if missing; see `compliant skills`
+    /// and docs/skilldb.md). Refitting the same demonstrations and config is a no-op there; a
+    /// different skill of the same name is refused (choose another --name).
+    #[arg(long, value_name = "PATH")]
+    pub db: Option<PathBuf>,
 }
 
 /// Write `text` to `path` through a temporary file in the same directory and a rename, so a
@@ -78,6 +83,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let fitted = fit_skill(&demos, &config, &stem).context("compliant fit")?;
     let skill = &fitted.skill;
     let json = serde_json::to_string_pretty(skill).context("serializing the skill")?;
+    // NOTE: the database first: a name clash there (the likely failure) then leaves no file.
+    let stored = match &args.db {
+        Some(db) => Some((db, store_in_db(db, skill)?)),
+        None => None,
+    };
     write_atomic(&args.out, &json)?;
 
     let total: usize = demos.iter().map(|d| d.len()).sum();
@@ -98,5 +108,27 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         println!("{dof:<6} {:>14.3} mm {force:>16}", skill.fit.rmse[j] * 1e3);
     }
     println!("wrote {}", args.out.display());
+    match stored {
+        Some((db, true)) => println!("stored skill `{}` in {}", skill.name, db.display()),
+        Some((db, false)) => {
+            println!("skill `{}` already in {} (same source hash)", skill.name, db.display())
+        }
+        None => {}
+    }
     Ok(())
+}
+
+/// Store the fitted skill in the database at `path`; `false` if the same skill (same source
+/// hash) was already there.
+fn store_in_db(path: &Path, skill: &compliant_skilldb::Skill) -> anyhow::Result<bool> {
+    use compliant_skilldb::{SkillDbError, SkillStore, SqliteStore};
+    let mut db = SqliteStore::open(path)
+        .with_context(|| format!("opening skill database {}", path.display()))?;
+    match db.ensure_skill(skill, &[]) {
+        Err(SkillDbError::SkillExists { name }) => bail!(
+            "{}: a different skill named `{name}` is already stored (other demonstrations or              config); choose another --name, or remove it with `compliant skills rm {name}`;              nothing was written",
+            path.display()
+        ),
+        other => other.with_context(|| format!("storing the skill in {}", path.display())),
+    }
 }
