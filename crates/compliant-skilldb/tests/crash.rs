@@ -103,3 +103,54 @@ fn sigkill_mid_transaction_keeps_every_committed_trial() {
     db.add_trial(&committed_trial(99)).unwrap();
     assert_eq!(db.trial_count("k").unwrap(), COMMITTED as i64 + 1);
 }
+
+#[test]
+fn child_streamer() {
+    let Ok(path) = std::env::var("SKILLDB_STREAM_DB") else {
+        return;
+    };
+    let mut out = std::io::stdout().lock();
+    let mut db = SqliteStore::open(&path).unwrap();
+    for i in 0.. {
+        let id = db.add_trial(&committed_trial(i)).unwrap();
+        writeln!(out, "committed {id}").unwrap();
+        out.flush().unwrap();
+    }
+}
+
+#[test]
+fn sigkill_during_a_stream_of_store_writes_leaves_only_whole_trials() {
+    // Killed at an arbitrary point of `add_trial` (row, arrays and metrics are separate
+    // statements of one transaction): every trial in the database must be whole and equal to
+    // what was written, and every trial reported committed must be there.
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("stream.db");
+    SqliteStore::open(&path).unwrap().add_skill(&skill("k", 3, 15, 1), &[]).unwrap();
+    let mut child = Command::new(std::env::current_exe().unwrap())
+        .args(["--exact", "crash::child_streamer", "--test-threads=1", "--nocapture"])
+        .env("SKILLDB_STREAM_DB", &path)
+        .stdout(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut committed = Vec::new();
+    for line in BufReader::new(child.stdout.take().unwrap()).lines() {
+        if let Some((_, id)) = line.unwrap().split_once("committed ") {
+            committed.push(id.trim().parse::<i64>().unwrap());
+            if committed.len() == 200 {
+                break;
+            }
+        }
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let db = SqliteStore::open_existing(&path).unwrap();
+    assert_eq!(db.check_integrity().unwrap(), Vec::<String>::new());
+    let all = db.trials(&TrialQuery::default()).unwrap();
+    assert!(all.len() >= committed.len(), "{} < {}", all.len(), committed.len());
+    for id in &committed {
+        assert!(all.iter().any(|r| r.id == *id), "committed trial {id} lost");
+    }
+    for (i, r) in all.iter().enumerate() {
+        assert!(committed_trial(i).bit_eq(&r.trial), "trial {} torn or changed", r.id);
+    }
+}
