@@ -154,3 +154,24 @@ fn ensure_skill_stores_once_and_refuses_a_different_skill_of_the_same_name() {
     assert!(matches!(db.ensure_skill(&other, &[]), Err(SkillDbError::SkillExists { .. })));
     assert!(crate::common::skill_bit_eq(&db.skill("k").unwrap().unwrap(), &s));
 }
+
+#[test]
+fn stores_move_between_threads_and_the_trait_is_object_safe() {
+    fn send<T: Send>() {}
+    fn send_sync<T: Send + Sync>() {}
+    send::<SqliteStore>();
+    send::<Box<dyn SkillStore>>();
+    send_sync::<compliant_skilldb::Skill>();
+    send_sync::<compliant_skilldb::Trial>();
+    send_sync::<compliant_skilldb::SkillBundle>();
+    send_sync::<SkillDbError>();
+    let dir = tempfile::tempdir().unwrap();
+    let db: Box<dyn SkillStore> = Box::new(SqliteStore::open(dir.path().join("o.db")).unwrap());
+    let db = std::thread::spawn(move || {
+        assert!(db.find_skills(&SkillQuery::default()).unwrap().is_empty());
+        db
+    })
+    .join()
+    .unwrap();
+    assert!(db.latest_trial("none").unwrap().is_none());
+}
