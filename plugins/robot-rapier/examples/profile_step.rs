@@ -1,7 +1,7 @@
 //! Where the time of one simulated step goes (catch scene, joint PD controller): rapier's own
 //! stage counters, plus the backend's work around the rapier step (torque couples, model
 //! terms, contact wrench, scene bookkeeping). Run with
-//! `cargo run --release -p compliant-robot-rapier --example profile_step`.
+//! `cargo run --release -p compliant-robot-rapier --features profile --example profile_step [alone]`.
 
 use std::time::Instant;
 

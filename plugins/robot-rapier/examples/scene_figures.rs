@@ -125,7 +125,7 @@ fn main() {
         (-1.2, 0.4, -0.05, 1.75),
     );
     let line = RapierSawyerConfig(ArmConfig {
-        scene: SceneConfig::Whiteboard(Box::new(WhiteboardConfig::default())),
+        scene: SceneConfig::Whiteboard(Box::default()),
         ..ArmConfig::default()
     })
     .build_backend(&ctx)
