@@ -72,6 +72,19 @@ fn bench_insert(c: &mut Criterion) {
     g.finish();
 }
 
+fn bench_batch(c: &mut Criterion) {
+    // A sweep stores its trials in one transaction: cost per batch of 100.
+    let mut g = c.benchmark_group("skilldb/insert_trials_batch");
+    let dir = tempfile::tempdir().unwrap();
+    let mut db = SqliteStore::open(dir.path().join("b.db")).unwrap();
+    db.add_skill(&skill(3, 15), &[]).unwrap();
+    let batch: Vec<Trial> = (0..100).map(|s| trial(3, 15, s)).collect();
+    g.bench_with_input(BenchmarkId::new("normal", "M3_N15_x100"), &batch, |b, batch| {
+        b.iter(|| black_box(db.add_trials(black_box(batch)).unwrap()))
+    });
+    g.finish();
+}
+
 fn bench_load(c: &mut Criterion) {
     let mut g = c.benchmark_group("skilldb/load");
     let dir = tempfile::tempdir().unwrap();
@@ -92,5 +105,5 @@ fn bench_load(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, bench_insert, bench_load);
+criterion_group!(benches, bench_insert, bench_batch, bench_load);
 criterion_main!(benches);
