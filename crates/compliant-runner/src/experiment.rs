@@ -302,7 +302,13 @@ pub fn learn_skill(exp: &Experiment, i: usize) -> anyhow::Result<LearnedSkill> {
                 let d = backend
                     .demonstrate(&req)
                     .map_err(|e| anyhow!("demonstration {k} on `{}`: {e}", backend.name()))?;
-                pen.push(down.iter().map(|d| f64::from(u8::from(*d))).collect());
+                // Pen down at the demonstration's samples (its clock may differ from the request's).
+                let downf: Vec<f64> = down.iter().map(|d| f64::from(u8::from(*d))).collect();
+                pen.push(
+                    d.t.iter()
+                        .map(|tk| if interp(&t, &downf, tk - d.t[0]) > 0.5 { 1.0 } else { 0.0 })
+                        .collect(),
+                );
                 out.push(d);
             }
             out
@@ -361,28 +367,54 @@ pub fn learn_skill(exp: &Experiment, i: usize) -> anyhow::Result<LearnedSkill> {
             );
         }
     }
-    // Tool positions of the first demonstration (for figures and tool-space RMSE).
+    // The reference the reproductions are measured against: the mean of the demonstrations,
+    // each time-normalized to the first one's duration (the DMP reproduces that mean at the
+    // mean duration; the runner compares at the skill's duration below).
     let d0 = &demos[0];
-    let tool: Vec<Vector3<f64>> = match c.controller.space {
-        ControlSpace::Task => (0..d0.len())
-            .map(|r| Vector3::new(d0.position[(r, 0)], d0.position[(r, 1)], d0.position[(r, 2)]))
-            .collect(),
-        ControlSpace::Joint => vec![backend.state().tool_position; d0.len()],
+    let dur0 = d0.duration().max(1e-9);
+    let tool_of = |d: &Demonstration, r: usize| -> Vector3<f64> {
+        match c.controller.space {
+            ControlSpace::Task => {
+                Vector3::new(d.position[(r, 0)], d.position[(r, 1)], d.position[(r, 2)])
+            }
+            ControlSpace::Joint => backend.state().tool_position,
+        }
     };
     let mut columns = vec!["t".to_string()];
     columns.extend(dofs.iter().map(|d| format!("x_{d}")));
     columns.extend(dofs.iter().map(|d| format!("f_ext_{d}")));
     columns.extend(["tool_x", "tool_y", "tool_z", "pen_down"].map(String::from));
+    let m = dofs.len();
+    let per_demo: Vec<(Vec<f64>, Vec<Vec<f64>>)> = demos
+        .iter()
+        .zip(&pen)
+        .map(|(d, p)| {
+            let scale = dur0 / d.duration().max(1e-9);
+            let t: Vec<f64> = d.t.iter().map(|x| (x - d.t[0]) * scale).collect();
+            let cols: Vec<Vec<f64>> = (0..m)
+                .map(|j| d.position.column(j).iter().copied().collect())
+                .chain((0..m).map(|j| match &d.force {
+                    Some(f) => f.column(j).iter().copied().collect(),
+                    None => vec![0.0; d.len()],
+                }))
+                .chain((0..3).map(|a| (0..d.len()).map(|r| tool_of(d, r)[a]).collect()))
+                .chain(std::iter::once(p.clone()))
+                .collect();
+            (t, cols)
+        })
+        .collect();
     let rows = (0..d0.len())
         .map(|r| {
-            let mut row = vec![d0.t[r] - d0.t[0]];
-            row.extend(d0.position.row(r).iter());
-            match &d0.force {
-                Some(f) => row.extend(f.row(r).iter()),
-                None => row.extend(std::iter::repeat_n(0.0, dofs.len())),
+            let t = d0.t[r] - d0.t[0];
+            let mut row = vec![t];
+            for k in 0..(2 * m + 4) {
+                let mean = per_demo.iter().map(|(ts, cols)| interp(ts, &cols[k], t)).sum::<f64>()
+                    / per_demo.len() as f64;
+                row.push(mean);
             }
-            row.extend(tool[r].iter());
-            row.push(pen[0][r]);
+            // Pen down when it is down in the majority of demonstrations.
+            let last = row.len() - 1;
+            row[last] = if row[last] > 0.5 { 1.0 } else { 0.0 };
             row
         })
         .collect();
@@ -456,21 +488,60 @@ fn tutor_path(path: &TutorPath, dt: f64) -> anyhow::Result<SampledPath> {
             }
             Ok((t, p, vec![true; n]))
         }
-        TutorPath::Glyph { name, .. } => {
-            bail!("glyph paths (`{name}`) need the stroke data loader, not wired in this build")
+        TutorPath::Glyph { name, size, origin, u, v, lift, speed } => {
+            let opt = compliant_data::GlyphOptions {
+                size_m: *size,
+                lift_m: *lift,
+                pen_force: Some(1.0),
+                timing: compliant_data::TimingOptions {
+                    rate_hz: 1.0 / dt,
+                    speed: *speed,
+                    ..Default::default()
+                },
+            };
+            let d =
+                compliant_data::glyph_demo(name, &opt).map_err(|e| anyhow!("demo.path: {e}"))?;
+            // Board coordinates (u, v, n) -> world: the glyph's box centred on `origin`, `n`
+            // along u x v (towards the pen).
+            let (ua, va) = (Vector3::from(*u).normalize(), Vector3::from(*v).normalize());
+            let na = ua.cross(&va).normalize();
+            let col = |j: usize| d.position.column(j).iter().copied().collect::<Vec<f64>>();
+            let (cu, cv) = (col(0), col(1));
+            let mid = |c: &[f64]| {
+                let (lo, hi) = c
+                    .iter()
+                    .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), x| (l.min(*x), h.max(*x)));
+                (lo + hi) / 2.0
+            };
+            let (mu, mv) = (mid(&cu), mid(&cv));
+            let o = Vector3::from(*origin);
+            let pts = (0..d.len())
+                .map(|k| {
+                    o + ua * (d.position[(k, 0)] - mu)
+                        + va * (d.position[(k, 1)] - mv)
+                        + na * d.position[(k, 2)]
+                })
+                .collect();
+            let down = match &d.force {
+                Some(f) => (0..d.len()).map(|k| f[(k, 2)] > 0.5).collect(),
+                None => vec![true; d.len()],
+            };
+            let t0 = d.t[0];
+            Ok((d.t.iter().map(|t| t - t0).collect(), pts, down))
         }
     }
 }
 
 /// Linear interpolation of column `col` of `s` at time `t` (held at the ends).
 fn interp(t_s: &[f64], v: &[f64], t: f64) -> f64 {
+    let n = t_s.len().min(v.len());
+    let (t_s, v) = (&t_s[..n], &v[..n]);
     if v.is_empty() {
         return f64::NAN;
     }
     if t <= t_s[0] {
         return v[0];
     }
-    let n = t_s.len();
     if t >= t_s[n - 1] {
         return v[n - 1];
     }
@@ -548,7 +619,9 @@ pub fn run_trial(
     let mut columns = rec.column_names(&dofs, &spec.joints);
     columns.extend(["tool_x", "tool_y", "tool_z", "pen_down"].map(String::from));
     let ds = &skill.demo_series;
-    let (dt_s, dpen) = (ds.col("t"), ds.col("pen_down"));
+    let scale = skill.motion.duration / ds.col("t").last().copied().unwrap_or(1.0).max(1e-9);
+    let (dt_s, dpen): (Vec<f64>, Vec<f64>) =
+        (ds.col("t").iter().map(|x| x * scale).collect(), ds.col("pen_down"));
     let every = c.outputs.csv_every;
     let mut rows = Vec::with_capacity(rec.len() / every + 1);
     let mut all_rows = Vec::with_capacity(rec.len());
@@ -586,7 +659,9 @@ fn metrics(
     let c = &exp.configs[trial.condition];
     let ds = &skill.demo_series;
     let t = s.col("t");
-    let dt_s = ds.col("t");
+    // The reproduction lasts the skill's duration: stretch the mean demonstration onto it.
+    let scale = skill.motion.duration / ds.col("t").last().copied().unwrap_or(1.0).max(1e-9);
+    let dt_s: Vec<f64> = ds.col("t").iter().map(|x| x * scale).collect();
     let against = |demo_col: &str, col: &str| {
         let d = ds.col(demo_col);
         let want: Vec<f64> = t.iter().map(|tk| interp(&dt_s, &d, *tk)).collect();

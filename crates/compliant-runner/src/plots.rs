@@ -166,11 +166,18 @@ fn panel<DB: DrawingBackend>(
             color_i += 1;
             ShapeStyle { color: c.to_rgba(), filled: false, stroke_width: 1 }
         };
-        let pts = decimate(&l.xs, &l.ys, 1500);
-        chart
-            .draw_series(LineSeries::new(pts, style))?
-            .label(l.label.as_str())
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], style));
+        // Non-finite samples split a line (pen-up gaps of a written glyph).
+        let runs = runs(&l.xs, &l.ys);
+        let total: usize = runs.iter().map(|r| r.0.len()).sum::<usize>().max(1);
+        for (i, (xs, ys)) in runs.iter().enumerate() {
+            let pts = decimate(xs, ys, (1500 * xs.len()).div_ceil(total).max(2));
+            let series = chart.draw_series(LineSeries::new(pts, style))?;
+            if i == 0 {
+                series
+                    .label(l.label.as_str())
+                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], style));
+            }
+        }
     }
     if p.lines.len() > 1 {
         chart
@@ -181,6 +188,24 @@ fn panel<DB: DrawingBackend>(
             .draw()?;
     }
     Ok(())
+}
+
+/// Maximal runs of finite points.
+fn runs(xs: &[f64], ys: &[f64]) -> Vec<(Vec<f64>, Vec<f64>)> {
+    let mut out: Vec<(Vec<f64>, Vec<f64>)> = Vec::new();
+    let mut cur = (Vec::new(), Vec::new());
+    for (x, y) in xs.iter().zip(ys) {
+        if x.is_finite() && y.is_finite() {
+            cur.0.push(*x);
+            cur.1.push(*y);
+        } else if !cur.0.is_empty() {
+            out.push(std::mem::take(&mut cur));
+        }
+    }
+    if !cur.0.is_empty() {
+        out.push(cur);
+    }
+    out
 }
 
 fn decimate(xs: &[f64], ys: &[f64], max: usize) -> Vec<(f64, f64)> {
@@ -217,7 +242,8 @@ pub fn moving_average(v: &[f64], w: usize) -> Vec<f64> {
 /// stiffness and feedforward profiles (Fig. 2 bottom, Fig. 5), force against desired force,
 /// and, for a pen task, the written path against the demonstration (Fig. 8, 9).
 ///
-/// `trials` are `(condition, series)` of one seed; `demo` is the demonstration series.
+/// `trials` are `(condition, series, demonstration)` of one seed; the position figure draws the
+/// first trial's demonstration, the glyph figure each trial's own.
 ///
 /// # Errors
 /// Drawing or I/O errors.
@@ -225,14 +251,14 @@ pub fn standard_figures(
     dir: &Path,
     experiment: &str,
     dofs: &[String],
-    demo: &Series,
-    trials: &[(String, Series)],
+    trials: &[(String, Series, Series)],
     force_window: usize,
     which: Option<&[String]>,
 ) -> anyhow::Result<Vec<String>> {
     let want = |name: &str| which.is_none_or(|w| w.iter().any(|x| x == name));
     let mut written = Vec::new();
     let axes = ["x", "y", "z"];
+    let Some((_, _, demo)) = trials.first() else { return Ok(written) };
     if want("position") {
         let panels = axes
             .iter()
@@ -244,7 +270,7 @@ pub fn standard_figures(
                     ys: demo.col(&col),
                     reference: true,
                 }];
-                for (c, s) in trials {
+                for (c, s, _) in trials {
                     lines.push(Line {
                         label: c.clone(),
                         xs: s.col("t"),
@@ -268,12 +294,17 @@ pub fn standard_figures(
     }
     if want("impedance") {
         let mut panels = Vec::new();
-        for (prefix, what, unit) in [("k_s", "stiffness K_S", "N/m"), ("f", "feedforward F", "N")] {
+        // Task-space DOFs are x, y, z (N/m, N); anything else is a joint (N m/rad, N m).
+        let task = dofs.iter().all(|d| ["x", "y", "z"].contains(&d.as_str()));
+        let units = if task { ["N/m", "N"] } else { ["N m/rad", "N m"] };
+        for (prefix, what, unit) in
+            [("k_s", "stiffness K_S", units[0]), ("f", "feedforward F", units[1])]
+        {
             for d in dofs {
                 let col = format!("{prefix}_{d}");
                 let lines = trials
                     .iter()
-                    .map(|(c, s)| Line {
+                    .map(|(c, s, _)| Line {
                         label: c.clone(),
                         xs: s.col("t"),
                         ys: s.col(&col),
@@ -300,7 +331,7 @@ pub fn standard_figures(
         let mut panels = Vec::new();
         for d in dofs {
             let mut lines = Vec::new();
-            if let Some((_, s)) = trials.first() {
+            if let Some((_, s, _)) = trials.first() {
                 lines.push(Line {
                     label: "desired F_d".into(),
                     xs: s.col("t"),
@@ -308,7 +339,7 @@ pub fn standard_figures(
                     reference: true,
                 });
             }
-            for (c, s) in trials {
+            for (c, s, _) in trials {
                 let f = moving_average(&s.col(&format!("f_ext_{d}")), force_window);
                 lines.push(Line { label: c.clone(), xs: s.col("t"), ys: f, reference: false });
             }
@@ -330,6 +361,7 @@ pub fn standard_figures(
         written.push("force".into());
     }
     if which.is_some_and(|w| w.iter().any(|x| x == "glyph")) {
+        let demo = &trials[0].2;
         // The two axes along which the demonstration moves most: the board plane.
         let mut span: Vec<(f64, usize)> = axes
             .iter()
@@ -349,7 +381,7 @@ pub fn standard_figures(
         }
         let (au, av) = (axes[u], axes[v]);
         let mut panels = Vec::new();
-        for (c, s) in trials {
+        for (c, s, demo) in trials {
             // Pen-down samples only, so strokes are not joined by the pen-up moves.
             let down = |s: &Series, xs: &str| -> Vec<f64> {
                 let fd: Vec<f64> = s.col("pen_down");

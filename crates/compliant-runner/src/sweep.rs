@@ -448,13 +448,15 @@ fn draw_figures(
         .take(8)
         .collect();
     if let Some(first) = chosen.first() {
-        let demo_rel =
-            summary.demos.get(&first.condition).ok_or_else(|| anyhow!("no demonstration"))?;
-        let demo = Series::from_csv(&std::fs::read_to_string(dir.file(demo_rel))?)
-            .map_err(|e| anyhow!("{demo_rel}: {e}"))?;
         let mut trials = Vec::new();
         for t in &chosen {
-            trials.push((t.condition.clone(), load(t.csv.as_deref().expect("filtered"))?));
+            let demo_rel = summary
+                .demos
+                .get(&t.condition)
+                .ok_or_else(|| anyhow!("no demonstration for `{}`", t.condition))?;
+            let demo = Series::from_csv(&std::fs::read_to_string(dir.file(demo_rel))?)
+                .map_err(|e| anyhow!("{demo_rel}: {e}"))?;
+            trials.push((t.condition.clone(), load(t.csv.as_deref().expect("filtered"))?, demo));
         }
         let fig_dir = dir.file("figures");
         std::fs::create_dir_all(&fig_dir)?;
@@ -462,7 +464,6 @@ fn draw_figures(
             &fig_dir,
             &summary.experiment,
             &first.dofs,
-            &demo,
             &trials,
             summary.figures.force_window,
             summary.figures.plots.as_deref(),
