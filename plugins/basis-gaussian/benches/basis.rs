@@ -2,7 +2,7 @@
 
 use std::hint::black_box;
 
-use compliant_basis::{BasisConfig, BasisContext};
+use compliant_basis::{Basis, BasisConfig, BasisContext};
 use compliant_basis_gaussian::GaussianConfig;
 use compliant_core::CanonicalSystem;
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
@@ -19,13 +19,30 @@ fn eval(c: &mut Criterion) {
             b.iter(|| {
                 // Walk through the phase so that branch prediction sees varying inputs.
                 s = if s < 0.02 { 1.0 } else { s * 0.999 };
-                compliant_basis::Basis::eval(&concrete, black_box(s), black_box(&mut g));
+                Basis::eval(&concrete, black_box(s), black_box(&mut g));
             })
         });
         group.bench_with_input(BenchmarkId::new("dyn", n), &n, |b, _| {
             b.iter(|| {
                 s = if s < 0.02 { 1.0 } else { s * 0.999 };
                 dynamic.eval(black_box(s), black_box(&mut g));
+            })
+        });
+        // Reference measured under the same load: the same sums with libm's `exp`.
+        let c = concrete.centers().to_vec();
+        let h: Vec<f64> = concrete.widths().iter().map(|h| 0.5 * h).collect();
+        group.bench_with_input(BenchmarkId::new("std_exp_reference", n), &n, |b, _| {
+            b.iter(|| {
+                s = if s < 0.02 { 1.0 } else { s * 0.999 };
+                let s = black_box(s);
+                let mut sum = 0.0;
+                for ((o, c), h) in g.iter_mut().zip(&c).zip(&h) {
+                    *o = (-h * (s - c) * (s - c)).exp();
+                    sum += *o;
+                }
+                let inv = 1.0 / sum;
+                g.iter_mut().for_each(|o| *o *= inv);
+                black_box(&mut g);
             })
         });
     }
