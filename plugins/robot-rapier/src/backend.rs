@@ -31,9 +31,9 @@ pub enum Robot {
 /// -4.5 deg, inside its limit `[-176, -4]` deg, and joint 6 to 94.5 deg so that the hand (and
 /// cup) axis stays exactly vertical (joints 2, 4 and 6 are parallel in this pose).
 pub const CATCH_POSE_DEG: [f64; 7] = [0.0, -90.0, 0.0, -4.5, 0.0, 94.5, 45.0];
-/// Panda "ready" pose [deg].
+/// Panda "ready" pose \[deg\].
 pub const PANDA_READY_DEG: [f64; 7] = [0.0, -45.0, 0.0, -135.0, 0.0, 90.0, 45.0];
-/// Sawyer "neutral" pose (`named_poses.yaml`) [deg].
+/// Sawyer "neutral" pose (`named_poses.yaml`) \[deg\].
 pub const SAWYER_NEUTRAL_RAD: [f64; 7] = [0.0, -1.18, 0.0, 2.18, 0.0, 0.57, 3.3161];
 
 impl Robot {
@@ -285,7 +285,7 @@ impl RapierBackend {
         &self.dynamics
     }
 
-    /// The initial joint positions [rad].
+    /// The initial joint positions \[rad\].
     pub fn initial_q(&self) -> &[f64] {
         &self.q0
     }
@@ -306,7 +306,7 @@ impl RapierBackend {
         &self.cfg
     }
 
-    /// Teleport the arm to joint positions `q` [rad] and velocities `qd` (for tests and
+    /// Teleport the arm to joint positions `q` \[rad\] and velocities `qd` (for tests and
     /// cross-checks; the scene is left as it is).
     ///
     /// # Errors
@@ -323,12 +323,12 @@ impl RapierBackend {
         Ok(())
     }
 
-    /// Joint accelerations rapier used in the last step (free, before contacts) [rad/s^2].
+    /// Joint accelerations rapier used in the last step (free, before contacts) \[rad/s^2\].
     pub fn last_acceleration(&self, out: &mut [f64]) {
         self.arm.last_acceleration(out);
     }
 
-    /// Position of the ball [m] (catch scene only).
+    /// Position of the ball \[m\] (catch scene only).
     pub fn ball_position(&self) -> Option<Vector3<f64>> {
         match &self.scene {
             SceneState::Catch(c) => {

@@ -27,13 +27,13 @@ pub enum SceneConfig {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ArmConfig {
-    /// Control and simulation period [s]. Default 0.001 (paper Sec. V-A: "time step 1.0 ms").
+    /// Control and simulation period \[s\]. Default 0.001 (paper Sec. V-A: "time step 1.0 ms").
     pub dt: f64,
     /// rapier solver substeps per step (`IntegrationParameters::num_solver_iterations`).
     /// Default 1: one semi-implicit Euler step per period (the integrator whose closed form the
     /// free-fall test checks); more substeps make contacts stiffer and cost proportionally.
     pub substeps: usize,
-    /// Start joint positions [deg]. Default: the scene's pose (catch_ball: the paper's pose with
+    /// Start joint positions \[deg\]. Default: the scene's pose (catch_ball: the paper's pose with
     /// joint 4 moved inside its limit, see `docs/scenes.md`; whiteboard: inverse kinematics to
     /// hover the pen over the board's start point; empty: Panda `[0,-45,0,-135,0,90,45]`,
     /// Sawyer "neutral" `[0,-67.6,0,124.9,0,32.7,190]`).

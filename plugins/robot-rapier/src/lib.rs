@@ -4,7 +4,7 @@
 //! - **One model, two uses.** The arm is built as a rapier reduced-coordinate multibody from
 //!   the same [`compliant_dynamics::Model`] the controller uses (one parse of the embedded URDF;
 //!   `rapier3d-urdf` is f32-only and not used). After every step the backend runs
-//!   [`compliant_dynamics::compute_all_terms`] at the new state, so [`RobotBackend::model`]
+//!   [`compliant_dynamics::compute_all_terms`] at the new state, so [`RobotBackend::model`](compliant_robot::RobotBackend::model)
 //!   returns `M`, `C qd + g`, `g`, `J`, `Jdot qd` of exactly the plant being simulated.
 //! - **Torque control.** Commanded torques are saturated at the URDF effort limits and applied
 //!   as equal and opposite couples about each joint axis on child and parent bodies; rapier's
@@ -13,7 +13,7 @@
 //!   the tool wrench from the solver's contact impulses on the tool's colliders (normal and
 //!   friction), divided by `dt`, about the tool origin, in world axes; then optional noise and a
 //!   low-pass filter ([`SensorConfig`]). Ground truth goes to `wrench_true`.
-//! - **Determinism.** The world is rebuilt from the config on [`RobotBackend::reset`]; rapier is
+//! - **Determinism.** The world is rebuilt from the config on [`RobotBackend::reset`](compliant_robot::RobotBackend::reset); rapier is
 //!   run single-threaded; noise and tutor variation come from ChaCha8 seeded by the run seed:
 //!   same config and seed, bit-identical trajectories.
 //! - **Scenes** ([`SceneConfig`]): `catch_ball` ([`CatchBallConfig`]) and `whiteboard`

@@ -19,9 +19,9 @@ use crate::world::{ArmWorld, GROUP_SCENE, GROUP_TOOL, gpose, gv, nv, unit};
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct CatchBallConfig {
-    /// Ball radius [m]. Default 0.05 (the MuJoCo peer scene's 5 cm ball).
+    /// Ball radius \[m\]. Default 0.05 (the MuJoCo peer scene's 5 cm ball).
     pub ball_radius: f64,
-    /// Ball mass [kg]. Default 1.0: heavy enough (against about 3 kg of arm inertia at the
+    /// Ball mass \[kg\]. Default 1.0: heavy enough (against about 3 kg of arm inertia at the
     /// cup) that the hold's impedance decides whether the cup throws the ball back up.
     pub ball_mass: f64,
     /// Ball restitution (0 = no bounce, 1 = elastic); rapier combines it with the cup's 0 by
@@ -30,21 +30,21 @@ pub struct CatchBallConfig {
     pub ball_restitution: f64,
     /// Ball Coulomb friction coefficient (combined with the cup's by the average). Default 0.5.
     pub ball_friction: f64,
-    /// Height of the ball's centre above the floor at release [m]. Default 1.6 (paper V-A).
+    /// Height of the ball's centre above the floor at release \[m\]. Default 1.6 (paper V-A).
     pub drop_height: f64,
-    /// Horizontal offset of the release point from the cup axis [m] (x, y). Default `[0, 0]`.
+    /// Horizontal offset of the release point from the cup axis \[m\] (x, y). Default `[0, 0]`.
     pub drop_offset: [f64; 2],
-    /// Inner radius of the cup [m]. Default 0.07.
+    /// Inner radius of the cup \[m\]. Default 0.07.
     pub cup_inner_radius: f64,
-    /// Depth of the cup from the inner bottom to the rim [m]. Default 0.06.
+    /// Depth of the cup from the inner bottom to the rim \[m\]. Default 0.06.
     pub cup_depth: f64,
-    /// Wall and bottom thickness [m]. Default 0.006.
+    /// Wall and bottom thickness \[m\]. Default 0.006.
     pub cup_wall: f64,
     /// Number of flat wall segments approximating the round wall. Default 12.
     pub cup_segments: usize,
-    /// Cup mass [kg], added to the hand's body in the model. Default 0.1.
+    /// Cup mass \[kg\], added to the hand's body in the model. Default 0.1.
     pub cup_mass: f64,
-    /// A gap of at least this long [s] without ball-cup contact after the first contact counts
+    /// A gap of at least this long \[s\] without ball-cup contact after the first contact counts
     /// as a rebound. Default 0.02 (20 steps at 1 ms: a real bounce, not contact chatter).
     pub rebound_gap_s: f64,
 }
@@ -102,7 +102,7 @@ pub enum BoardMount {
     /// torsional spring-damper about an in-plane axis through the board centre, both integrated
     /// implicitly by rapier.
     Compliant {
-        /// Spring along the normal [N/m].
+        /// Spring along the normal \[N/m\].
         normal_stiffness: f64,
         /// Damper along the normal [N s/m].
         normal_damping: f64,
@@ -112,7 +112,7 @@ pub enum BoardMount {
         torsion_damping: f64,
         /// The in-plane torsion axis (world, projected onto the board plane).
         torsion_axis: [f64; 3],
-        /// Board mass [kg].
+        /// Board mass \[kg\].
         board_mass: f64,
     },
 }
@@ -122,37 +122,37 @@ pub enum BoardMount {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct WhiteboardConfig {
-    /// Centre of the writing surface before offset and tilt [m], world. Default
+    /// Centre of the writing surface before offset and tilt \[m\], world. Default
     /// `[0.62, 0.0, 0.05]`: a horizontal board in front of the Sawyer (paper V-B: the x-y plane).
     pub center: [f64; 3],
     /// Outward surface normal (towards the pen), world. Default `[0, 0, 1]` (pen presses
     /// along -z).
     pub normal: [f64; 3],
-    /// Extra displacement of the board along world z [m] (paper V-B condition B: 0.05).
+    /// Extra displacement of the board along world z \[m\] (paper V-B condition B: 0.05).
     /// Default 0.
     pub height_offset: f64,
-    /// Rotation of the board about `tilt_axis` through its centre [deg] (paper V-B condition C:
+    /// Rotation of the board about `tilt_axis` through its centre \[deg\] (paper V-B condition C:
     /// 10 about x). Default 0.
     pub tilt_deg: f64,
     /// Axis of the tilt (world). Default `[1, 0, 0]`.
     pub tilt_axis: [f64; 3],
-    /// Side lengths of the board [m]. Default `[0.6, 0.6]`.
+    /// Side lengths of the board \[m\]. Default `[0.6, 0.6]`.
     pub size: [f64; 2],
-    /// Board thickness [m]. Default 0.02.
+    /// Board thickness \[m\]. Default 0.02.
     pub thickness: f64,
     /// Pen-board friction coefficient. Default 0.2 (a marker on a whiteboard is slippery).
     pub friction: f64,
     /// Fixed or compliant mount. Default fixed.
     pub mount: BoardMount,
-    /// Pen length from the flange to the tip [m]. Default 0.12.
+    /// Pen length from the flange to the tip \[m\]. Default 0.12.
     pub pen_length: f64,
-    /// Pen radius (and tip sphere radius) [m]. Default 0.008.
+    /// Pen radius (and tip sphere radius) \[m\]. Default 0.008.
     pub pen_radius: f64,
-    /// Pen mass [kg], added to the flange body in the model. Default 0.03.
+    /// Pen mass \[kg\], added to the flange body in the model. Default 0.03.
     pub pen_mass: f64,
-    /// Point on the board over which the pen starts [m], world; default the board centre.
+    /// Point on the board over which the pen starts \[m\], world; default the board centre.
     pub start: Option<[f64; 3]>,
-    /// Height of the pen tip above the start point at `t = 0` [m]. Default 0.02.
+    /// Height of the pen tip above the start point at `t = 0` \[m\]. Default 0.02.
     pub hover: f64,
     /// The simulated tutor (demonstrations).
     pub tutor: TutorConfig,

@@ -15,11 +15,11 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SensorConfig {
-    /// Standard deviation of the force noise per axis [N] (0 = none).
+    /// Standard deviation of the force noise per axis \[N\] (0 = none).
     pub force_noise_std: f64,
     /// Standard deviation of the torque noise per axis [N m] (0 = none).
     pub torque_noise_std: f64,
-    /// Cut-off frequency of the first-order low-pass filter [Hz] (0 = no filter).
+    /// Cut-off frequency of the first-order low-pass filter \[Hz\] (0 = no filter).
     pub cutoff_hz: f64,
 }
 

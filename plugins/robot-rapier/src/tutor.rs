@@ -29,16 +29,16 @@ use crate::config::SceneConfig;
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct TutorConfig {
-    /// Time to move from the start pose to the first path point, not recorded [s]. Default 1.0.
+    /// Time to move from the start pose to the first path point, not recorded \[s\]. Default 1.0.
     pub approach_s: f64,
-    /// Cartesian stiffness in the board plane (and along the normal with the pen up) [N/m].
+    /// Cartesian stiffness in the board plane (and along the normal with the pen up) \[N/m\].
     /// Default 3000.
     pub stiffness: f64,
     /// Cartesian damping [N s/m]. Default 150 (about 0.8 of critical for 3 kg of end mass).
     pub damping: f64,
     /// Damping along the normal while pressing [N s/m]. Default 60.
     pub normal_damping: f64,
-    /// Integral gain of the normal-force loop [1/s]. Default 5.
+    /// Integral gain of the normal-force loop \[1/s\]. Default 5.
     pub force_integral_gain: f64,
     /// Orientation stiffness [N m/rad]. Default 60.
     pub rot_stiffness: f64,
@@ -52,7 +52,7 @@ pub struct TutorConfig {
     pub speed_variation: f64,
     /// Relative spread of the pressing force (uniform in `1 +- v`). Default 0.1.
     pub force_variation: f64,
-    /// Amplitude of the smooth path offset in the board plane [m]. Default 0.001.
+    /// Amplitude of the smooth path offset in the board plane \[m\]. Default 0.001.
     pub path_noise_m: f64,
 }
 

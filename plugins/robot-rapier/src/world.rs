@@ -55,7 +55,7 @@ pub(crate) const GROUP_SCENE: Group = Group::GROUP_3;
 /// Numerical settings of the rapier world.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) struct WorldSettings {
-    /// Step [s].
+    /// Step \[s\].
     pub dt: f64,
     /// rapier solver substeps (`num_solver_iterations`).
     pub substeps: usize,
