@@ -145,6 +145,16 @@ pub enum BackendError {
     /// The backend cannot do what was asked (for example, act as a tutor).
     #[error("not supported by this backend")]
     Unsupported,
+    /// A [`DemoRequest`] is malformed at sample `sample` (lengths differ, time not strictly
+    /// increasing from 0, a non-finite value or a negative press force); `sample` is the
+    /// length of `t` when the lengths differ or there are fewer than two samples.
+    #[error(
+        "demonstration request: bad sample {sample} (t must start at 0 and increase; path, press_force finite, press_force >= 0, equal lengths)"
+    )]
+    InvalidRequest {
+        /// 0-based sample.
+        sample: usize,
+    },
 }
 
 /// A push on the tool: a constant external force over a time window (the paper's conditions

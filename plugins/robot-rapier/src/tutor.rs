@@ -94,15 +94,20 @@ fn sample(req: &DemoRequest, t: f64) -> (Vector3<f64>, Vector3<f64>, f64) {
 
 fn check(req: &DemoRequest) -> Result<(), BackendError> {
     let n = req.t.len();
-    let ok = n >= 2
-        && req.path.len() == n
-        && req.press_force.len() == n
-        && req.t[0] == 0.0
-        && req.t.windows(2).all(|w| w[1] > w[0])
-        && req.t.iter().all(|v| v.is_finite())
-        && req.path.iter().all(|p| p.iter().all(|v| v.is_finite()))
-        && req.press_force.iter().all(|f| f.is_finite() && *f >= 0.0);
-    if ok { Ok(()) } else { Err(BackendError::Unsupported) }
+    if n < 2 || req.path.len() != n || req.press_force.len() != n {
+        return Err(BackendError::InvalidRequest { sample: n });
+    }
+    for k in 0..n {
+        let ok = req.t[k].is_finite()
+            && (if k == 0 { req.t[0] == 0.0 } else { req.t[k] > req.t[k - 1] })
+            && req.path[k].iter().all(|v| v.is_finite())
+            && req.press_force[k].is_finite()
+            && req.press_force[k] >= 0.0;
+        if !ok {
+            return Err(BackendError::InvalidRequest { sample: k });
+        }
+    }
+    Ok(())
 }
 
 /// Smooth seeded offset: two sinusoids per in-plane axis.

@@ -233,3 +233,31 @@ fn push_moves_the_tool_along_its_direction() {
     }
     assert!(y_max > 0.005, "the push moved the tool by {y_max} m");
 }
+
+/// A malformed request is refused with the offending sample, and nothing runs.
+#[test]
+fn bad_demo_request_is_an_error() {
+    use compliant_robot::BackendError;
+    let w = WhiteboardConfig::default();
+    let mut b = sawyer(board_cfg(w.clone()));
+    let p = w.start_point();
+    let req = DemoRequest {
+        t: vec![0.0, 1.0, 1.0],
+        path: vec![p; 3],
+        press_force: vec![1.0; 3],
+        seed: 0,
+    };
+    assert_eq!(b.demonstrate(&req).unwrap_err(), BackendError::InvalidRequest { sample: 2 });
+    let req =
+        DemoRequest { t: vec![0.0, 1.0], path: vec![p; 2], press_force: vec![1.0, -1.0], seed: 0 };
+    assert_eq!(b.demonstrate(&req).unwrap_err(), BackendError::InvalidRequest { sample: 1 });
+    let req =
+        DemoRequest { t: vec![0.0, 1.0], path: vec![p; 1], press_force: vec![1.0; 2], seed: 0 };
+    assert_eq!(b.demonstrate(&req).unwrap_err(), BackendError::InvalidRequest { sample: 2 });
+    // Pressing needs a board.
+    let mut free = crate::common::sawyer(ArmConfig::default());
+    let req =
+        DemoRequest { t: vec![0.0, 1.0], path: vec![p; 2], press_force: vec![1.0; 2], seed: 0 };
+    assert_eq!(free.demonstrate(&req).unwrap_err(), BackendError::Unsupported);
+    assert_eq!(b.state().t, 0.0);
+}
