@@ -39,10 +39,14 @@ fn child_writer() {
         for t in 0..THREADS {
             let path = path.clone();
             s.spawn(move || {
-                // One store (connection) per thread, as documented.
-                let mut db = SqliteStore::open(&path).unwrap();
-                for i in 0..PER_THREAD {
-                    db.add_trial(&expected(p, t, i)).unwrap();
+                // One store (connection) per thread, as documented; reopened every 10 trials,
+                // because opening and closing is where lock handling goes wrong (closing a
+                // descriptor of the file drops the process's POSIX locks on it).
+                for chunk in 0..PER_THREAD / 10 {
+                    let mut db = SqliteStore::open(&path).unwrap();
+                    for i in chunk * 10..(chunk + 1) * 10 {
+                        db.add_trial(&expected(p, t, i)).unwrap();
+                    }
                 }
             });
         }
