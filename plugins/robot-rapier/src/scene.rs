@@ -265,6 +265,30 @@ impl WhiteboardConfig {
         Unit::new_normalize(self.surface_pose().rotation * Vector3::z())
     }
 
+    /// In-plane unit axes `(u, v)` of the writing surface, for placing 2-D strokes (glyphs) on
+    /// the board: `v` ("up" on the board) is world +z projected onto the plane (world +x when
+    /// the board is horizontal), `u` ("right", as seen by a writer facing the board)
+    /// completes the right-handed frame `(u, v, n)`. Examples: horizontal board (normal +z):
+    /// `u = -y`, `v = +x`; vertical board facing the robot (normal -x): `u = -y`, `v = +z`;
+    /// board in the x-z plane facing -y: `u = +x`, `v = +z`.
+    pub fn surface_axes(&self) -> (Vector3<f64>, Vector3<f64>) {
+        let n = self.surface_normal().into_inner();
+        let project = |a: Vector3<f64>| a - n * n.dot(&a);
+        let mut v = project(Vector3::z());
+        if v.norm() < 1e-6 {
+            v = project(Vector3::x());
+        }
+        let v = v.normalize();
+        (v.cross(&n), v)
+    }
+
+    /// World point at board coordinates `(u, v)` [m] from the start point (see
+    /// [`WhiteboardConfig::surface_axes`]).
+    pub fn board_point(&self, u: f64, v: f64) -> Vector3<f64> {
+        let (eu, ev) = self.surface_axes();
+        self.start_point() + eu * u + ev * v
+    }
+
     /// The start point on the surface: `start` projected onto the surface plane, or the centre.
     pub fn start_point(&self) -> Vector3<f64> {
         let pose = self.surface_pose();

@@ -261,3 +261,23 @@ fn bad_demo_request_is_an_error() {
     assert_eq!(free.demonstrate(&req).unwrap_err(), BackendError::Unsupported);
     assert_eq!(b.state().t, 0.0);
 }
+
+/// Board coordinates for glyphs: `(u, v, n)` is right-handed and orthonormal, `v` points up on
+/// a vertical board, and `board_point` stays on the surface.
+#[test]
+fn board_axes_are_a_right_handed_frame() {
+    for (normal, u_exp, v_exp) in [
+        ([0.0, 0.0, 1.0], [0.0, -1.0, 0.0], [1.0, 0.0, 0.0]),
+        ([-1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, 1.0]),
+        ([0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]),
+    ] {
+        let w = WhiteboardConfig { normal, ..Default::default() };
+        let (u, v) = w.surface_axes();
+        let n = w.surface_normal().into_inner();
+        assert!((u - Vector3::from(u_exp)).norm() < 1e-12, "{normal:?}: u {u:?}");
+        assert!((v - Vector3::from(v_exp)).norm() < 1e-12, "{normal:?}: v {v:?}");
+        assert!((u.cross(&v) - n).norm() < 1e-12);
+        let p = w.board_point(0.1, -0.05);
+        assert!(n.dot(&(p - w.start_point())).abs() < 1e-12);
+    }
+}
