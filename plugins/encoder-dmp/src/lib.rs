@@ -97,7 +97,7 @@ pub struct DmpConfig {
 }
 
 /// Cap on the number of rest samples per demonstration grid.
-const MAX_REST_SAMPLES: usize = 500;
+const MAX_REST_SAMPLES: usize = 100;
 
 impl Default for DmpConfig {
     fn default() -> Self {
@@ -158,6 +158,21 @@ struct Fitted {
     duration: f64,
     /// Per DOF: scaled by the amplitude of eq 28 (true) or not (start = goal, false).
     scaled: Vec<bool>,
+    /// `weights` row-major (`M * N`), for contiguous dot products in `step`.
+    rows: Vec<f64>,
+}
+
+impl Fitted {
+    fn new(
+        weights: DMatrix<f64>,
+        start: DVector<f64>,
+        goal: DVector<f64>,
+        duration: f64,
+        scaled: Vec<bool>,
+    ) -> Self {
+        let rows = weights.transpose().as_slice().to_vec();
+        Self { weights, start, goal, duration, scaled, rows }
+    }
 }
 
 /// The runtime DMP: parameters, the rollout state and preallocated buffers.
@@ -246,18 +261,22 @@ impl Dmp {
         let scaled = self.scaled_flags(&start, &goal);
 
         // Group demonstrations by their time-normalized grid; one basis matrix per group.
+        //
+        // With xi_ik = s_k A_ij, the regression sums separate (s_k depends only on the grid,
+        // A_ij only on the demonstration):
+        //   b_k = sum_i xi_ik^2 = s_k^2 c_j,  c_j = sum_i A_ij^2,
+        //   a_k = sum_i xi_ik f_ik = s_k sum_i A_ij f_ik,
+        // so the LWR denominators G^T (w s^2) and the LS Gram matrix G^T diag(w s^2) G are
+        // computed once per grid and scaled per DOF; only G^T a is per DOF.
         let groups = group_by_grid(demos);
-        let mut num = DMatrix::<f64>::zeros(m, n);
-        // LWR denominators (M x N) or LS normal matrices (one N x N per DOF).
-        let mut den = DMatrix::<f64>::zeros(m, n);
-        let mut normal: Vec<faer::Mat<f64>> = match self.cfg.fit {
-            FitMethod::Lwr => Vec::new(),
-            FitMethod::LeastSquares => (0..m).map(|_| faer::Mat::zeros(n, n)).collect(),
-        };
-        let mut bases: Vec<Vec<f64>> = Vec::with_capacity(groups.len());
-        let mut group_of = vec![0usize; demos.len()];
+        let lwr = self.cfg.fit == FitMethod::Lwr;
+        let mut num = vec![0.0; m * n];
+        let mut den = vec![0.0; m * n];
+        let mut normal: Vec<faer::Mat<f64>> =
+            if lwr { Vec::new() } else { (0..m).map(|_| faer::Mat::zeros(n, n)).collect() };
         let settle = self.cfg.settle;
-        for (gi, group) in groups.iter().enumerate() {
+        let mut grids: Vec<(Vec<f64>, Vec<f64>)> = Vec::with_capacity(groups.len());
+        for group in &groups {
             let first = &demos[group[0]];
             let len = first.len();
             let t0 = first.t[0];
@@ -280,16 +299,30 @@ impl Dmp {
             for (k, s) in phases.iter().enumerate() {
                 self.basis.eval(*s, &mut gmat[k * n..(k + 1) * n]);
             }
-            let mut a = vec![0.0; rows];
-            let mut b = vec![0.0; rows];
+            let ws2: Vec<f64> = phases
+                .iter()
+                .enumerate()
+                .map(|(k, s)| if k < len { s * s } else { pad_weight * s * s })
+                .collect();
+            let mut gb = vec![0.0; n];
+            let mut gram = faer::Mat::<f64>::zeros(0, 0);
+            if lwr {
+                for (row, w) in gmat.chunks_exact(n).zip(&ws2) {
+                    for (o, g) in gb.iter_mut().zip(row) {
+                        *o += g * w;
+                    }
+                }
+            } else {
+                let h =
+                    faer::Mat::<f64>::from_fn(rows, n, |k, nn| gmat[k * n + nn] * ws2[k].sqrt());
+                gram = h.transpose() * &h;
+            }
+            let mut a = vec![0.0; len];
             let mut xd = vec![0.0; len];
             let mut xdd = vec![0.0; len];
-            for &i in group {
-                group_of[i] = gi;
-            }
             for j in 0..m {
                 a.fill(0.0);
-                b.fill(0.0);
+                let mut c = 0.0;
                 for &i in group {
                     let demo = &demos[i];
                     let tau = demo.duration();
@@ -298,70 +331,61 @@ impl Dmp {
                     derivatives(&demo.t, x, &mut xd, &mut xdd);
                     let (x0, xg) = (x[0], x[len - 1]);
                     let amp = if scaled[j] { xg - x0 } else { 1.0 };
+                    c += amp * amp;
                     for k in 0..len {
                         // Target of eq 30.
                         let f = tau * tau * xdd[k] + az * tau * xd[k] - az * bz * (xg - x[k]);
-                        let xi = phases[k] * amp;
-                        a[k] += xi * f;
-                        b[k] += xi * xi;
+                        a[k] += amp * f;
                     }
-                    // Rest period: x = goal, xd = xdd = 0, so the target is 0 (a[k] += 0).
-                    for k in len..rows {
-                        let xi = phases[k] * amp;
-                        b[k] += pad_weight * xi * xi;
+                    // Rest period: x = goal, xd = xdd = 0, target 0: nothing to add to a.
+                }
+                let num_j = &mut num[j * n..(j + 1) * n];
+                for (k, row) in gmat.chunks_exact(n).take(len).enumerate() {
+                    let ak = a[k] * phases[k];
+                    for (o, g) in num_j.iter_mut().zip(row) {
+                        *o += g * ak;
                     }
                 }
-                for k in 0..rows {
-                    let row = &gmat[k * n..(k + 1) * n];
-                    for (nn, gv) in row.iter().enumerate() {
-                        num[(j, nn)] += gv * a[k];
+                if lwr {
+                    for (o, g) in den[j * n..(j + 1) * n].iter_mut().zip(&gb) {
+                        *o += c * g;
                     }
-                    if normal.is_empty() {
-                        for (nn, gv) in row.iter().enumerate() {
-                            den[(j, nn)] += gv * b[k];
+                } else {
+                    let nj = &mut normal[j];
+                    for col in 0..n {
+                        for r in 0..n {
+                            nj[(r, col)] += c * gram[(r, col)];
                         }
                     }
                 }
-                if !normal.is_empty() {
-                    // G^T diag(b) G via H = diag(sqrt b) G.
-                    let h =
-                        faer::Mat::<f64>::from_fn(rows, n, |k, nn| gmat[k * n + nn] * b[k].sqrt());
-                    normal[j] += h.transpose() * &h;
-                }
             }
-            bases.push(gmat);
+            grids.push((phases, gmat));
         }
 
-        let mut weights = DMatrix::<f64>::zeros(m, n);
-        match self.cfg.fit {
-            FitMethod::Lwr => {
-                for j in 0..m {
-                    for nn in 0..n {
-                        let dd = den[(j, nn)];
-                        // A basis function that sees no sample (dd = 0) keeps weight 0.
-                        weights[(j, nn)] = if dd > 0.0 { num[(j, nn)] / dd } else { 0.0 };
-                    }
-                }
+        let mut weights = vec![0.0; m * n];
+        if lwr {
+            for ((w, nu), d) in weights.iter_mut().zip(&num).zip(&den) {
+                // A basis function that sees no sample (d = 0) keeps weight 0.
+                *w = if *d > 0.0 { nu / d } else { 0.0 };
             }
-            FitMethod::LeastSquares => {
-                use faer::prelude::Solve;
-                for (j, a) in normal.iter_mut().enumerate() {
-                    let trace: f64 = (0..n).map(|i| a[(i, i)]).sum();
-                    let lambda = self.cfg.regularization * trace / n as f64 + f64::MIN_POSITIVE;
-                    for i in 0..n {
-                        a[(i, i)] += lambda;
-                    }
-                    let llt = a.llt(faer::Side::Lower).map_err(|e| {
-                        EncoderError::Numerical(format!(
-                            "DOF `{}`: normal matrix is not positive definite ({e:?}); raise `regularization`",
-                            self.dofs[j]
-                        ))
-                    })?;
-                    let rhs = faer::Mat::<f64>::from_fn(n, 1, |i, _| num[(j, i)]);
-                    let sol = llt.solve(&rhs);
-                    for i in 0..n {
-                        weights[(j, i)] = sol[(i, 0)];
-                    }
+        } else {
+            use faer::prelude::Solve;
+            for (j, a) in normal.iter_mut().enumerate() {
+                let trace: f64 = (0..n).map(|i| a[(i, i)]).sum();
+                let lambda = self.cfg.regularization * trace / n as f64 + f64::MIN_POSITIVE;
+                for i in 0..n {
+                    a[(i, i)] += lambda;
+                }
+                let llt = a.llt(faer::Side::Lower).map_err(|e| {
+                    EncoderError::Numerical(format!(
+                        "DOF `{}`: normal matrix is not positive definite ({e:?}); raise `regularization`",
+                        self.dofs[j]
+                    ))
+                })?;
+                let rhs = faer::Mat::<f64>::from_fn(n, 1, |i, _| num[j * n + i]);
+                let sol = llt.solve(&rhs);
+                for i in 0..n {
+                    weights[j * n + i] = sol[(i, 0)];
                 }
             }
         }
@@ -370,41 +394,41 @@ impl Dmp {
         }
 
         // Reproduction: roll each demonstration out at its own samples (same integrator as
-        // `step`), with its own start, goal and duration, reusing the basis matrix.
+        // `step`), with its own start, goal and duration. The forcing term's basis part
+        // `G_k . theta_j` is shared by the demonstrations of a grid.
         let mut sq = vec![0.0; m];
         let mut count = 0usize;
-        for (i, demo) in demos.iter().enumerate() {
-            let gmat = &bases[group_of[i]];
-            let len = demo.len();
-            let tau = demo.duration();
-            count += len;
+        for (group, (phases, gmat)) in groups.iter().zip(&grids) {
+            let len = demos[group[0]].len();
+            count += len * group.len();
+            let mut dots = vec![0.0; len];
             for j in 0..m {
-                let x0 = demo.position[(0, j)];
-                let xg = demo.position[(len - 1, j)];
-                let amp = if scaled[j] { xg - x0 } else { 1.0 };
-                let w = weights.row(j);
-                let (mut x, mut z) = (x0, 0.0);
-                for k in 0..len {
-                    if k > 0 {
+                let w = &weights[j * n..(j + 1) * n];
+                for (d, row) in dots.iter_mut().zip(gmat.chunks_exact(n)) {
+                    *d = row.iter().zip(w).map(|(g, w)| g * w).sum();
+                }
+                for &i in group {
+                    let demo = &demos[i];
+                    let tau = demo.duration();
+                    let x0 = demo.position[(0, j)];
+                    let xg = demo.position[(len - 1, j)];
+                    let amp = if scaled[j] { xg - x0 } else { 1.0 };
+                    let (mut x, mut z) = (x0, 0.0);
+                    for k in 1..len {
                         let dt = demo.t[k] - demo.t[k - 1];
-                        let s = (-als * (demo.t[k] - demo.t[0]) / tau).exp();
-                        let row = &gmat[k * n..(k + 1) * n];
-                        let mut dot = 0.0;
-                        for (nn, gv) in row.iter().enumerate() {
-                            dot += gv * w[nn];
-                        }
-                        let f = amp * s * dot;
+                        let f = amp * phases[k] * dots[k];
                         let zd = (az * (bz * (xg - x) - z) + f) / tau;
                         z += dt * zd;
                         x += dt * z / tau;
+                        let e = x - demo.position[(k, j)];
+                        sq[j] += e * e;
                     }
-                    let e = x - demo.position[(k, j)];
-                    sq[j] += e * e;
                 }
             }
         }
+        let weights = DMatrix::from_row_slice(m, n, &weights);
         let rmse = sq.iter().map(|v| (v / count as f64).sqrt()).collect();
-        self.fitted = Some(Fitted { weights, start, goal, duration, scaled });
+        self.fitted = Some(Fitted::new(weights, start, goal, duration, scaled));
         self.begin_fitted();
         Ok(FitReport { dofs: self.dofs.clone(), rmse })
     }
@@ -551,13 +575,13 @@ impl TrajectoryEncoder for Dmp {
             });
         }
         let scaled = self.scaled_flags(&p.start, &p.goal);
-        self.fitted = Some(Fitted {
-            weights: p.weights.clone(),
-            start: p.start.clone(),
-            goal: p.goal.clone(),
-            duration: p.duration,
+        self.fitted = Some(Fitted::new(
+            p.weights.clone(),
+            p.start.clone(),
+            p.goal.clone(),
+            p.duration,
             scaled,
-        });
+        ));
         self.begin_fitted();
         Ok(())
     }
@@ -611,12 +635,10 @@ impl TrajectoryEncoder for Dmp {
         let s = (-self.cfg.alpha_s * self.t / tau).exp();
         self.basis.eval(s, &mut self.g);
         let inv_tau = 1.0 / tau;
+        let n = self.g.len();
         for j in 0..m {
-            let w = f.weights.row(j);
-            let mut dot = 0.0;
-            for (nn, gv) in self.g.iter().enumerate() {
-                dot += gv * w[nn];
-            }
+            let w = &f.rows[j * n..(j + 1) * n];
+            let dot: f64 = self.g.iter().zip(w).map(|(g, w)| g * w).sum();
             let force = self.amplitude[j] * s * dot;
             let zd = (az * (bz * (self.goal[j] - self.x[j]) - self.z[j]) + force) * inv_tau;
             self.z[j] += dt * zd;
