@@ -10,17 +10,17 @@ pub fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).parent().expect("tests/ has a parent").to_path_buf()
 }
 
-/// Every shipped experiment config: `examples/experiments/*.toml` and `examples/*/*.toml`.
+/// Every shipped experiment config: `examples/experiments/*.toml` and the custom-law example's.
+/// (`examples/demos/*.toml` are skill configs of `compliant fit`, tested with it.)
 pub fn shipped_configs() -> Vec<PathBuf> {
     let mut v = Vec::new();
-    for dir in std::fs::read_dir(root().join("examples")).expect("examples/") {
-        let dir = dir.expect("entry").path();
-        if !dir.is_dir() {
-            continue;
-        }
+    for dir in ["experiments", "custom-law"] {
+        let dir = root().join("examples").join(dir);
         for f in std::fs::read_dir(&dir).expect("dir") {
             let f = f.expect("entry").path();
-            if f.extension().is_some_and(|e| e == "toml") && f.file_name().is_some_and(|n| n != "Cargo.toml") {
+            if f.extension().is_some_and(|e| e == "toml")
+                && f.file_name().is_some_and(|n| n != "Cargo.toml")
+            {
                 v.push(f);
             }
         }

@@ -41,7 +41,10 @@ fn misspelt_key_is_named_with_its_line() {
 #[test]
 fn wrong_type_is_named_with_its_line() {
     let e = error_of("wrong_type.toml");
-    assert!(e.starts_with("wrong_type.toml:3: `duration`: invalid type: string \"two seconds\""), "{e}");
+    assert!(
+        e.starts_with("wrong_type.toml:3: `duration`: invalid type: string \"two seconds\""),
+        "{e}"
+    );
 }
 
 #[test]
@@ -54,5 +57,8 @@ fn negative_gain_is_caught_by_build_and_located_in_its_condition() {
 #[test]
 fn dimension_mismatch_is_caught_by_build() {
     let e = error_of("dimension_mismatch.toml");
-    assert!(e.starts_with("dimension_mismatch.toml:5: `law.k_s_init`: expected 7 values, got 3"), "{e}");
+    assert!(
+        e.starts_with("dimension_mismatch.toml:5: `law.k_s_init`: expected 7 values, got 3"),
+        "{e}"
+    );
 }
