@@ -40,6 +40,11 @@ fn csv_run(seed: u64) -> String {
 fn same_seed_gives_bit_identical_csv() {
     let a = csv_run(3);
     let b = csv_run(3);
+    // Printed so that two processes can be compared too (`-- --nocapture`).
+    let h = a
+        .bytes()
+        .fold(0xcbf2_9ce4_8422_2325u64, |h, c| (h ^ c as u64).wrapping_mul(0x100_0000_01b3));
+    println!("csv fnv64 {h:016x}");
     assert!(a == b, "two runs with seed 3 differ");
     assert_ne!(a, csv_run(4));
 }

@@ -27,8 +27,10 @@ fn hold_with_gravity(mut b: RapierBackend) -> f64 {
 #[test]
 fn gravity_compensation_holds_panda_and_sawyer() {
     let d = hold_with_gravity(panda(ArmConfig::default()));
+    println!("panda drift over 2 s: {d:e} rad");
     assert!(d < 1e-6, "panda drift {d:e} rad");
     let d = hold_with_gravity(sawyer(ArmConfig::default()));
+    println!("sawyer drift over 2 s: {d:e} rad");
     assert!(d < 1e-6, "sawyer drift {d:e} rad");
 }
 
