@@ -276,7 +276,7 @@ impl RapierBackend {
         let mut data = Data::new(model);
         frames_forward_kinematics(model, &mut data, q0);
         let tool_world = data.frame_placements[frame].to_isometry();
-        let scene = scene::build(&cfg.scene, &mut arm, model, tool_body, tool_in_body, &tool_world);
+        let scene = scene::build(&cfg.scene, &mut arm, tool_body, tool_in_body, &tool_world);
         (arm, scene)
     }
 
@@ -326,6 +326,13 @@ impl RapierBackend {
     /// Joint accelerations rapier used in the last step (free, before contacts) \[rad/s^2\].
     pub fn last_acceleration(&self, out: &mut [f64]) {
         self.arm.last_acceleration(out);
+    }
+
+    /// Pose of model body `b` (index into `Model::bodies`) as simulated by rapier, or `None`
+    /// for an index out of range.
+    pub fn body_pose(&self, b: usize) -> Option<Isometry3<f64>> {
+        let h = *self.arm.bodies.get(b)?;
+        Some(crate::world::npose(self.arm.world.bodies[h].position()))
     }
 
     /// Position of the ball \[m\] (catch scene only).

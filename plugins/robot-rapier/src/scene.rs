@@ -5,14 +5,14 @@
 //! knows the tool's mass), tool colliders on the arm's last body, and its own bodies.
 
 use compliant_core::BuildError;
-use compliant_dynamics::{Model, ModelOptions, Payload, ToolFrame};
+use compliant_dynamics::{ModelOptions, Payload, ToolFrame};
 use compliant_robot::{Metric, SceneReport};
 use nalgebra::{Isometry3, Rotation3, Unit, UnitQuaternion, Vector3};
 use rapier3d_f64::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::tutor::TutorConfig;
-use crate::world::{ArmWorld, GROUP_SCENE, GROUP_TOOL, gpose, gv, nv, unit};
+use crate::world::{ArmWorld, GROUP_SCENE, GROUP_TOOL, gpose, nv, unit};
 
 /// Catch-a-ball scene (paper Sec. V-A): a cup fixed on the Franka Hand, a ball released at
 /// rest above it at `t = 0`, a floor at `z = 0`.
@@ -414,12 +414,10 @@ fn groups_tool() -> InteractionGroups {
 pub(crate) fn build(
     cfg: &crate::SceneConfig,
     arm: &mut ArmWorld,
-    model: &Model,
     tool_body: usize,
     tool_in_body: &Isometry3<f64>,
     tool_world: &Isometry3<f64>,
 ) -> SceneState {
-    let _ = model;
     let body = arm.bodies[tool_body];
     match cfg {
         crate::SceneConfig::Empty => {
@@ -791,10 +789,4 @@ pub(crate) fn contact_wrench(
         }
     }
     (f, tq)
-}
-
-/// Shorthand used by tests: a glam vector from an array.
-#[allow(dead_code)]
-pub(crate) fn garr(v: [f64; 3]) -> Vector {
-    gv(&Vector3::from(v))
 }

@@ -129,3 +129,32 @@ fn bad_torque_is_an_error() {
     assert_eq!(b.step(&tau).unwrap_err(), BackendError::NonFiniteTorque { joint: 2 });
     assert_eq!(b.state().t, 0.0);
 }
+
+/// The multibody reproduces the model's kinematics: after teleporting to random joint
+/// positions, every rapier body sits where the dynamics crate's forward kinematics puts the
+/// model body (to 1e-12 m and rad: the same transforms composed in another order).
+#[test]
+fn multibody_kinematics_match_the_model() {
+    let mut rng = ChaCha8Rng::seed_from_u64(11);
+    for robot in 0..2 {
+        let mut b =
+            if robot == 0 { panda(ArmConfig::default()) } else { sawyer(ArmConfig::default()) };
+        let model = b.dynamics().model().clone();
+        let mut data = compliant_dynamics::Data::new(&model);
+        for _ in 0..10 {
+            let q: Vec<f64> = model
+                .joints()
+                .iter()
+                .map(|j| rng.random_range(j.limits.lower..j.limits.upper))
+                .collect();
+            b.set_joint_state(&q, &vec![0.0; q.len()]).unwrap();
+            compliant_dynamics::forward_kinematics(&model, &mut data, &q);
+            for k in 0..model.nbodies() {
+                let x = data.body_placements[k].to_isometry();
+                let y = b.body_pose(k).unwrap();
+                assert!((x.translation.vector - y.translation.vector).norm() < 1e-12, "body {k}");
+                assert!(x.rotation.angle_to(&y.rotation) < 1e-12, "body {k}");
+            }
+        }
+    }
+}
