@@ -47,6 +47,10 @@ fn dmp_reproduces_each_glyph_and_reaches_its_goal() {
                 );
                 assert!(e < bound, "N = {n} {name}: RMSE {e} m >= {bound} m");
                 assert!(goal_err < 1e-4, "N = {n} {name}: goal error {goal_err} m");
+            if n == 50 {
+                // With N = 50 the goal is already within 0.1 mm at t = tau (measured <= 0.08 mm).
+                assert!(at_tau < 1e-4, "N = {n} {name}: goal error at tau {at_tau} m");
+            }
                 // The fit's own report is the same rollout, per DOF.
                 let per_dof = report.rmse.iter().map(|v| v * v).sum::<f64>().sqrt();
                 assert!((per_dof - e).abs() < 1e-6, "report {per_dof} vs rollout {e}");
@@ -90,6 +94,8 @@ fn new_start_and_goal_keep_each_glyphs_shape() {
                 e_abs * 1e3
             );
             assert!(e < bound, "N = {n} {name}: rescaled RMSE {e} m >= {bound} m");
+            // Also at the new size (the errors grow with the stretch, measured <= 7.7 mm).
+            assert!(e_abs < bound, "N = {n} {name}: RMSE at 1.5x size {e_abs} m >= {bound} m");
         }
     }
 }
