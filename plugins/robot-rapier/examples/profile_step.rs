@@ -1,7 +1,7 @@
 //! Where the time of one simulated step goes (catch scene, joint PD controller): rapier's own
 //! stage counters, plus the backend's work around the rapier step (torque couples, model
 //! terms, contact wrench, scene bookkeeping). Run with
-//! `cargo run --release -p compliant-robot-rapier --features profile --example profile_step [alone]`.
+//! `cargo run --release -p compliant-robot-rapier --features profile --example profile_step [alone|catch] [nolimits] [nocollisions]`.
 
 use std::time::Instant;
 
@@ -17,6 +17,8 @@ fn main() {
         } else {
             SceneConfig::CatchBall(CatchBallConfig::default())
         },
+        joint_limits: !std::env::args().any(|a| a == "nolimits"),
+        arm_collisions: !std::env::args().any(|a| a == "nocollisions"),
         ..ArmConfig::default()
     };
     let steps = 2000;

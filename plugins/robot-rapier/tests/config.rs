@@ -74,3 +74,18 @@ fn backend_is_send() {
     send::<compliant_robot_rapier::RapierBackend>();
     send::<Box<dyn compliant_robot::RobotBackend>>();
 }
+
+/// Every robot with every scene builds or gives a build error; none panics.
+#[test]
+fn every_robot_scene_combination_builds_or_errs() {
+    for robot in ["rapier_panda", "rapier_sawyer"] {
+        for scene in ["empty", "catch_ball", "whiteboard"] {
+            let text = format!("type = \"{robot}\"\n[scene]\nkind = \"{scene}\"");
+            let cfg = parse(&text).unwrap();
+            if let Ok(mut b) = cfg.build(&BackendContext::default()) {
+                let g = b.model().gravity().clone();
+                b.step(&g).unwrap();
+            }
+        }
+    }
+}
