@@ -2,7 +2,7 @@
 //! profile and pen-up transitions.
 //!
 //! # How a path is timed
-//! A path is a list of *segments*, each a 3-D polyline in board coordinates `(u, v, n)` [m]. The
+//! A path is a list of *segments*, each a 3-D polyline in board coordinates `(u, v, n)` (m). The
 //! pen stops (zero velocity and acceleration) at the end of every segment, so segment boundaries
 //! are placed where a human stops: at sharp corners (turning angle above
 //! [`TimingOptions::sharp_corner_deg`]) and at the ends of strokes and pen-up moves.
@@ -22,23 +22,23 @@
 use compliant_core::Demonstration;
 use nalgebra::DMatrix;
 
-/// A 3-D point in board coordinates `(u, v, n)` [m].
+/// A 3-D point in board coordinates `(u, v, n)` (m).
 pub type Point = [f64; 3];
 
 /// How a path is timed (see the module docs).
 #[derive(Debug, Clone, PartialEq)]
 pub struct TimingOptions {
-    /// Sample rate [Hz]. Default 1000 (the paper's 1 ms control step).
+    /// Sample rate (Hz). Default 1000 (the paper's 1 ms control step).
     pub rate_hz: f64,
-    /// Mean pen speed along a segment's curvature-weighted length [m/s]. Default 0.08 (a
+    /// Mean pen speed along a segment's curvature-weighted length (m/s). Default 0.08 (a
     /// moderate handwriting speed on a whiteboard).
     pub speed: f64,
-    /// Shortest segment duration [s]. Default 0.25.
+    /// Shortest segment duration (s). Default 0.25.
     pub min_segment_s: f64,
-    /// Radius `r_0` of the curvature slow-down [m]. Default 0.005: a 5 mm radius curve is drawn
+    /// Radius `r_0` of the curvature slow-down (m). Default 0.005: a 5 mm radius curve is drawn
     /// at `2^(-1/3) = 0.79` of the straight-line speed.
     pub curvature_radius: f64,
-    /// Turning angle above which a vertex is a corner where the pen stops [deg]. Default 60.
+    /// Turning angle above which a vertex is a corner where the pen stops (deg). Default 60.
     pub sharp_corner_deg: f64,
 }
 
@@ -64,7 +64,7 @@ fn lerp(a: Point, b: Point, r: f64) -> Point {
     [a[0] + r * (b[0] - a[0]), a[1] + r * (b[1] - a[1]), a[2] + r * (b[2] - a[2])]
 }
 
-/// Turning angle [rad] at vertex `b` of `a -> b -> c` (0 for a straight continuation).
+/// Turning angle (rad) at vertex `b` of `a -> b -> c` (0 for a straight continuation).
 fn turning_angle(a: Point, b: Point, c: Point) -> f64 {
     let (u, w) = (sub(b, a), sub(c, b));
     let (nu, nw) = (norm(u), norm(w));
@@ -198,7 +198,7 @@ pub fn time_segment(points: &[Point], opt: &TimingOptions) -> Vec<Point> {
 
 /// Concatenate timed segments into one demonstration with DOFs `u, v, n` sampled at `rate_hz`.
 ///
-/// `force_n` gives the force on the robot along `+n` [N] as a function of the height `n` [m];
+/// `force_n` gives the force on the robot along `+n` (N) as a function of the height `n` (m);
 /// `None` records no force.
 pub fn demonstration_from_segments(
     source: &str,

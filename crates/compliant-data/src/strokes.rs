@@ -16,9 +16,9 @@
 //! kinesthetic demonstrations, which are not published.
 //!
 //! # Board coordinates (the DOFs of a writing demonstration)
-//! - `u` [m]: along the board, to the writer's right;
-//! - `v` [m]: along the board, up;
-//! - `n` [m]: along the board normal, away from the board; `n = 0` is pen on the board.
+//! - `u` (m): along the board, to the writer's right;
+//! - `v` (m): along the board, up;
+//! - `n` (m): along the board normal, away from the board; `n = 0` is pen on the board.
 //!
 //! The glyph is scaled uniformly so that the larger side of its bounding box is
 //! [`GlyphOptions::size_m`] (default 0.10 m) and translated so that the box's lower-left corner
@@ -52,11 +52,11 @@ pub const GLYPHS: [&str; 6] = ["shi", "ba", "b", "w", "2", "8"];
 /// How a glyph (or a line) becomes a demonstration.
 #[derive(Debug, Clone, PartialEq)]
 pub struct GlyphOptions {
-    /// Larger side of the glyph's bounding box [m]. Default 0.10 (the 10 cm).
+    /// Larger side of the glyph's bounding box (m). Default 0.10 (the 10 cm).
     pub size_m: f64,
-    /// Pen lift between strokes [m]. Default 0.01.
+    /// Pen lift between strokes (m). Default 0.01.
     pub lift_m: f64,
-    /// Pen contact force [N] recorded along `+n` while writing; `None` records no force.
+    /// Pen contact force (N) recorded along `+n` while writing; `None` records no force.
     /// Default `Some(5.0)`.
     pub pen_force: Option<f64>,
     /// Sample rate and speed profile.
@@ -135,7 +135,7 @@ fn raw_strokes(name: &str) -> Result<Vec<Vec<[f64; 2]>>, DataError> {
     }
 }
 
-/// The pen-down strokes of a glyph on the board, `(u, v)` [m], scaled and placed as described in
+/// The pen-down strokes of a glyph on the board, `(u, v)` (m), scaled and placed as described in
 /// the module docs, in writing order.
 ///
 /// # Errors
@@ -212,7 +212,7 @@ fn check_options(what: &str, opt: &GlyphOptions) -> Result<(), DataError> {
     Ok(())
 }
 
-/// A writing demonstration of glyph `name` (one of [`GLYPHS`]): DOFs `u, v, n` [m], sampled at
+/// A writing demonstration of glyph `name` (one of [`GLYPHS`]): DOFs `u, v, n` (m), sampled at
 /// `opt.timing.rate_hz`, with pen-up transitions and the recorded pen force (module docs).
 ///
 /// # Errors
