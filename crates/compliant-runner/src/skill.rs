@@ -262,7 +262,7 @@ fn fnv1a_hex(chunks: &[&[u8]]) -> String {
 pub struct FittedSkill {
     /// The skill document (what `compliant fit --out` writes).
     pub skill: Skill,
-    /// RMSE of the fitted desired force against the demonstrated force, per DOF [N]; `None`
+    /// RMSE of the fitted desired force against the demonstrated force, per DOF (N); `None`
     /// when the demonstrations recorded no force (the desired force is then zero).
     pub force_rmse: Option<Vec<f64>>,
 }
