@@ -11,7 +11,6 @@ use crate::kinematics::{
 };
 use crate::model::Model;
 use crate::spatial::Motion;
-use crate::urdf::joint_placement;
 
 /// Featherstone's recursive Newton-Euler pass in body frames. `qdd = None` means zero;
 /// `with_gravity` starts the root at `-g` (the usual trick that adds gravity to every body).
@@ -34,13 +33,7 @@ fn rnea_pass(
     let nb = model.nbodies();
     for b in 1..nb {
         let j = b - 1;
-        let li = joint_placement(
-            &model.joint_origin[j],
-            model.joints[j].kind.is_revolute(),
-            model.axis_kind[j],
-            &model.axis[j],
-            q[j],
-        );
+        let li = model.joint_transform(j, q[j]);
         let p = model.parent[b];
         let s = &model.subspace[j];
         let vj = s.scale(qd[j]);
@@ -136,7 +129,7 @@ fn gravity_at_placements(model: &Model, data: &mut Data) {
         let x = &data.body_placements[b];
         let z = x.rotation * model.axis[j];
         let m = model.subtree_mass[b];
-        data.gravity[j] = if model.joints[j].kind.is_revolute() {
+        data.gravity[j] = if model.revolute[j] {
             // torque of the subtree's weight about the joint axis, negated (holding torque)
             -z.dot(&(data.first_moment_world[b] - x.translation * m).cross(&g))
         } else {
@@ -193,7 +186,7 @@ fn crba_at_placements(model: &Model, data: &mut Data) {
 /// path from the root to `j`, zero for joints on other branches). Runs [`forward_kinematics`].
 pub fn crba<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> &'d DMatrix<f64> {
     forward_kinematics(model, data, q);
-    data.mass_matrix.fill(0.0);
+    data.mass_matrix.as_mut_slice().fill(0.0);
     crba_at_placements(model, data);
     &data.mass_matrix
 }
@@ -386,7 +379,7 @@ pub fn compute_all_terms(model: &Model, data: &mut Data, q: &[f64], qd: &[f64], 
     // gravity reuse the placements of the last one.
     nonlinear_effects(model, data, q, qd);
     frame_jdot_qd(model, data, q, qd, frame);
-    data.mass_matrix.fill(0.0);
+    data.mass_matrix.as_mut_slice().fill(0.0);
     crba_at_placements(model, data);
     gravity_at_placements(model, data);
     frame_jacobian_at_placements(model, data, frame, Reference::WorldAligned);

@@ -5,7 +5,6 @@ use nalgebra::Vector3;
 use crate::data::Data;
 use crate::model::Model;
 use crate::spatial::{Motion, Se3};
-use crate::urdf::joint_placement;
 
 /// Axes in which a frame Jacobian is expressed.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -32,13 +31,7 @@ pub fn forward_kinematics(model: &Model, data: &mut Data, q: &[f64]) {
     check(model, data, q);
     for b in 1..model.nbodies() {
         let j = b - 1;
-        let li = joint_placement(
-            &model.joint_origin[j],
-            model.joints[j].kind.is_revolute(),
-            model.axis_kind[j],
-            &model.axis[j],
-            q[j],
-        );
+        let li = model.joint_transform(j, q[j]);
         let p = model.parent[b];
         data.body_placements[b] = if p == 0 { li } else { data.body_placements[p].compose(&li) };
         data.parent_placements[b] = li;
@@ -71,8 +64,12 @@ pub fn frame_placement(model: &Model, data: &mut Data, frame: usize) -> Se3 {
 #[inline]
 pub(crate) fn world_subspace(model: &Model, data: &Data, j: usize) -> (Vector3<f64>, Motion) {
     let x = &data.body_placements[j + 1];
-    let z = x.rotation * model.axis[j];
-    let m = if model.joints[j].kind.is_revolute() {
+    let z = if model.axis_kind[j] == crate::model::AxisKind::Z {
+        x.rotation.column(2).into_owned()
+    } else {
+        x.rotation * model.axis[j]
+    };
+    let m = if model.revolute[j] {
         Motion { angular: z, linear: x.translation.cross(&z) }
     } else {
         Motion { angular: Vector3::zeros(), linear: z }
@@ -91,13 +88,13 @@ pub fn frame_jacobian_at_placements<'d>(
     reference: Reference,
 ) -> &'d nalgebra::Matrix6xX<f64> {
     let of = frame_placement(model, data, frame);
-    data.jacobian.fill(0.0);
+    data.jacobian.as_mut_slice().fill(0.0);
     let mut b = model.frames[frame].body;
     while b != 0 {
         let j = b - 1;
         let x = &data.body_placements[b];
         let z = x.rotation * model.axis[j];
-        let (lin, ang) = if model.joints[j].kind.is_revolute() {
+        let (lin, ang) = if model.revolute[j] {
             (z.cross(&(of.translation - x.translation)), z)
         } else {
             (z, Vector3::zeros())
@@ -145,13 +142,7 @@ pub fn frame_jdot_qd<'d>(
     data.accelerations[0] = Motion::zero();
     for b in 1..model.nbodies() {
         let j = b - 1;
-        let li = joint_placement(
-            &model.joint_origin[j],
-            model.joints[j].kind.is_revolute(),
-            model.axis_kind[j],
-            &model.axis[j],
-            q[j],
-        );
+        let li = model.joint_transform(j, q[j]);
         let p = model.parent[b];
         data.body_placements[b] = if p == 0 { li } else { data.body_placements[p].compose(&li) };
         data.parent_placements[b] = li;

@@ -301,6 +301,7 @@ pub struct Model {
     pub(crate) parent: Vec<usize>,
     pub(crate) joint_origin: Vec<Se3>,
     pub(crate) axis_kind: Vec<AxisKind>,
+    pub(crate) revolute: Vec<bool>,
     pub(crate) axis: Vec<Vector3<f64>>,
     pub(crate) subspace: Vec<Motion>,
     pub(crate) inertia: Vec<Inertia>,
@@ -315,6 +316,18 @@ pub struct Model {
 }
 
 impl Model {
+    /// Placement of body `j + 1` in its parent body at joint position `q` (`liMi`).
+    #[inline(always)]
+    pub(crate) fn joint_transform(&self, j: usize, q: f64) -> Se3 {
+        crate::urdf::joint_placement(
+            &self.joint_origin[j],
+            self.revolute[j],
+            self.axis_kind[j],
+            &self.axis[j],
+            q,
+        )
+    }
+
     /// The URDF `<robot name>`.
     pub fn name(&self) -> &str {
         &self.name

@@ -56,9 +56,28 @@ impl Se3 {
     /// Composition `self * other` (`aXb * bXc = aXc`).
     #[inline]
     pub fn compose(&self, other: &Se3) -> Se3 {
+        // Written out: nalgebra's generic 3x3 product costs about twice the instructions.
+        let a = &self.rotation;
+        let b = &other.rotation;
+        let t = &other.translation;
+        let m = |i: usize, j: usize| {
+            a[(i, 0)] * b[(0, j)] + a[(i, 1)] * b[(1, j)] + a[(i, 2)] * b[(2, j)]
+        };
+        let v =
+            |i: usize| a[(i, 0)] * t[0] + a[(i, 1)] * t[1] + a[(i, 2)] * t[2] + self.translation[i];
         Se3 {
-            rotation: self.rotation * other.rotation,
-            translation: self.rotation * other.translation + self.translation,
+            rotation: Matrix3::new(
+                m(0, 0),
+                m(0, 1),
+                m(0, 2),
+                m(1, 0),
+                m(1, 1),
+                m(1, 2),
+                m(2, 0),
+                m(2, 1),
+                m(2, 2),
+            ),
+            translation: Vector3::new(v(0), v(1), v(2)),
         }
     }
 
@@ -204,13 +223,6 @@ impl Default for Inertia {
     }
 }
 
-/// `[a]x [b]x + [b]x [a]x = b a^T + a b^T - 2 (a . b) 1`.
-#[inline]
-fn sym_cross_pair(a: &Vector3<f64>, b: &Vector3<f64>) -> Matrix3<f64> {
-    let ab = a * b.transpose();
-    ab + ab.transpose() - Matrix3::from_diagonal_element(2.0 * a.dot(b))
-}
-
 impl Inertia {
     /// The zero inertia (a massless body).
     pub fn zero() -> Self {
@@ -243,11 +255,23 @@ impl Inertia {
         let r = &x.rotation;
         let p = &x.translation;
         let hr = r * self.first_moment;
-        let rot = r * self.rotational * r.transpose();
         // I_o' = R I_o R^T - ([Rh]x [p]x + [p]x [Rh]x) - m [p]x^2
-        let rotational = rot - sym_cross_pair(&hr, p)
-            + (Matrix3::from_diagonal_element(p.norm_squared()) - p * p.transpose()) * self.mass;
-        Inertia { mass: self.mass, first_moment: hr + p * self.mass, rotational }
+        //      = R I_o R^T + 2 (u . p) 1 - (u p^T + p u^T),  u = R h + m p / 2,
+        // using [a]x [b]x = b a^T - (a . b) 1. Only the 6 distinct entries are computed.
+        let ri = r * self.rotational;
+        let u = hr + p * (0.5 * self.mass);
+        let d = 2.0 * u.dot(p);
+        let e = |i: usize, j: usize| {
+            ri[(i, 0)] * r[(j, 0)] + ri[(i, 1)] * r[(j, 1)] + ri[(i, 2)] * r[(j, 2)]
+                - (u[i] * p[j] + p[i] * u[j])
+        };
+        let (xx, yy, zz) = (e(0, 0) + d, e(1, 1) + d, e(2, 2) + d);
+        let (xy, xz, yz) = (e(0, 1), e(0, 2), e(1, 2));
+        Inertia {
+            mass: self.mass,
+            first_moment: hr + p * self.mass,
+            rotational: Matrix3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz),
+        }
     }
 
     /// Sum of two inertias about the same origin.

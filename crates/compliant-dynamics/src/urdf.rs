@@ -75,7 +75,7 @@ fn pose_finite(p: &urdf_rs::Pose) -> bool {
 /// Placement of a joint's child frame relative to its parent link frame at position `q`:
 /// `origin * X_J(q)`. Closed forms for the x, y, z axes (the usual case: all Panda and Sawyer
 /// joints turn about z).
-#[inline]
+#[inline(always)]
 pub(crate) fn joint_placement(
     origin: &Se3,
     revolute: bool,
@@ -589,6 +589,7 @@ fn finish(
         })
         .collect();
     let frame_placement = frame_se3;
+    let revolute = joints.iter().map(|j| j.kind.is_revolute()).collect();
     let col = |f: &dyn Fn(&Joint) -> f64| DVector::from_iterator(nv, joints.iter().map(f));
     let armature = col(&|j| j.armature);
     let damping = col(&|j| j.damping);
@@ -606,6 +607,7 @@ fn finish(
         parent,
         joint_origin,
         axis_kind: axis_kinds,
+        revolute,
         axis,
         subspace,
         inertia: inertias,
