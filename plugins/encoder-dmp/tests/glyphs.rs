@@ -47,10 +47,10 @@ fn dmp_reproduces_each_glyph_and_reaches_its_goal() {
                 );
                 assert!(e < bound, "N = {n} {name}: RMSE {e} m >= {bound} m");
                 assert!(goal_err < 1e-4, "N = {n} {name}: goal error {goal_err} m");
-            if n == 50 {
-                // With N = 50 the goal is already within 0.1 mm at t = tau (measured <= 0.08 mm).
-                assert!(at_tau < 1e-4, "N = {n} {name}: goal error at tau {at_tau} m");
-            }
+                if n == 50 {
+                    // With N = 50 the goal is already within 0.1 mm at t = tau (measured <= 0.08 mm).
+                    assert!(at_tau < 1e-4, "N = {n} {name}: goal error at tau {at_tau} m");
+                }
                 // The fit's own report is the same rollout, per DOF.
                 let per_dof = report.rmse.iter().map(|v| v * v).sum::<f64>().sqrt();
                 assert!((per_dof - e).abs() < 1e-6, "report {per_dof} vs rollout {e}");
