@@ -77,7 +77,7 @@ fn fixtures() -> Vec<Fixture> {
 fn bench(c: &mut Criterion) {
     let fx = fixtures();
     macro_rules! case {
-        ($group:expr, |$f:ident, $d:ident, $i:ident| $body:expr) => {{
+        ($group:expr, |$f:ident, $d:ident, $i:ident| $body:block) => {{
             let mut g = c.benchmark_group($group);
             for $f in &fx {
                 let mut $d = Data::new(&$f.model);
