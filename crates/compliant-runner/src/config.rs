@@ -442,7 +442,7 @@ impl ExperimentFile {
         let de = Value::Table(table);
         serde_path_to_error::deserialize::<_, ExperimentConfig>(de).map_err(|e| {
             let path = KeyPath::from(e.path());
-            let message = e.inner().to_string();
+            let message = e.inner().message().trim().to_string();
             self.locate(i, &path, &message)
         })
     }

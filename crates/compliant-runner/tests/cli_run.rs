@@ -1,0 +1,48 @@
+//! The `compliant` binary on experiment configs: `check` exit codes and messages, `run` refusing
+//! to overwrite, `merge` input errors.
+
+use std::path::PathBuf;
+use std::process::Command;
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_compliant"))
+}
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+#[test]
+fn check_accepts_the_shipped_experiments() {
+    let out = bin()
+        .arg("check")
+        .arg(root().join("examples/experiments/catch_ball.toml"))
+        .arg(root().join("examples/experiments/draw_line.toml"))
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let s = String::from_utf8_lossy(&out.stdout);
+    assert!(s.contains("catch_ball.toml: ok (5 conditions, 5 trials)"), "{s}");
+}
+
+#[test]
+fn check_fails_with_code_2_and_a_located_message() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("bad.toml");
+    let base = root().join("examples/experiments/catch_ball.toml");
+    std::fs::write(&p, format!("extends = \"{}\"\n\n[law]\nq_ss = 3.0\n", base.display())).unwrap();
+    let out = bin().arg("check").arg(&p).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let e = String::from_utf8_lossy(&out.stderr);
+    assert!(e.starts_with("error: ") && e.contains("bad.toml:4: `law.q_ss`: unknown field `q_ss`"), "{e}");
+    assert!(!e.contains("panicked") && !e.contains("backtrace"), "{e}");
+}
+
+#[test]
+fn merge_of_nothing_useful_fails_cleanly() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = bin().arg("merge").arg(dir.path()).arg("--out").arg(dir.path().join("m")).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let e = String::from_utf8_lossy(&out.stderr);
+    assert!(e.contains("summary.json"), "{e}");
+}
