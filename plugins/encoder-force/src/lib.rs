@@ -220,12 +220,15 @@ impl ProfileEncoder for ForceProfile {
                 self.weights[(d, i)] += self.pg[i] * e;
             }
         }
-        // P = (P - pg pg^T / denom) / lambda (symmetric rank-1 downdate).
+        // P = (P - pg pg^T / denom) / lambda (symmetric rank-1 downdate), column by column on
+        // the contiguous storage.
         let inv_l = 1.0 / lambda;
-        for jj in 0..n {
-            for i in 0..n {
-                let v = (self.p[(i, jj)] - self.pg[i] * self.pg[jj] / denom) * inv_l;
-                self.p[(i, jj)] = v;
+        let inv_d = 1.0 / denom;
+        let pg = self.pg.as_slice();
+        for (col, &pj) in self.p.as_mut_slice().chunks_exact_mut(n).zip(pg) {
+            let c = pj * inv_d;
+            for (v, &pi) in col.iter_mut().zip(pg) {
+                *v = (*v - pi * c) * inv_l;
             }
         }
         Ok(())
