@@ -33,7 +33,7 @@ pub enum Robot {
 pub const CATCH_POSE_DEG: [f64; 7] = [0.0, -90.0, 0.0, -4.5, 0.0, 94.5, 45.0];
 /// Panda "ready" pose \[deg\].
 pub const PANDA_READY_DEG: [f64; 7] = [0.0, -45.0, 0.0, -135.0, 0.0, 90.0, 45.0];
-/// Sawyer "neutral" pose (`named_poses.yaml`) \[deg\].
+/// Sawyer "neutral" pose (`named_poses.yaml`) \[rad\].
 pub const SAWYER_NEUTRAL_RAD: [f64; 7] = [0.0, -1.18, 0.0, 2.18, 0.0, 0.57, 3.3161];
 
 impl Robot {

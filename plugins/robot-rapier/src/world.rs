@@ -252,10 +252,13 @@ impl ArmWorld {
             let rot = self.world.bodies[child].position().rotation;
             let axis_w = rot * gv(&self.axes[jj]);
             if self.kinds[jj] == JointKind::Prismatic {
+                // Both forces act at the same point (the child's COM), so they form no couple
+                // that the joint would transmit to the parent's subtree.
                 let f = axis_w * tau[jj];
+                let at = self.world.bodies[child].center_of_mass();
                 self.world.bodies[child].add_force(f, true);
                 if j.parent_body != 0 {
-                    self.world.bodies[self.bodies[j.parent_body]].add_force(-f, true);
+                    self.world.bodies[self.bodies[j.parent_body]].add_force_at_point(-f, at, true);
                 }
             } else {
                 let t = axis_w * tau[jj];
