@@ -129,3 +129,13 @@ fn source_md_headline_gravity_torques() {
         assert!((g[i] - want[i]).abs() < 1e-6, "sawyer neutral j{i}");
     }
 }
+
+#[test]
+fn simulation_options_set_armature_and_damping_on_every_arm_joint() {
+    let p = Model::from_urdf_str(robots::panda_urdf(), &robots::panda_sim_options()).unwrap();
+    assert!(p.armature().iter().all(|&a| a == robots::PANDA_ARMATURE));
+    assert!(p.damping().iter().all(|&d| d == robots::PANDA_DAMPING));
+    let s = Model::from_urdf_str(robots::sawyer_urdf(), &robots::sawyer_sim_options()).unwrap();
+    assert_eq!(s.nv(), 7);
+    assert!(s.armature().iter().all(|&a| a == robots::SAWYER_ARMATURE));
+}
