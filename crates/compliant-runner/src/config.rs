@@ -119,7 +119,8 @@ pub enum DemoConfig {
         /// The files.
         files: Vec<PathBuf>,
     },
-    /// A skill already in the database: no fitting.
+    /// A skill already in the database: no demonstration and no fitting; its own rollout is
+    /// the reference the RMSE is measured against.
     Skill {
         /// Skill name.
         name: String,

@@ -286,6 +286,7 @@ pub fn learn_skill(exp: &Experiment, i: usize) -> anyhow::Result<LearnedSkill> {
     let joints = backend.spec().joints.clone();
     let dofs = dof_names(c.controller.space, &joints);
     let mut pen: Vec<Vec<f64>> = Vec::new();
+    let mut stored = None;
     let demos: Vec<Demonstration> = match &c.demo {
         DemoConfig::Tutor { path, press_force, count, seed, dt } => {
             let dt = dt.unwrap_or(c.dt);
@@ -349,10 +350,61 @@ pub fn learn_skill(exp: &Experiment, i: usize) -> anyhow::Result<LearnedSkill> {
                 force: None,
             }]
         }
-        DemoConfig::Skill { name, .. } => {
-            bail!(
-                "demo.source = \"skill\" (`{name}`): loading skills from the database is not wired in this build"
-            )
+        DemoConfig::Skill { name, db } => {
+            // A stored skill: no fitting. Its own rollout stands in for the demonstration
+            // (what the reproductions are measured against).
+            use compliant_skilldb::{SkillStore, SqliteStore};
+            let path =
+                compliant_skilldb::resolve_db_path(db.as_deref().or(c.outputs.db.as_deref()));
+            let store = SqliteStore::open_existing(&path)
+                .map_err(|e| anyhow!("{}: {e}", path.display()))?;
+            let sk = store
+                .skill(name)
+                .map_err(|e| anyhow!("{}: {e}", path.display()))?
+                .ok_or_else(|| {
+                    anyhow!("{}: no skill `{name}` (see `compliant skills list`)", path.display())
+                })?;
+            if sk.dofs != dofs {
+                bail!(
+                    "skill `{name}` has DOFs {:?}, this experiment's {:?} space has {:?}",
+                    sk.dofs,
+                    c.controller.space,
+                    dofs
+                );
+            }
+            let (_b, mut enc, mut fe) =
+                build_skill_parts(c, &dofs).map_err(|(k, e)| anyhow!("{k}: {e}"))?;
+            enc.load_params(&sk.motion).map_err(|e| {
+                anyhow!("skill `{name}`: {e} (does [skill] match the stored skill?)")
+            })?;
+            fe.load_params(&sk.force).map_err(|e| {
+                anyhow!("skill `{name}`: {e} (does [skill] match the stored skill?)")
+            })?;
+            enc.begin_demonstrated().map_err(|e| anyhow!("skill `{name}`: {e}"))?;
+            let n = (sk.motion.duration / c.dt).round() as usize + 1;
+            let mut r = compliant_encoder::Reference::zeros(m_of(&dofs));
+            let (mut pos, mut frc) = (DMatrix::zeros(n, dofs.len()), DMatrix::zeros(n, dofs.len()));
+            let mut fd = vec![0.0; dofs.len()];
+            let mut t = Vec::with_capacity(n);
+            for k in 0..n {
+                enc.step(if k == 0 { 0.0 } else { c.dt }, &mut r);
+                fe.eval(r.phase, &mut fd);
+                pos.row_mut(k).copy_from(&r.x.transpose());
+                for (j, v) in fd.iter().enumerate() {
+                    frc[(k, j)] = *v;
+                }
+                t.push(k as f64 * c.dt);
+            }
+            let thr = c.metrics.contact_threshold;
+            pen.push((0..n).map(|k| f64::from(u8::from(frc.row(k).norm() > thr))).collect());
+            stored = Some((sk.motion.clone(), Some(sk.force.clone()), sk.fit.clone()));
+            vec![Demonstration {
+                source: format!("skill:{name}"),
+                dofs: dofs.clone(),
+                t,
+                position: pos,
+                force: Some(frc),
+            }]
         }
     };
     for d in &demos {
@@ -420,7 +472,10 @@ pub fn learn_skill(exp: &Experiment, i: usize) -> anyhow::Result<LearnedSkill> {
         .collect();
     let demo_series = Series { columns, rows };
 
-    let (motion, force, fit) = fit_skill(c, &dofs, &demos)?;
+    let (motion, force, fit) = match stored {
+        Some(s) => s,
+        None => fit_skill(c, &dofs, &demos)?,
+    };
     Ok(LearnedSkill {
         robot: backend.spec().name.clone(),
         source_hash: crate::outputs::fnv_hex(skill_key(exp, i)?.as_bytes()),
@@ -432,6 +487,10 @@ pub fn learn_skill(exp: &Experiment, i: usize) -> anyhow::Result<LearnedSkill> {
         demos,
         demo_series,
     })
+}
+
+fn m_of(dofs: &[String]) -> usize {
+    dofs.len()
 }
 
 /// Fit the motion and desired-force profiles to the demonstrations.

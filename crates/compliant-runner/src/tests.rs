@@ -309,3 +309,44 @@ fn broken_configs_name_file_line_and_key() {
         assert!(e.starts_with(want), "got: {e}\nwant: {want}");
     }
 }
+
+#[test]
+fn a_stored_skill_can_be_the_demonstration_source() {
+    use compliant_skilldb::{SkillQuery, SkillStore, SqliteStore};
+    let (d, p) = setup(CONFIG);
+    let first = d.path().join("first");
+    run(&p, &opts(&first)).unwrap();
+    let db = first.with_extension("db");
+    let store = SqliteStore::open(&db).unwrap();
+    let skills = store.find_skills(&SkillQuery::default()).unwrap();
+    assert_eq!(skills.len(), 1, "one skill learned from the CSV demonstration");
+    let name = &skills[0].name;
+    let cfg = CONFIG.replace(
+        "source = \"csv\"\nfiles = [\"line.csv\"]",
+        &format!("source = \"skill\"\nname = \"{name}\"\ndb = \"{}\"", db.display()),
+    );
+    let p2 = d.path().join("from_db.toml");
+    std::fs::write(&p2, cfg).unwrap();
+    let second = d.path().join("second");
+    let mut o = opts(&second);
+    o.no_db = true;
+    let r = run(&p2, &o).unwrap();
+    let first_sum = Summary::read(&first.join("summary.json")).unwrap();
+    for (a, b) in first_sum.trials.iter().zip(&r.summary.trials) {
+        // Same parameters, same physics: the reproductions agree; the reference differs (the
+        // skill's own rollout instead of the CSV), so the RMSE is close, not equal.
+        assert!(
+            (a.tool_rmse[0] - b.tool_rmse[0]).abs() < 5e-3,
+            "{:?} vs {:?}",
+            a.tool_rmse,
+            b.tool_rmse
+        );
+    }
+    let bad = CONFIG.replace(
+        "source = \"csv\"\nfiles = [\"line.csv\"]",
+        &format!("source = \"skill\"\nname = \"nope\"\ndb = \"{}\"", db.display()),
+    );
+    std::fs::write(&p2, bad).unwrap();
+    let e = run(&p2, &opts(&d.path().join("third"))).unwrap_err();
+    assert!(format!("{e:#}").contains("no skill `nope`"), "{e:#}");
+}

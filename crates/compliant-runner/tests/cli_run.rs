@@ -34,14 +34,18 @@ fn check_fails_with_code_2_and_a_located_message() {
     let out = bin().arg("check").arg(&p).output().unwrap();
     assert_eq!(out.status.code(), Some(2));
     let e = String::from_utf8_lossy(&out.stderr);
-    assert!(e.starts_with("error: ") && e.contains("bad.toml:4: `law.q_ss`: unknown field `q_ss`"), "{e}");
+    assert!(
+        e.starts_with("error: ") && e.contains("bad.toml:4: `law.q_ss`: unknown field `q_ss`"),
+        "{e}"
+    );
     assert!(!e.contains("panicked") && !e.contains("backtrace"), "{e}");
 }
 
 #[test]
 fn merge_of_nothing_useful_fails_cleanly() {
     let dir = tempfile::tempdir().unwrap();
-    let out = bin().arg("merge").arg(dir.path()).arg("--out").arg(dir.path().join("m")).output().unwrap();
+    let out =
+        bin().arg("merge").arg(dir.path()).arg("--out").arg(dir.path().join("m")).output().unwrap();
     assert_eq!(out.status.code(), Some(2));
     let e = String::from_utf8_lossy(&out.stderr);
     assert!(e.contains("summary.json"), "{e}");
