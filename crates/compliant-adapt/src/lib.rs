@@ -261,14 +261,22 @@ impl ResolvedRegressor {
 /// # Errors
 /// [`LawError::NonFinite`] with the first offending DOF.
 pub fn check_finite(input: &LawInput<'_>) -> Result<(), LawError> {
-    let m = input.x.len();
-    for dof in 0..m {
-        let ok = input.x[dof].is_finite()
-            && input.xd[dof].is_finite()
-            && input.x_r[dof].is_finite()
-            && input.xd_r[dof].is_finite()
-            && input.f_d[dof].is_finite()
-            && input.f_ext[dof].is_finite();
+    // Slices: `DVector[i]` converts a linear index with an integer division (hot path).
+    let (x, xd, x_r, xd_r, f_d, f_ext) = (
+        input.x.as_slice(),
+        input.xd.as_slice(),
+        input.x_r.as_slice(),
+        input.xd_r.as_slice(),
+        input.f_d.as_slice(),
+        input.f_ext.as_slice(),
+    );
+    for dof in 0..x.len() {
+        let ok = x[dof].is_finite()
+            && xd[dof].is_finite()
+            && x_r[dof].is_finite()
+            && xd_r[dof].is_finite()
+            && f_d[dof].is_finite()
+            && f_ext[dof].is_finite();
         if !ok {
             return Err(LawError::NonFinite { dof });
         }

@@ -61,7 +61,6 @@ fn update_row(
 ) -> f64 {
     let (g_sum, g_sq, guard) = basis;
     let (lo, hi) = bounds;
-    let mut y_new = 0.0;
     match update {
         Update::Projection => {
             // Minimum-norm change over the active weights (g_n >= guard); the inactive ones
@@ -71,14 +70,12 @@ fn update_row(
                 if *g >= guard {
                     *t = (*t + g * k).clamp(lo, hi);
                 }
-                y_new += *t * g;
             }
         }
         Update::PaperPractical => {
             // theta_n(t+1) = Omega - sum_{j != n} theta_j(t) g_j, all n from theta(t).
             for (t, g) in theta.iter_mut().zip(g) {
                 *t = (omega - (y - *t * g)).clamp(lo, hi);
-                y_new += *t * g;
             }
         }
         Update::PaperExact => {
@@ -88,16 +85,27 @@ fn update_row(
                 if den >= guard {
                     *t = ((omega - (y - *t * g)) / den).clamp(lo, hi);
                 }
-                y_new += *t * g;
             }
         }
     }
-    y_new.clamp(lo, hi)
+    dot(theta, g).clamp(lo, hi)
 }
 
+/// `a^T b` with four independent accumulators (the naive sum is latency-bound: one add per
+/// 4 cycles; this keeps the profile dot products of a tick at a few ns each).
 #[inline]
 fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(a, b)| a * b).sum()
+    debug_assert_eq!(a.len(), b.len());
+    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
+    let tail: f64 = ca.remainder().iter().zip(cb.remainder()).map(|(x, y)| x * y).sum();
+    let mut s = [0.0f64; 4];
+    for (x, y) in ca.zip(cb) {
+        s[0] += x[0] * y[0];
+        s[1] += x[1] * y[1];
+        s[2] += x[2] * y[2];
+        s[3] += x[3] * y[3];
+    }
+    (s[0] + s[1]) + (s[2] + s[3]) + tail
 }
 
 /// The paper's biomimetic law. Build it with [`BiomimeticConfig::build_law`] (or through the
@@ -121,18 +129,18 @@ pub struct Biomimetic {
     form: Form,
     update: Update,
     full: bool,
-    q_s: DVector<f64>,
-    q_d: DVector<f64>,
-    q_f: DVector<f64>,
-    q_r: DVector<f64>,
+    q_s: Vec<f64>,
+    q_d: Vec<f64>,
+    q_f: Vec<f64>,
+    q_r: Vec<f64>,
     beta: f64,
     alpha: f64,
-    k_s_min: DVector<f64>,
-    k_s_max: DVector<f64>,
-    k_d_min: DVector<f64>,
-    k_d_max: DVector<f64>,
+    k_s_min: Vec<f64>,
+    k_s_max: Vec<f64>,
+    k_d_min: Vec<f64>,
+    k_d_max: Vec<f64>,
     regressor: ResolvedRegressor,
-    origin: DVector<f64>,
+    origin: Vec<f64>,
     period: u32,
     guard: f64,
     active: f64,
@@ -150,8 +158,11 @@ pub struct Biomimetic {
     theta_kd: DMatrix<f64>,
     theta_f: DMatrix<f64>,
     g: Vec<f64>,
+    // Full form: K_S, K_D as matrices; diagonal forms: their diagonals.
     k_s: DMatrix<f64>,
     k_d: DMatrix<f64>,
+    ks_d: Vec<f64>,
+    kd_d: Vec<f64>,
     f: DVector<f64>,
     xi: DVector<f64>,
     xi_ready: bool,
@@ -269,8 +280,8 @@ impl Biomimetic {
         };
         let regressor = c.regressor.resolve("regressor", ctx)?;
         let origin = match &regressor {
-            ResolvedRegressor::State(o) => o.clone(),
-            ResolvedRegressor::Error => ctx.start.clone(),
+            ResolvedRegressor::State(o) => o.as_slice().to_vec(),
+            ResolvedRegressor::Error => ctx.start.as_slice().to_vec(),
         };
         let n = ctx.basis.len();
         if c.form == Form::Parametric && n == 0 {
@@ -282,16 +293,16 @@ impl Biomimetic {
             form: c.form,
             update: c.update,
             full: c.form == Form::Trajectory && c.matrix == Matrix::Full,
-            q_s,
-            q_d,
-            q_f,
-            q_r,
+            q_s: q_s.as_slice().to_vec(),
+            q_d: q_d.as_slice().to_vec(),
+            q_f: q_f.as_slice().to_vec(),
+            q_r: q_r.as_slice().to_vec(),
             beta: c.beta_forget,
             alpha: c.alpha_track,
-            k_s_min,
-            k_s_max,
-            k_d_min,
-            k_d_max,
+            k_s_min: k_s_min.as_slice().to_vec(),
+            k_s_max: k_s_max.as_slice().to_vec(),
+            k_d_min: k_d_min.as_slice().to_vec(),
+            k_d_max: k_d_max.as_slice().to_vec(),
             regressor,
             origin,
             period: c.update_period,
@@ -311,6 +322,8 @@ impl Biomimetic {
             g: vec![0.0; nb],
             k_s: DMatrix::zeros(m, m),
             k_d: DMatrix::zeros(m, m),
+            ks_d: vec![0.0; m],
+            kd_d: vec![0.0; m],
             f: DVector::zeros(m),
             xi: DVector::zeros(m),
             xi_ready: false,
@@ -372,14 +385,14 @@ impl Biomimetic {
 
     fn limit_reference(&mut self, i: usize, mut d: f64, h: f64) {
         if let Some(l) = &self.rate_limit {
-            let lim = l[i] * h;
+            let lim = l.as_slice()[i] * h;
             d = d.clamp(-lim, lim);
         }
-        let mut acc = self.dx_r[i] + d;
+        let mut acc = self.dx_r.as_slice()[i] + d;
         if let Some(l) = &self.offset_limit {
-            acc = acc.clamp(-l[i], l[i]);
+            acc = acc.clamp(-l.as_slice()[i], l.as_slice()[i]);
         }
-        self.dx_r[i] = acc;
+        self.dx_r.as_mut_slice()[i] = acc;
     }
 
     /// Diagonal path (parametric, or trajectory with diagonal matrices). Computes everything
@@ -395,6 +408,7 @@ impl Biomimetic {
         if parametric {
             self.basis.eval(input.phase, &mut self.g);
             g_sum = self.g.iter().sum();
+            // Projection: sum of g^2 over the active weights only (see `update_row`).
             g_sq = match self.update {
                 Update::Projection => {
                     self.g.iter().filter(|g| **g >= self.active).map(|g| g * g).sum()
@@ -402,6 +416,16 @@ impl Biomimetic {
                 _ => dot(&self.g, &self.g),
             };
         }
+        // NOTE: slices, not `DVector[i]`: nalgebra's linear indexing converts `i` to (row, col)
+        // with an integer division, which cost more than the law's arithmetic at M = 3.
+        let (x, xd, x_r, xd_r, f_d) = (
+            input.x.as_slice(),
+            input.xd.as_slice(),
+            input.x_r.as_slice(),
+            input.xd_r.as_slice(),
+            input.f_d.as_slice(),
+        );
+        let state_regressor = matches!(self.regressor, ResolvedRegressor::State(_));
         for i in 0..self.m {
             // Raw theta^T g (the update's y) and the bounded values used by the law.
             let (yks, ykd, f) = if parametric {
@@ -412,20 +436,25 @@ impl Biomimetic {
                     dot(self.theta_f.column(i).as_slice(), g),
                 )
             } else {
-                (self.k_s[(i, i)], self.k_d[(i, i)], self.f[i])
+                (self.ks_d[i], self.kd_d[i], self.f.as_slice()[i])
             };
             let ks = yks.clamp(self.k_s_min[i], self.k_s_max[i]);
             let kd = ykd.clamp(self.k_d_min[i], self.k_d_max[i]);
             if !update {
-                self.k_s[(i, i)] = ks;
-                self.k_d[(i, i)] = kd;
-                self.f[i] = f;
+                self.ks_d[i] = ks;
+                self.kd_d[i] = kd;
+                self.f.as_mut_slice()[i] = f;
                 continue;
             }
-            let xr = input.x_r[i] + self.dx_r[i];
-            let xdr = input.xd_r[i];
-            let eps = (input.xd[i] - xdr) + self.alpha * (input.x[i] - xr);
-            let (xs, xds) = self.regressor.at(i, input, xr, xdr);
+            let xr = x_r[i] + self.dx_r.as_slice()[i];
+            let xdr = xd_r[i];
+            let eps = (xd[i] - xdr) + self.alpha * (x[i] - xr);
+            // = ResolvedRegressor::at (origin is the State regressor's origin).
+            let (xs, xds) = if state_regressor {
+                (x[i] - self.origin[i], xd[i])
+            } else {
+                (x[i] - xr, xd[i] - xdr)
+            };
             let om1 = trajectory_step(ks, eps * xs, self.q_s[i], self.beta, h)
                 .clamp(self.k_s_min[i], self.k_s_max[i]);
             let om2 = trajectory_step(kd, eps * xds, self.q_d[i], self.beta, h)
@@ -433,10 +462,11 @@ impl Biomimetic {
             let xro = xr - self.origin[i];
             let mut xidot = 0.0;
             if self.reference_on {
+                let xi = self.xi.as_mut_slice();
                 if !self.xi_ready {
-                    self.xi[i] = ks * xro + kd * xdr; // eq 16 at the first tick
+                    xi[i] = ks * xro + kd * xdr; // eq 16 at the first tick
                 }
-                xidot = self.q_r[i] * (input.f_d[i] - f - self.xi[i]); // eq 15 (rate)
+                xidot = self.q_r[i] * (f_d[i] - f - xi[i]); // eq 15 (rate)
             }
             // eq 19 (coupling term per `coupling`).
             let om3 =
@@ -483,16 +513,16 @@ impl Biomimetic {
             }
             if self.reference_on {
                 let dxi = h * xidot;
-                self.xi[i] += dxi;
+                self.xi.as_mut_slice()[i] += dxi;
                 // eq 18; K_S(t+1) >= k_s_min > 0 (checked in build).
                 let d = (dxi - (ks_new - ks) * xro - (kd_new - kd) * xdr) / ks_new;
                 if d.is_finite() {
                     self.limit_reference(i, d, h);
                 }
             }
-            self.k_s[(i, i)] = ks_new;
-            self.k_d[(i, i)] = kd_new;
-            self.f[i] = f_new;
+            self.ks_d[i] = ks_new;
+            self.kd_d[i] = kd_new;
+            self.f.as_mut_slice()[i] = f_new;
         }
         if update && self.reference_on {
             self.xi_ready = true;
@@ -651,20 +681,42 @@ impl AdaptationLaw for Biomimetic {
             self.step_diagonal(input, update, h)?;
         }
         self.tick += 1;
-        out.k_s.copy_from(&self.k_s);
-        out.k_d.copy_from(&self.k_d);
+        let m = self.m;
         out.f.copy_from(&self.f);
-        for i in 0..self.m {
-            out.x_r[i] = input.x_r[i] + self.dx_r[i];
-            out.xd_r[i] = input.xd_r[i];
+        {
+            let (xr, dx) = (input.x_r.as_slice(), self.dx_r.as_slice());
+            for (o, (a, b)) in out.x_r.as_mut_slice().iter_mut().zip(xr.iter().zip(dx)) {
+                *o = a + b;
+            }
+            out.xd_r.copy_from(input.xd_r);
         }
         if self.full {
+            out.k_s.copy_from(&self.k_s);
+            out.k_d.copy_from(&self.k_d);
             self.regressor.feedback(input, out);
         } else {
-            // Diagonal K_S, K_D: eq 6 per DOF (same result as `feedback`, without the M^2 loop).
-            for i in 0..self.m {
-                let (xs, xds) = self.regressor.at(i, input, out.x_r[i], out.xd_r[i]);
-                out.w[i] = -self.f[i] - self.k_s[(i, i)] * xs - self.k_d[(i, i)] * xds;
+            // Diagonal K_S, K_D written through the contiguous storage (2-D indexing and
+            // `copy_from` cost more than the law itself at M = 3), and eq 6 per DOF (same
+            // result as `feedback`, without the M^2 loop).
+            let (ks, kd) = (out.k_s.as_mut_slice(), out.k_d.as_mut_slice());
+            ks.fill(0.0);
+            kd.fill(0.0);
+            for i in 0..m {
+                ks[i * m + i] = self.ks_d[i];
+                kd[i * m + i] = self.kd_d[i];
+            }
+            let state_regressor = matches!(self.regressor, ResolvedRegressor::State(_));
+            let (x, xd) = (input.x.as_slice(), input.xd.as_slice());
+            let (xr, xdr, w) = (out.x_r.as_slice(), out.xd_r.as_slice(), out.w.as_mut_slice());
+            let f = self.f.as_slice();
+            for i in 0..m {
+                // = ResolvedRegressor::at with the adapted reference.
+                let (xs, xds) = if state_regressor {
+                    (x[i] - self.origin[i], xd[i])
+                } else {
+                    (x[i] - xr[i], xd[i] - xdr[i])
+                };
+                w[i] = -f[i] - self.ks_d[i] * xs - self.kd_d[i] * xds;
             }
         }
         if let Some(dof) = out.w.iter().position(|v| !v.is_finite()) {
@@ -679,6 +731,8 @@ impl AdaptationLaw for Biomimetic {
         for i in 0..self.m {
             self.k_s[(i, i)] = self.k_s0[i];
             self.k_d[(i, i)] = self.k_d0[i];
+            self.ks_d[i] = self.k_s0[i];
+            self.kd_d[i] = self.k_d0[i];
             self.f[i] = self.f0[i];
             for n in 0..self.g.len() {
                 self.theta_ks[(n, i)] = self.k_s0[i];
