@@ -92,7 +92,8 @@ impl Sensor {
                 x[k] += self.cfg.torque_noise_std * self.normal();
             }
         }
-        if !self.primed {
+        if !self.primed || self.cfg.cutoff_hz <= 0.0 {
+            // No filter: pass the sample through exactly.
             self.state = x;
             self.primed = true;
         } else {

@@ -102,3 +102,33 @@ fn resting_ball_weighs_on_the_tool() {
     assert!(w[0].abs() < 0.05 && w[1].abs() < 0.05, "{w:?}");
     assert!(w.fixed_rows::<3>(3).norm() < 0.05, "{w:?}");
 }
+
+/// The sensor model end to end: with 0.2 N of force noise and no filter, the sensed force
+/// scatters around the true one with that standard deviation and no bias (2000 samples:
+/// the standard error of the mean is 0.0045 N, of the std 0.0032 N; bounds are 5 sigma).
+#[test]
+fn sensed_wrench_is_truth_plus_configured_noise() {
+    use compliant_robot_rapier::SensorConfig;
+    let cfg = ArmConfig {
+        sensor: SensorConfig { force_noise_std: 0.2, ..Default::default() },
+        ..catch_cfg(CatchBallConfig::default(), 1)
+    };
+    let mut b = panda(cfg);
+    let q0 = b.initial_q().to_vec();
+    let (mut m, mut m2, mut n) = (0.0, 0.0, 0.0);
+    for k in 0..3000 {
+        let tau = joint_pd(&b, &q0, 3000.0, 100.0);
+        b.step(&tau).unwrap();
+        if k >= 1000 {
+            let e = b.state().wrench[2] - b.state().wrench_true[2];
+            m += e;
+            m2 += e * e;
+            n += 1.0;
+        }
+        assert_eq!(b.state().wrench[3], b.state().wrench_true[3], "no torque noise configured");
+    }
+    let mean = m / n;
+    let std = (m2 / n - mean * mean).sqrt();
+    assert!(mean.abs() < 0.0225, "bias {mean}");
+    assert!((std - 0.2).abs() < 0.016, "std {std}");
+}
