@@ -236,35 +236,50 @@ impl Controller {
         debug_assert_eq!(input.x.len(), m);
         debug_assert_eq!(imp.w.len(), m);
         let alpha = self.cfg.alpha_track;
-        // eqs 4-5: eps = ed + alpha e; a = xdd_e = xdd_r - alpha ed.
-        for i in 0..m {
-            let e = input.x[i] - imp.x_r[i];
-            let ed = input.xd[i] - imp.xd_r[i];
-            self.eps[i] = ed + alpha * e;
-            self.a[i] = input.xdd_r[i] - alpha * ed;
+        // NOTE: slices, not `DVector[i]` (nalgebra's linear index divides by the row count).
+        {
+            let (x, xd, xdd_r) = (input.x.as_slice(), input.xd.as_slice(), input.xdd_r.as_slice());
+            let (x_r, xd_r) = (imp.x_r.as_slice(), imp.xd_r.as_slice());
+            let (eps, a) = (self.eps.as_mut_slice(), self.a.as_mut_slice());
+            // eqs 4-5: eps = ed + alpha e; a = xdd_e = xdd_r - alpha ed.
+            for i in 0..m {
+                let e = x[i] - x_r[i];
+                let ed = xd[i] - xd_r[i];
+                eps[i] = ed + alpha * e;
+                a[i] = xdd_r[i] - alpha * ed;
+            }
         }
-        let mass = model.mass_matrix();
-        let bias = model.bias();
         match self.cfg.space {
             ControlSpace::Joint => {
                 // eq 3: tau = M xdd_e + (C qd + G) - Gamma eps + w.
+                let mass = model.mass_matrix().as_slice(); // column-major n x n
+                let bias = model.bias().as_slice();
+                let (gamma, eps, a, w) = (
+                    self.gamma.as_slice(),
+                    self.eps.as_slice(),
+                    self.a.as_slice(),
+                    imp.w.as_slice(),
+                );
+                let t = tau.as_mut_slice();
                 for i in 0..n {
-                    let mut s = bias[i] - self.gamma[i] * self.eps[i] + imp.w[i];
-                    for j in 0..n {
-                        s += mass[(i, j)] * self.a[j];
+                    t[i] = bias[i] - gamma[i] * eps[i] + w[i];
+                }
+                for j in 0..n {
+                    let col = &mass[j * n..(j + 1) * n];
+                    for i in 0..n {
+                        t[i] += col[i] * a[j];
                     }
-                    tau[i] = s;
                 }
             }
             ControlSpace::Task => self.task_space(model, state, imp, tau)?,
         }
+        let (t, effort) = (tau.as_mut_slice(), self.effort.as_slice());
         for i in 0..n {
-            if !tau[i].is_finite() {
+            if !t[i].is_finite() {
                 return Err(ControlError::NonFinite { joint: i });
             }
             if self.cfg.saturate {
-                let lim = self.effort[i];
-                tau[i] = tau[i].clamp(-lim, lim);
+                t[i] = t[i].clamp(-effort[i], effort[i]);
             }
         }
         Ok(())

@@ -219,9 +219,13 @@ impl ControlLoop {
         self.law.step(&input, &mut self.imp)?;
         let cin = ControlInput { x: &self.x, xd: &self.xd, xdd_r: &self.reference.xdd };
         self.controller.compute(robot.model(), robot.state(), &cin, &self.imp, &mut self.tau)?;
-        for i in 0..m {
-            self.k_s[i] = self.imp.k_s[(i, i)];
-            self.k_d[i] = self.imp.k_d[(i, i)];
+        {
+            let (ks, kd) = (self.imp.k_s.as_slice(), self.imp.k_d.as_slice());
+            let (rks, rkd) = (self.k_s.as_mut_slice(), self.k_d.as_mut_slice());
+            for i in 0..m {
+                rks[i] = ks[i * m + i];
+                rkd[i] = kd[i * m + i];
+            }
         }
         if recording {
             self.record.push_parts(

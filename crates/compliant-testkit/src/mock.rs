@@ -184,10 +184,12 @@ impl MockRobot {
         let n = self.spec.dofs();
         let mut p = Vector3::zeros();
         let mut v = Vector3::zeros();
-        for r in 0..3 {
-            for j in 0..n {
-                p[r] += self.arm.jacobian[(r, j)] * self.state.q[j];
-                v[r] += self.arm.jacobian[(r, j)] * self.state.qd[j];
+        let (jac, q, qd) =
+            (self.arm.jacobian.as_slice(), self.state.q.as_slice(), self.state.qd.as_slice());
+        for j in 0..n {
+            for r in 0..3 {
+                p[r] += jac[j * 6 + r] * q[j];
+                v[r] += jac[j * 6 + r] * qd[j];
             }
         }
         self.state.tool_position = p;
@@ -222,25 +224,31 @@ impl RobotBackend for MockRobot {
             return Err(BackendError::NonFiniteTorque { joint });
         }
         let dt = self.spec.dt;
+        // Slices (nalgebra's `DVector[i]` divides to find (row, col)).
+        let jac = self.arm.jacobian.as_slice(); // column-major 6 x n
+        let (bias, effort) = (self.arm.bias.as_slice(), self.spec.effort_limits.as_slice());
+        let wrench = self.state.wrench;
+        let (applied, acc) = (self.state.tau_applied.as_mut_slice(), self.acc.as_mut_slice());
         for i in 0..n {
-            let lim = self.spec.effort_limits[i];
-            let ti = tau[i].clamp(-lim, lim);
-            self.state.tau_applied[i] = ti;
-            let mut s = ti - self.arm.bias[i];
+            let ti = tau.as_slice()[i].clamp(-effort[i], effort[i]);
+            applied[i] = ti;
+            let mut s = ti - bias[i];
             for r in 0..6 {
-                s += self.arm.jacobian[(r, i)] * self.state.wrench[r];
+                s += jac[i * 6 + r] * wrench[r];
             }
-            self.acc[i] = s;
+            acc[i] = s;
         }
+        let m_inv = self.m_inv.as_slice();
+        let (q, qd) = (self.state.q.as_mut_slice(), self.state.qd.as_mut_slice());
         for i in 0..n {
             let mut qdd = 0.0;
             for j in 0..n {
-                qdd += self.m_inv[(i, j)] * self.acc[j];
+                qdd += m_inv[j * n + i] * acc[j];
             }
-            self.state.qd[i] += dt * qdd;
+            qd[i] += dt * qdd;
         }
         for i in 0..n {
-            self.state.q[i] += dt * self.state.qd[i];
+            q[i] += dt * qd[i];
         }
         self.steps += 1;
         self.state.t = self.steps as f64 * dt;
