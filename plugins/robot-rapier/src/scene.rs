@@ -688,10 +688,10 @@ impl SceneState {
             SceneState::Empty => {}
             SceneState::Catch(c) => {
                 r.insert("contact".into(), Metric::Flag(c.first_contact.is_some()));
-                r.insert(
-                    "first_contact_s".into(),
-                    Metric::Value(c.first_contact.unwrap_or(f64::NAN)),
-                );
+                // Absent without contact (a NaN would not survive JSON).
+                if let Some(t) = c.first_contact {
+                    r.insert("first_contact_s".into(), Metric::Value(t));
+                }
                 r.insert("caught".into(), Metric::Flag(c.in_cup));
                 r.insert(
                     "rebound".into(),

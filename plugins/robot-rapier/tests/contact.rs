@@ -132,3 +132,12 @@ fn sensed_wrench_is_truth_plus_configured_noise() {
     assert!(mean.abs() < 0.0225, "bias {mean}");
     assert!((std - 0.2).abs() < 0.016, "std {std}");
 }
+
+/// Without contact the report has no `first_contact_s` (no NaN in the JSON summary).
+#[test]
+fn report_without_contact_has_no_first_contact_time() {
+    let ball = CatchBallConfig { drop_offset: [0.0, 0.3], ..Default::default() };
+    let r = run_catch(ball, 3000.0, 100.0, 10);
+    assert!(!r.contains_key("first_contact_s"));
+    assert!(r.values().all(|m| !matches!(m, Metric::Value(v) if !v.is_finite())));
+}
