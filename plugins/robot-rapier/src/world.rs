@@ -52,6 +52,11 @@ pub(crate) const GROUP_TOOL: Group = Group::GROUP_2;
 /// Scene objects (floor, board, ball).
 pub(crate) const GROUP_SCENE: Group = Group::GROUP_3;
 
+/// rapier's speculative-contact distance [m] (its default is 0.02). 1 cm still exceeds the
+/// distance a 5 m/s ball covers in a 1 ms step (5 mm), so nothing tunnels through the 6 mm cup
+/// floor, and it keeps the cup walls (2 cm from a centred ball) out of the contact solver.
+const PREDICTION_DISTANCE: f64 = 0.01;
+
 /// Numerical settings of the rapier world.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) struct WorldSettings {
@@ -95,6 +100,7 @@ impl ArmWorld {
         world.gravity = Vector::new(g.x, g.y, g.z);
         world.integration_parameters.dt = s.dt;
         world.integration_parameters.num_solver_iterations = s.substeps.max(1);
+        world.integration_parameters.normalized_prediction_distance = PREDICTION_DISTANCE;
 
         let mut bodies = Vec::with_capacity(model.nbodies());
         for (b, body) in model.bodies().iter().enumerate() {
