@@ -28,7 +28,7 @@ pub struct ControllerConfig {
     /// Control space: `task` (3-D tool position, the paper's Sawyer experiments, Sec. V-B/C)
     /// or `joint` (one DOF per joint, the ball-catching experiment, Sec. V-A, comment IV-E.1).
     pub space: ControlSpace,
-    /// `alpha` of eqs 4-5 [1/s]: `xd_e = xd_r - alpha e`, `eps = ed + alpha e`. Must equal the
+    /// `alpha` of eqs 4-5 \[1/s\]: `xd_e = xd_r - alpha e`, `eps = ed + alpha e`. Must equal the
     /// adaptation law's `alpha_track` (both are the paper's single `alpha`). Default 30
     /// (drawing task, Sec. V-B); the ball-catching task uses 50 (Sec. V-A).
     pub alpha_track: f64,
@@ -37,16 +37,16 @@ pub struct ControllerConfig {
     /// value of the numpy peer harness, and with a 1-2 kg effective mass it gives a
     /// closed-loop time constant of `M/Gamma` ~ 0.1 s for `eps`.
     pub gamma: PerDof,
-    /// Task space only: stiffness [N m/rad] of the fixed term that holds the tool orientation
+    /// Task space only: stiffness \[N m/rad\] of the fixed term that holds the tool orientation
     /// at its value at the first tick after [`Controller::reset`] (the paper controls only the
     /// 3-D position). Applied in the null space of the position task.
     pub orientation_stiffness: f64,
-    /// Task space only: damping [N m s/rad] of the orientation term.
+    /// Task space only: damping \[N m s/rad\] of the orientation term.
     pub orientation_damping: f64,
-    /// Task space only: stiffness [N m/rad] of the null-space posture term that holds the
+    /// Task space only: stiffness \[N m/rad\] of the null-space posture term that holds the
     /// joints of a redundant arm near their configuration at the first tick after reset.
     pub posture_stiffness: f64,
-    /// Task space only: damping [N m s/rad] of the posture term.
+    /// Task space only: damping \[N m s/rad\] of the posture term.
     pub posture_damping: f64,
     /// Saturate each joint torque at `+-RobotSpec::effort_limits` (the backend saturates too;
     /// saturating here makes the recorded `tau` the applied one).

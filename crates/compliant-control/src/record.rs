@@ -5,7 +5,7 @@ use std::io::Write;
 /// One row per tick, written without allocation into a buffer sized at build time.
 ///
 /// Row layout (`M` control-space DOFs, `n` joints), all in the control space's units:
-/// `t, phase, x[M], x_r[M], xd[M], f_ext[M], f_d[M], k_s[M], k_d[M], f[M], tau[n]`, where
+/// `t, phase, x\[M\], x_r\[M\], xd\[M\], f_ext\[M\], f_d\[M\], k_s\[M\], k_d\[M\], f\[M\], tau\[n\]`, where
 /// `x_r` is the *adapted* reference (eq 18), `f_ext` the sensed force on the robot (eq 1),
 /// `f_d` the desired force (eq 31), `k_s`, `k_d` the diagonals of `K_S`, `K_D`, `f` the
 /// feedforward force `F`, and `tau` the commanded (saturated) joint torques.
@@ -20,7 +20,7 @@ pub struct Record {
 /// A borrowed view of one [`Record`] row.
 #[derive(Debug, Clone, Copy)]
 pub struct RecordRow<'a> {
-    /// Time [s] of the state this row was computed from.
+    /// Time \[s\] of the state this row was computed from.
     pub t: f64,
     /// Phase `s` (eq 26).
     pub phase: f64,

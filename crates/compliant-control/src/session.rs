@@ -52,7 +52,7 @@ pub enum TickError {
 ///
 /// # One tick ([`ControlLoop::tick`])
 /// 1. read the backend's [`RobotState`] and map it to the control space: task space
-///    `x = tool_position`, `xd = tool_linear_velocity`, `f_ext = wrench[0..3]` (world axes,
+///    `x = tool_position`, `xd = tool_linear_velocity`, `f_ext = wrench\[0..3\]` (world axes,
 ///    no offset); joint space `x = q`, `xd = qd`, `f_ext = J^T wrench` (joint torques of the
 ///    sensed wrench);
 /// 2. advance the trajectory encoder (`dt`; `0` on the first tick so that tick 0 uses the

@@ -13,25 +13,25 @@ use nalgebra::DVector;
 /// The 1-DOF test bed.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Bed {
-    /// Mass [kg].
+    /// Mass \[kg\].
     pub mass: f64,
-    /// `Gamma` of eq 3 [N s/m].
+    /// `Gamma` of eq 3 \[N s/m\].
     pub gamma: f64,
-    /// `alpha` of eqs 4-5 [1/s] (must match the law's).
+    /// `alpha` of eqs 4-5 \[1/s\] (must match the law's).
     pub alpha: f64,
-    /// Control period [s].
+    /// Control period \[s\].
     pub dt: f64,
-    /// Run length [s].
+    /// Run length \[s\].
     pub seconds: f64,
-    /// `F*` [N].
+    /// `F*` \[N\].
     pub f_star: f64,
-    /// `K_S*` [N/m] (positive = destabilizing, the paper's sign).
+    /// `K_S*` \[N/m\] (positive = destabilizing, the paper's sign).
     pub k_star: f64,
-    /// `K_D*` [N s/m].
+    /// `K_D*` \[N s/m\].
     pub d_star: f64,
     /// Reference `x_r(t) = offset + sum a sin(w t)`: `(offset, [(a, w)])`.
     pub reference: (f64, Vec<(f64, f64)>),
-    /// Constant push added to `f_ext` over `[start, end)` [s], `(start, end, force)`.
+    /// Constant push added to `f_ext` over `[start, end)` \[s\], `(start, end, force)`.
     pub push: Option<(f64, f64, f64)>,
 }
 
@@ -57,11 +57,11 @@ impl Default for Bed {
 /// What a run of the bed measured.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Report {
-    /// RMS tracking error `x - x_r` over the last second [m].
+    /// RMS tracking error `x - x_r` over the last second \[m\].
     pub rmse_last_second: f64,
-    /// RMS of `(-w) - f_ext` (compensation error) over the last second [N].
+    /// RMS of `(-w) - f_ext` (compensation error) over the last second \[N\].
     pub compensation_rms_last_second: f64,
-    /// RMS of `f_ext` over the last second [N].
+    /// RMS of `f_ext` over the last second \[N\].
     pub f_ext_rms_last_second: f64,
     /// `K_S`, `K_D`, `F` at the end.
     pub final_impedance: (f64, f64, f64),

@@ -100,11 +100,11 @@ impl ArmModel for MockArm {
 /// Linear environment on the tool position (eq 7): `f = F* + K* x + D* xd`, per world axis.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct MockEnvironment {
-    /// `F*` [N].
+    /// `F*` \[N\].
     pub f: Vector3<f64>,
-    /// `K_S*` diagonal [N/m] (positive = destabilizing, the paper's sign of eq 7).
+    /// `K_S*` diagonal \[N/m\] (positive = destabilizing, the paper's sign of eq 7).
     pub k: Vector3<f64>,
-    /// `K_D*` diagonal [N s/m].
+    /// `K_D*` diagonal \[N s/m\].
     pub d: Vector3<f64>,
 }
 
@@ -333,9 +333,9 @@ impl Basis for MockBasis {
 pub struct MockTrajectory {
     /// Offsets `c_m`.
     pub offset: Vec<f64>,
-    /// Sinusoids `(amplitude per DOF, angular frequency [rad/s], phase [rad])`.
+    /// Sinusoids `(amplitude per DOF, angular frequency \[rad/s\], phase \[rad\])`.
     pub waves: Vec<(Vec<f64>, f64, f64)>,
-    /// Duration `tau` of the movement [s], for the phase.
+    /// Duration `tau` of the movement \[s\], for the phase.
     pub duration: f64,
     /// `alpha_s` of eq 26.
     pub alpha_s: f64,

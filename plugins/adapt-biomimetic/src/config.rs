@@ -77,7 +77,7 @@ pub enum Matrix {
 /// The paper's biomimetic adaptation law: stiffness, damping, feedforward force and reference
 /// trajectory (Sec. III-B/C, IV-C, Algorithm 1).
 ///
-/// **Discrete time**: every gain `q_*` is a *rate* [1/s]; a tick of length `dt` (times
+/// **Discrete time**: every gain `q_*` is a *rate* \[1/s\]; a tick of length `dt` (times
 /// `update_period`) changes a quantity by `dt * q * (bracket)` (explicit Euler). The paper's
 /// values read per tick would give `1 - Q beta < 0` (NOTES.md, "Discrete time"); `build`
 /// rejects any configuration with `dt * update_period * q * beta_forget >= 1` (the forgetting
@@ -97,13 +97,13 @@ pub struct BiomimeticConfig {
     pub update: Update,
     /// Trajectory form: `diagonal` (default) or `full` `K_S`, `K_D`.
     pub matrix: Matrix,
-    /// `Q_S` (= `Q_K` of eq 36) [1/s], stiffness adaptation rate. Drawing: 40; catching: 300.
+    /// `Q_S` (= `Q_K` of eq 36) \[1/s\], stiffness adaptation rate. Drawing: 40; catching: 300.
     pub q_s: PerDof,
-    /// `Q_D` [1/s], damping adaptation rate (eqs 12, 38). Drawing: 2; catching: 50.
+    /// `Q_D` \[1/s\], damping adaptation rate (eqs 12, 38). Drawing: 2; catching: 50.
     pub q_d: PerDof,
-    /// `Q_F` [1/s], feedforward adaptation rate (eqs 13, 19, 40). Drawing: 4; catching: 5.
+    /// `Q_F` \[1/s\], feedforward adaptation rate (eqs 13, 19, 40). Drawing: 4; catching: 5.
     pub q_f: PerDof,
-    /// `Q_r` (= `Q_R`) [1/s], reference adaptation rate (eqs 15, 19). `0` disables reference
+    /// `Q_r` (= `Q_R`) \[1/s\], reference adaptation rate (eqs 15, 19). `0` disables reference
     /// adaptation (catching). Drawing: 0.05.
     pub q_r: PerDof,
     /// How eq 19 couples the reference adaptation into the force update: `rate`,
@@ -113,15 +113,15 @@ pub struct BiomimeticConfig {
     /// equilibrium: see docs/adaptation.md (the residual force fraction is about
     /// `Gamma beta / (Gamma beta + 1 + |x|^2 + |xd|^2)`).
     pub beta_forget: f64,
-    /// `alpha` of eqs 4-5 [1/s] used for `eps = ed + alpha e`. Must equal the controller's
+    /// `alpha` of eqs 4-5 \[1/s\] used for `eps = ed + alpha e`. Must equal the controller's
     /// `alpha_track`. Drawing: 30; catching: 50.
     pub alpha_track: f64,
-    /// Initial stiffness diagonal `K_S(0)` (every weight of `theta_KS`) [N/m or N m/rad].
+    /// Initial stiffness diagonal `K_S(0)` (every weight of `theta_KS`) \[N/m or N m/rad\].
     /// Ours: 300 (the numpy peer harness's value).
     pub k_s_init: PerDof,
-    /// Initial damping `K_D(0)` [N s/m or N m s/rad]. Ours: 30.
+    /// Initial damping `K_D(0)` \[N s/m or N m s/rad\]. Ours: 30.
     pub k_d_init: PerDof,
-    /// Initial feedforward `F(0)` [N or N m]. Ours: 0.
+    /// Initial feedforward `F(0)` \[N or N m\]. Ours: 0.
     pub f_init: PerDof,
     /// Lower bound of the stiffness diagonal (> 0 when `q_r > 0`: eq 18 divides by `K_S`).
     /// At the bound the value (trajectory form) or each weight (parametric: `theta^T g` is a
@@ -135,7 +135,7 @@ pub struct BiomimeticConfig {
     /// Upper bound of the damping diagonal. Ours: 1000.
     pub k_d_max: PerDof,
     /// Which signal multiplies `K_S`, `K_D` in eqs 6, 11, 12: `{ kind = "state" }` (the paper's
-    /// `x - start`, default), `{ kind = "state_at", origin = [...] }`, or `{ kind = "error" }`
+    /// `x - start`, default), `{ kind = "state_at", origin = \[...\] }`, or `{ kind = "error" }`
     /// (`e`, `ed`, as in Yang 2011). The reference adaptation (eq 16) always measures `x_r`
     /// from the state origin (the skill's start for `error`).
     pub regressor: Regressor,

@@ -13,7 +13,7 @@ use nalgebra::{DMatrix, DVector};
 use crate::config::{BiomimeticConfig, Coupling, Form, Matrix, Update};
 
 /// One explicit-Euler step of a trajectory-level update (eqs 11-13 per entry):
-/// `k + h q (drive - beta k)`, with `h` the step [s] and `q` the rate [1/s].
+/// `k + h q (drive - beta k)`, with `h` the step \[s\] and `q` the rate \[1/s\].
 #[inline]
 pub fn trajectory_step(k: f64, drive: f64, q: f64, beta: f64, h: f64) -> f64 {
     k + h * q * (drive - beta * k)

@@ -12,7 +12,7 @@
 //! Both adapt the reference for contact force (eqs 14-19: `xi_r`, `Delta x_r`, the coupled
 //! force update of eq 19) when `q_r > 0`.
 //!
-//! Every gain is a rate [1/s] (NOTES.md, "Discrete time"): one tick changes a quantity by
+//! Every gain is a rate \[1/s\] (NOTES.md, "Discrete time"): one tick changes a quantity by
 //! `dt * Q * (...)`; [`trajectory_step`] is that step, shared by both forms so that the
 //! `projection` variant reproduces the trajectory law exactly at the current phase.
 //!

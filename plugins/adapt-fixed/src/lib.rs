@@ -38,13 +38,13 @@ use serde::{Deserialize, Serialize};
 pub struct FixedImpedanceConfig {
     /// `sigma` of Sec. V-A: scale of the stiffness (dimensionless, > 0).
     pub sigma: f64,
-    /// Stiffness diagonal before scaling [N/m or N m/rad]; `K_S = sigma * diag(stiffness)`.
+    /// Stiffness diagonal before scaling \[N/m or N m/rad\]; `K_S = sigma * diag(stiffness)`.
     pub stiffness: PerDof,
-    /// Damping diagonal `K_D` [N s/m or N m s/rad]; `None` uses `damping_ratio`.
+    /// Damping diagonal `K_D` \[N s/m or N m s/rad\]; `None` uses `damping_ratio`.
     pub damping: Option<PerDof>,
     /// With `damping = None`: `K_D = damping_ratio * 2 sqrt(K_S)` (default 1).
     pub damping_ratio: f64,
-    /// Feedforward force `F` [N or N m] (default 0).
+    /// Feedforward force `F` \[N or N m\] (default 0).
     pub feedforward: PerDof,
     /// Regressor of eq 6 (default `{ kind = "error" }`).
     pub regressor: Regressor,

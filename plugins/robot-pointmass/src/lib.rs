@@ -5,9 +5,9 @@
 //! the world axes x, y, z, in an environment whose parameters are known, so every adaptation
 //! law can be checked against closed forms:
 //! - eq 7, `f_ext = F* + K_S* (x - origin) + K_D* xd` per DOF, piecewise constant in time
-//!   (`[[environment]]` segments, each active from its `start`); in eq 7's sign a positive
+//!   (`[\[environment\]]` segments, each active from its `start`); in eq 7's sign a positive
 //!   `k_s` is a destabilizing field, a negative one a restoring spring;
-//! - one-sided walls (`[[walls]]`), spring-dampers that only push (position-dependent contact);
+//! - one-sided walls (`[\[walls\]]`), spring-dampers that only push (position-dependent contact);
 //! - disturbance pushes ([`compliant_robot::Push`]), gravity.
 //!
 //! The sensed wrench is exactly `f_ext` (environment + walls + pushes) at the new state, no
@@ -16,7 +16,7 @@
 //! `O((omega dt)^5)` per step for springs).
 //!
 //! Model ([`compliant_robot::ArmModel`]): `M` (constant), `C = 0`, `G = -M g`, tool Jacobian
-//! `J[i][i] = 1` for linear axis `i` (rows 3-5 zero), `Jdot qd = 0`, so task-space control works
+//! `J\[i\]\[i\] = 1` for linear axis `i` (rows 3-5 zero), `Jdot qd = 0`, so task-space control works
 //! for `n = 3`.
 //!
 //! ```toml
@@ -48,15 +48,15 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct EnvironmentSegment {
-    /// Start time [s].
+    /// Start time \[s\].
     pub start: f64,
-    /// `F*` [N] per DOF.
+    /// `F*` \[N\] per DOF.
     pub f: PerDof,
-    /// `K_S*` [N/m] per DOF (eq 7 sign: positive pushes away from `origin`).
+    /// `K_S*` \[N/m\] per DOF (eq 7 sign: positive pushes away from `origin`).
     pub k_s: PerDof,
-    /// `K_D*` [N s/m] per DOF.
+    /// `K_D*` \[N s/m\] per DOF.
     pub k_d: PerDof,
-    /// Origin of `x` in eq 7 [m] per DOF.
+    /// Origin of `x` in eq 7 \[m\] per DOF.
     pub origin: PerDof,
 }
 
@@ -80,14 +80,14 @@ impl Default for EnvironmentSegment {
 pub struct Wall {
     /// 0-based DOF.
     pub dof: usize,
-    /// Surface position [m].
+    /// Surface position \[m\].
     pub position: f64,
     /// `+1` or `-1`: direction of the force the wall exerts (default `+1`).
     #[serde(default = "one")]
     pub normal: f64,
-    /// Contact stiffness [N/m].
+    /// Contact stiffness \[N/m\].
     pub stiffness: f64,
-    /// Contact damping [N s/m] (default 0).
+    /// Contact damping \[N s/m\] (default 0).
     #[serde(default)]
     pub damping: f64,
 }
@@ -102,21 +102,21 @@ fn one() -> f64 {
 pub struct PointMassConfig {
     /// Number of DOFs `n` (1 to 3), moving along world x, y, z in order.
     pub dofs: usize,
-    /// Mass [kg] per DOF (diagonal `M`). Default 2 kg (the numpy peer's value).
+    /// Mass \[kg\] per DOF (diagonal `M`). Default 2 kg (the numpy peer's value).
     pub mass: PerDof,
     /// Optional full SPD mass matrix (rows) for coupled DOFs; overrides `mass`.
     pub mass_matrix: Option<Vec<Vec<f64>>>,
-    /// Gravity acceleration [m/s^2], world axes (default zero).
+    /// Gravity acceleration \[m/s^2\], world axes (default zero).
     pub gravity: [f64; 3],
-    /// Control period [s] (default 1 ms).
+    /// Control period \[s\] (default 1 ms).
     pub dt: f64,
     /// RK4 sub-steps per control period (default 4).
     pub substeps: u32,
-    /// Initial position [m].
+    /// Initial position \[m\].
     pub initial_position: PerDof,
-    /// Initial velocity [m/s].
+    /// Initial velocity \[m/s\].
     pub initial_velocity: PerDof,
-    /// Force limit per DOF [N]; commanded forces are saturated at it (default 1000).
+    /// Force limit per DOF \[N\]; commanded forces are saturated at it (default 1000).
     pub effort_limit: PerDof,
     /// Eq 7 environment segments (default: none, free space).
     pub environment: Vec<EnvironmentSegment>,
