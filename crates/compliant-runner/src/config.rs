@@ -5,9 +5,9 @@
 //! # Design
 //! Three layers:
 //! 1. [`ExperimentFile`]: the documents (a file and the chain of files it `extends`), the merged
-//!    base table, and the condition list ([`ConditionSpec`]): `[[conditions]]` tables (a name,
+//!    base table, and the condition list ([`ConditionSpec`]): `[\[conditions\]]` tables (a name,
 //!    a description, and any other keys as a partial config) followed by the expansion of every
-//!    `[[sweep]]` (one condition per value of a key).
+//!    `[\[sweep\]]` (one condition per value of a key).
 //! 2. [`ExperimentFile::resolve`]: base table + one condition's overrides, merged
 //!    ([`crate::document::merge`]) and deserialized into an [`ExperimentConfig`] with
 //!    `serde_path_to_error`; an error names the file, the line and the key path.
@@ -43,13 +43,13 @@ pub struct ExperimentConfig {
     /// Task label stored with the skill (`catch_ball`, `draw_line`, `write`). Default: `name`.
     #[serde(default)]
     pub task: String,
-    /// Control and simulation period [s]. Default 0.001 (the paper's 1 kHz, Sec. V).
+    /// Control and simulation period \[s\]. Default 0.001 (the paper's 1 kHz, Sec. V).
     #[serde(default = "default_dt")]
     pub dt: f64,
-    /// Reproduction length [s] per trial (may exceed the skill's duration: the reference then
+    /// Reproduction length \[s\] per trial (may exceed the skill's duration: the reference then
     /// holds the goal).
     pub duration: f64,
-    /// Seeds; every condition runs once per seed. Default `[0]`.
+    /// Seeds; every condition runs once per seed. Default `\[0\]`.
     #[serde(default = "default_seeds")]
     pub seeds: Vec<u64>,
     /// The robot backend and its scene (`type = "point_mass"`, `"rapier_panda"`, ...).
@@ -79,7 +79,7 @@ fn default_seeds() -> Vec<u64> {
     vec![0]
 }
 
-/// Basis and encoders of the skill (phase 1, Sec. IV-B): the `[skill]` table.
+/// Basis and encoders of the skill (phase 1, Sec. IV-B): the `\[skill\]` table.
 #[derive(Debug, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SkillSection {
@@ -100,7 +100,7 @@ pub enum DemoConfig {
     Tutor {
         /// The path.
         path: TutorPath,
-        /// Normal force to press with while the pen is down [N]. Default 0.
+        /// Normal force to press with while the pen is down \[N\]. Default 0.
         #[serde(default)]
         press_force: f64,
         /// Number of demonstrations (each with its own seed `seed + i`). Default 1.
@@ -109,7 +109,7 @@ pub enum DemoConfig {
         /// Seed of the first demonstration. Default 0.
         #[serde(default)]
         seed: u64,
-        /// Sample rate of the demonstration [s]. Default: the experiment's `dt`.
+        /// Sample rate of the demonstration \[s\]. Default: the experiment's `dt`.
         #[serde(default)]
         dt: Option<f64>,
     },
@@ -131,7 +131,7 @@ pub enum DemoConfig {
     /// Hold the robot's initial pose for `duration` seconds: a demonstration of "stay here"
     /// in the control space (the paper's ball catching keeps a fixed pose, Sec. V-A).
     Hold {
-        /// Length of the demonstration [s].
+        /// Length of the demonstration \[s\].
         duration: f64,
     },
 }
@@ -144,35 +144,35 @@ fn one() -> usize {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 pub enum TutorPath {
-    /// A straight line from `from` to `to` [m, world frame] in `duration` seconds, with a
+    /// A straight line from `from` to `to` \[m, world frame\] in `duration` seconds, with a
     /// minimum-jerk speed profile (human-like, Flash & Hogan 1985).
     Line {
-        /// Start [m].
+        /// Start \[m\].
         from: [f64; 3],
-        /// End [m].
+        /// End \[m\].
         to: [f64; 3],
-        /// Duration [s].
+        /// Duration \[s\].
         duration: f64,
     },
     /// A glyph from the shipped stroke data, written on a board plane.
     Glyph {
         /// Glyph name (`shi`, `ba`, `b`, `w`, `2`, `8`).
         name: String,
-        /// Height of the glyph on the board [m]. Default 0.1.
+        /// Height of the glyph on the board \[m\]. Default 0.1.
         #[serde(default = "glyph_size")]
         size: f64,
-        /// Board point where the glyph's box is centred [m, world].
+        /// Board point where the glyph's box is centred \[m, world\].
         origin: [f64; 3],
-        /// Board axis of the glyph's horizontal direction [world, unit].
+        /// Board axis of the glyph's horizontal direction \[world, unit\].
         #[serde(default = "axis_x")]
         u: [f64; 3],
-        /// Board axis of the glyph's vertical direction [world, unit].
+        /// Board axis of the glyph's vertical direction \[world, unit\].
         #[serde(default = "axis_z")]
         v: [f64; 3],
-        /// Pen-up lift away from the board between strokes [m], along `u x v`. Default 0.01.
+        /// Pen-up lift away from the board between strokes \[m\], along `u x v`. Default 0.01.
         #[serde(default = "lift")]
         lift: f64,
-        /// Writing speed [m/s] on the board. Default 0.05.
+        /// Writing speed \[m/s\] on the board. Default 0.05.
         #[serde(default = "speed")]
         speed: f64,
     },
@@ -202,7 +202,7 @@ pub struct MetricsConfig {
     /// force figures (the paper filters Fig. 2 with 50 samples). Default 1 (no filter).
     #[serde(default = "one")]
     pub force_window: usize,
-    /// Contact threshold [N] on the sensed force magnitude: a tick with the pen down (desired
+    /// Contact threshold \[N\] on the sensed force magnitude: a tick with the pen down (desired
     /// force above this) counts as "contact kept" when the sensed force is above it too.
     #[serde(default = "contact_threshold")]
     pub contact_threshold: f64,
@@ -262,9 +262,9 @@ pub struct ConditionSpec {
     pub overrides: Table,
     /// Which document defined it (index into [`ExperimentFile::docs`]).
     pub doc: usize,
-    /// Where its overrides sit in that document (`conditions[2]`, `sweep[0].with`).
+    /// Where its overrides sit in that document (`conditions\[2\]`, `sweep\[0\].with`).
     pub origin: KeyPath,
-    /// For a sweep value: the swept key and where the value sits (`sweep[0].values[3]`).
+    /// For a sweep value: the swept key and where the value sits (`sweep\[0\].values\[3\]`).
     pub swept: Option<(KeyPath, KeyPath)>,
 }
 

@@ -526,7 +526,7 @@ fn fit_skill(
     Ok((motion, force, fit))
 }
 
-/// Times [s], tool points [m, world] and pen-down flags of a tutor's path.
+/// Times \[s\], tool points \[m, world\] and pen-down flags of a tutor's path.
 type SampledPath = (Vec<f64>, Vec<Vector3<f64>>, Vec<bool>);
 
 /// The tutor's path sampled at `dt`: times, points, and whether the pen is down.

@@ -123,9 +123,9 @@ pub struct TrialSummary {
     pub dofs: Vec<String>,
     /// Per-DOF position RMSE against the demonstration, control-space units.
     pub rmse: Vec<f64>,
-    /// Per-axis (x, y, z) tool position RMSE against the demonstration [m].
+    /// Per-axis (x, y, z) tool position RMSE against the demonstration \[m\].
     pub tool_rmse: [f64; 3],
-    /// Per-DOF force tracking RMSE, sensed (filtered) against desired [N].
+    /// Per-DOF force tracking RMSE, sensed (filtered) against desired \[N\].
     pub force_rmse: Vec<f64>,
     /// Fraction of pen-down ticks with contact (tasks with a desired force), else `None`.
     pub contact_kept: Option<f64>,

@@ -76,7 +76,7 @@ pub struct RunResult {
     pub dir: PathBuf,
     /// Its summary.
     pub summary: Summary,
-    /// Wall time [s].
+    /// Wall time \[s\].
     pub wall_s: f64,
 }
 

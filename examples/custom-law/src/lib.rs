@@ -16,17 +16,17 @@ use compliant_adapt::{
 use nalgebra::DVector;
 use serde::{Deserialize, Serialize};
 
-/// Config of the error-scheduled law: a TOML table `[law] type = "error_scheduled" ...`.
+/// Config of the error-scheduled law: a TOML table `\[law\] type = "error_scheduled" ...`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ErrorScheduledConfig {
-    /// Stiffness at zero error [N/m or N m/rad].
+    /// Stiffness at zero error \[N/m or N m/rad\].
     pub k_min: f64,
-    /// Upper bound of the stiffness [N/m or N m/rad].
+    /// Upper bound of the stiffness \[N/m or N m/rad\].
     pub k_max: f64,
-    /// Stiffness added per unit of tracking error [N/m^2 or N m/rad^2].
+    /// Stiffness added per unit of tracking error \[N/m^2 or N m/rad^2\].
     pub gain: f64,
-    /// Damping as a fraction of stiffness [s]: `K_D = zeta_ratio * K_S`.
+    /// Damping as a fraction of stiffness \[s\]: `K_D = zeta_ratio * K_S`.
     pub zeta_ratio: f64,
 }
 
