@@ -29,7 +29,7 @@ pub struct Data {
     pub accelerations: Vec<Motion>,
     /// Net wrench transmitted by each body's joint, body frame (RNEA).
     pub forces: Vec<Force>,
-    /// `tau = M qdd + C qd + g (+ armature qdd)` [Nm or N] ([`rnea`](crate::rnea)).
+    /// `tau = M qdd + C qd + g (+ armature qdd)` \[Nm or N\] ([`rnea`](crate::rnea)).
     pub tau: DVector<f64>,
     /// `C(q, qd) qd + g(q)` ([`nonlinear_effects`](crate::nonlinear_effects)).
     pub nle: DVector<f64>,
@@ -50,7 +50,7 @@ pub struct Data {
     /// Lower Cholesky factor `L` of `M` (`M = L L^T`), strict upper part unspecified
     /// ([`cholesky`](crate::cholesky), [`forward_dynamics`](crate::forward_dynamics)).
     pub mass_cholesky: DMatrix<f64>,
-    /// Operational-space inertia of the frame position [kg]
+    /// Operational-space inertia of the frame position \[kg\]
     /// ([`operational_space_inertia_position`](crate::operational_space_inertia_position)).
     pub lambda_position: Matrix3<f64>,
     /// Operational-space inertia of the frame pose (linear, angular blocks)

@@ -61,7 +61,7 @@ fn rnea_pass(
     }
 }
 
-/// Inverse dynamics: `data.tau = M(q) qdd + C(q, qd) qd + g(q) + armature * qdd` [Nm or N]
+/// Inverse dynamics: `data.tau = M(q) qdd + C(q, qd) qd + g(q) + armature * qdd` \[Nm or N\]
 /// (recursive Newton-Euler, Featherstone 2008, table 5.1). Also fills `data.velocities`,
 /// `data.accelerations` (with the `-g` root offset), `data.forces`, `data.parent_placements`
 /// (not `body_placements`).
@@ -284,7 +284,7 @@ fn minv_half_jt(data: &mut Data, rows: usize) {
     }
 }
 
-/// Operational-space inertia of frame `frame`'s ORIGIN (3-D, [kg]):
+/// Operational-space inertia of frame `frame`'s ORIGIN (3-D, \[kg\]):
 /// `Lambda = (J_v M^-1 J_v^T)^-1` with `J_v` the linear rows of the world-aligned Jacobian,
 /// into `data.lambda_position`.
 ///

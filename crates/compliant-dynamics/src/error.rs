@@ -112,7 +112,7 @@ pub enum ModelError {
     NonPositiveMass {
         /// Link name.
         link: String,
-        /// The mass given [kg].
+        /// The mass given \[kg\].
         mass: f64,
     },
     /// An `<inertia>` tensor (about the COM) is not symmetric positive definite.
@@ -122,7 +122,7 @@ pub enum ModelError {
     InertiaNotPositiveDefinite {
         /// Link name (or payload name).
         link: String,
-        /// Its smallest eigenvalue [kg m^2].
+        /// Its smallest eigenvalue \[kg m^2\].
         min_eigenvalue: f64,
     },
     /// A joint's axis is zero or not finite.

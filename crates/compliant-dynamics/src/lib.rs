@@ -39,7 +39,7 @@
 //! | [`operational_space_inertia_position`], [`operational_space_inertia_pose`] | `lambda_position`, `lambda_pose` | eigenvalue clamping near singularities |
 //! | [`compute_all_terms`] | `mass_matrix`, `nle`, `gravity`, `jacobian`, `jdot_qd` | one call per control tick |
 //!
-//! Conventions: `q` [rad or m], gravity `(0, 0, -9.81)` m/s^2 in the root frame by default,
+//! Conventions: `q` \[rad or m\], gravity `(0, 0, -9.81)` m/s^2 in the root frame by default,
 //! `g(q)` is the torque that HOLDS the arm (`tau = M qdd + C qd + g`). See `docs/dynamics.md`.
 //!
 //! # Example

@@ -14,12 +14,12 @@ use crate::spatial::{Inertia, Motion, Se3};
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum JointKind {
-    /// Rotation by `q` [rad] about `axis`, within position limits.
+    /// Rotation by `q` \[rad\] about `axis`, within position limits.
     Revolute,
-    /// Rotation by `q` [rad] about `axis` without position limits (`lower = -inf`,
+    /// Rotation by `q` \[rad\] about `axis` without position limits (`lower = -inf`,
     /// `upper = +inf`). Unlike pinocchio, `q` is the angle itself (one coordinate, not cos/sin).
     Continuous,
-    /// Translation by `q` [m] along `axis`.
+    /// Translation by `q` \[m\] along `axis`.
     Prismatic,
 }
 
@@ -33,13 +33,13 @@ impl JointKind {
 /// Joint limits as read from the URDF `<limit>` element.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct JointLimits {
-    /// Lower position limit [rad or m] (`-inf` for continuous joints).
+    /// Lower position limit \[rad or m\] (`-inf` for continuous joints).
     pub lower: f64,
-    /// Upper position limit [rad or m] (`+inf` for continuous joints).
+    /// Upper position limit \[rad or m\] (`+inf` for continuous joints).
     pub upper: f64,
-    /// Velocity limit [rad/s or m/s] (`velocity` attribute).
+    /// Velocity limit \[rad/s or m/s\] (`velocity` attribute).
     pub velocity: f64,
-    /// Effort limit [Nm or N] (`effort` attribute).
+    /// Effort limit \[Nm or N\] (`effort` attribute).
     pub effort: f64,
 }
 
@@ -51,7 +51,7 @@ pub struct Mimic {
     pub joint: String,
     /// `q = multiplier * q_joint + offset`.
     pub multiplier: f64,
-    /// Offset [rad or m].
+    /// Offset \[rad or m\].
     pub offset: f64,
 }
 
@@ -74,10 +74,10 @@ pub struct Joint {
     pub axis: Unit<Vector3<f64>>,
     /// Position, velocity and effort limits.
     pub limits: JointLimits,
-    /// Armature (reflected rotor inertia) [kg m^2 or kg], added to the diagonal of `M` and to the
+    /// Armature (reflected rotor inertia) \[kg m^2 or kg\], added to the diagonal of `M` and to the
     /// RNEA torque (`armature * qdd`), from [`ModelOptions::armature`]; 0 by default.
     pub armature: f64,
-    /// Viscous friction coefficient [Nm s/rad or N s/m] used by
+    /// Viscous friction coefficient \[Nm s/rad or N s/m\] used by
     /// [`forward_dynamics`](crate::forward_dynamics) (`tau_friction = -damping * qd`), from
     /// [`ModelOptions::damping`]; 0 by default.
     pub damping: f64,
@@ -94,28 +94,28 @@ pub struct Joint {
 #[derive(Debug, Clone, PartialEq)]
 #[non_exhaustive]
 pub enum Geometry {
-    /// Box with full side lengths [m].
+    /// Box with full side lengths \[m\].
     Box {
-        /// Side lengths x, y, z [m].
+        /// Side lengths x, y, z \[m\].
         size: Vector3<f64>,
     },
     /// Cylinder along the local z axis, centred.
     Cylinder {
-        /// Radius [m].
+        /// Radius \[m\].
         radius: f64,
-        /// Length [m].
+        /// Length \[m\].
         length: f64,
     },
     /// Capsule along the local z axis (URDF 1.2), centred; `length` excludes the caps.
     Capsule {
-        /// Radius [m].
+        /// Radius \[m\].
         radius: f64,
-        /// Length of the cylindrical part [m].
+        /// Length of the cylindrical part \[m\].
         length: f64,
     },
     /// Sphere, centred.
     Sphere {
-        /// Radius [m].
+        /// Radius \[m\].
         radius: f64,
     },
     /// A mesh file (not loaded).
@@ -148,11 +148,11 @@ pub struct Body {
     pub parent_joint: Option<usize>,
     /// Parent body index (`0` for the root itself).
     pub parent: usize,
-    /// Total mass [kg] of the merged links and payloads.
+    /// Total mass \[kg\] of the merged links and payloads.
     pub mass: f64,
-    /// Centre of mass [m] in the body frame (zero when massless).
+    /// Centre of mass \[m\] in the body frame (zero when massless).
     pub com: Vector3<f64>,
-    /// Inertia tensor about the COM [kg m^2], body-frame axes.
+    /// Inertia tensor about the COM \[kg m^2\], body-frame axes.
     pub inertia_com: Matrix3<f64>,
     /// Names of the links merged into this body (first the body's own link).
     pub links: Vec<String>,
@@ -191,10 +191,10 @@ pub struct ToolFrame {
     pub name: String,
     /// Existing frame (link or an earlier tool frame) it is fixed to.
     pub parent: String,
-    /// Position in the parent frame [m].
+    /// Position in the parent frame \[m\].
     #[serde(default)]
     pub xyz: [f64; 3],
-    /// Orientation in the parent frame, URDF roll-pitch-yaw [rad] (`R = Rz(y) Ry(p) Rx(r)`).
+    /// Orientation in the parent frame, URDF roll-pitch-yaw \[rad\] (`R = Rz(y) Ry(p) Rx(r)`).
     #[serde(default)]
     pub rpy: [f64; 3],
 }
@@ -207,13 +207,13 @@ pub struct Payload {
     pub name: String,
     /// Existing frame it is fixed to.
     pub parent: String,
-    /// Mass [kg], positive.
+    /// Mass \[kg\], positive.
     pub mass: f64,
-    /// COM in the parent frame [m].
+    /// COM in the parent frame \[m\].
     #[serde(default)]
     pub com: [f64; 3],
     /// Inertia about the COM in the parent frame's axes, `[ixx, ixy, ixz, iyy, iyz, izz]`
-    /// [kg m^2]; positive semi-definite (all zero = point mass, the default).
+    /// \[kg m^2\]; positive semi-definite (all zero = point mass, the default).
     #[serde(default)]
     pub inertia: [f64; 6],
 }
@@ -228,18 +228,18 @@ fn default_gravity() -> [f64; 3] {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ModelOptions {
-    /// Joints locked at a position [rad or m]: treated as fixed, the child merged into the parent
+    /// Joints locked at a position \[rad or m\]: treated as fixed, the child merged into the parent
     /// (e.g. the Sawyer's `head_pan` at 0, see [`robots::sawyer_options`](crate::robots::sawyer_options)).
     pub locked_joints: BTreeMap<String, f64>,
     /// Extra frames, created in order (a tool frame may hang on an earlier one).
     pub tool_frames: Vec<ToolFrame>,
     /// Extra masses merged into the body of their parent frame.
     pub payloads: Vec<Payload>,
-    /// Armature [kg m^2 or kg] per movable joint name; joints not listed get 0.
+    /// Armature \[kg m^2 or kg\] per movable joint name; joints not listed get 0.
     pub armature: BTreeMap<String, f64>,
-    /// Viscous friction [Nm s/rad or N s/m] per movable joint name; joints not listed get 0.
+    /// Viscous friction \[Nm s/rad or N s/m\] per movable joint name; joints not listed get 0.
     pub damping: BTreeMap<String, f64>,
-    /// Gravity acceleration in the root-link frame [m/s^2].
+    /// Gravity acceleration in the root-link frame \[m/s^2\].
     pub gravity: [f64; 3],
 }
 
@@ -270,7 +270,7 @@ pub(crate) enum AxisKind {
 pub struct LockedJoint {
     /// Joint name.
     pub name: String,
-    /// Position it is locked at [rad or m].
+    /// Position it is locked at \[rad or m\].
     pub position: f64,
     /// Its URDF kind.
     pub kind: JointKind,
@@ -356,7 +356,7 @@ impl Model {
     pub fn locked_joints(&self) -> &[LockedJoint] {
         &self.locked
     }
-    /// Gravity [m/s^2] in the root frame.
+    /// Gravity \[m/s^2\] in the root frame.
     pub fn gravity(&self) -> Vector3<f64> {
         self.gravity
     }
@@ -372,7 +372,7 @@ impl Model {
     pub fn require_frame(&self, name: &str) -> Result<usize, ModelError> {
         self.frame_id(name).ok_or_else(|| ModelError::UnknownFrame { name: name.to_owned() })
     }
-    /// Total mass of the model [kg] (all bodies, including the root).
+    /// Total mass of the model \[kg\] (all bodies, including the root).
     pub fn total_mass(&self) -> f64 {
         self.bodies.iter().map(|b| b.mass).sum()
     }

@@ -79,19 +79,19 @@ pub fn sawyer() -> Result<Model, ModelError> {
     Model::from_urdf_str(sawyer_urdf(), &sawyer_options())
 }
 
-/// Armature [kg m^2] and viscous damping [Nm s/rad] for simulating the Panda arm, per joint
+/// Armature \[kg m^2\] and viscous damping \[Nm s/rad\] for simulating the Panda arm, per joint
 /// `fer_joint1..7`: 0.1 and 1.0 on every joint, the values of MuJoCo Menagerie's
 /// `franka_emika_panda/panda_nohand.xml` (`<joint armature="0.1" damping="1"/>`, Apache-2.0). The
 /// URDF carries no rotor inertia; an explicit 1 ms integration of a stiff wrist impedance needs
 /// some (the 0.36 kg link 7 alone has ~2e-4 kg m^2 about its axis).
 pub const PANDA_ARMATURE: f64 = 0.1;
-/// Viscous damping of the Panda joints for simulation [Nm s/rad]; see [`PANDA_ARMATURE`].
+/// Viscous damping of the Panda joints for simulation \[Nm s/rad\]; see [`PANDA_ARMATURE`].
 pub const PANDA_DAMPING: f64 = 1.0;
-/// Armature [kg m^2] for simulating the Sawyer arm joints `right_j0..6`: 1.0, from MuJoCo
+/// Armature \[kg m^2\] for simulating the Sawyer arm joints `right_j0..6`: 1.0, from MuJoCo
 /// Menagerie's `rethink_robotics_sawyer/sawyer.xml` (classes large/medium/small_joint, all
 /// `armature="1"`, Apache-2.0).
 pub const SAWYER_ARMATURE: f64 = 1.0;
-/// Viscous damping of the Sawyer joints for simulation [Nm s/rad]: 0.1 (same source as
+/// Viscous damping of the Sawyer joints for simulation \[Nm s/rad\]: 0.1 (same source as
 /// [`SAWYER_ARMATURE`]; Menagerie's `frictionloss` Coulomb terms are not modelled).
 pub const SAWYER_DAMPING: f64 = 0.1;
 

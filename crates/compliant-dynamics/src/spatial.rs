@@ -20,7 +20,7 @@ use nalgebra::{Isometry3, Matrix3, Translation3, UnitQuaternion, Vector3};
 pub struct Se3 {
     /// Rotation `R`, columns are the axes of frame b in frame a.
     pub rotation: Matrix3<f64>,
-    /// Translation `t` [m]: origin of frame b in frame a.
+    /// Translation `t` \[m\]: origin of frame b in frame a.
     pub translation: Vector3<f64>,
 }
 
@@ -127,13 +127,13 @@ impl Se3 {
     }
 }
 
-/// A spatial motion vector (velocity or acceleration) in some frame: `angular` [rad/s] and
-/// `linear` [m/s], the latter of the point at the frame origin.
+/// A spatial motion vector (velocity or acceleration) in some frame: `angular` \[rad/s\] and
+/// `linear` \[m/s\], the latter of the point at the frame origin.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Motion {
-    /// Angular part [rad/s or rad/s^2].
+    /// Angular part \[rad/s or rad/s^2\].
     pub angular: Vector3<f64>,
-    /// Linear part [m/s or m/s^2] of the point at the frame origin.
+    /// Linear part \[m/s or m/s^2\] of the point at the frame origin.
     pub linear: Vector3<f64>,
 }
 
@@ -180,13 +180,13 @@ impl Motion {
     }
 }
 
-/// A spatial force (wrench) in some frame: `angular` torque [Nm] about the frame origin and
-/// `linear` force [N].
+/// A spatial force (wrench) in some frame: `angular` torque \[Nm\] about the frame origin and
+/// `linear` force \[N\].
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Force {
-    /// Torque [Nm] about the frame origin.
+    /// Torque \[Nm\] about the frame origin.
     pub angular: Vector3<f64>,
-    /// Force [N].
+    /// Force \[N\].
     pub linear: Vector3<f64>,
 }
 
@@ -205,15 +205,15 @@ impl Force {
 
 /// Spatial inertia of a rigid body about the origin of some frame.
 ///
-/// Stored as mass `m` [kg], first moment `h = m c` [kg m] (c: COM in that frame) and rotational
-/// inertia `I_o` [kg m^2] about the frame ORIGIN (`I_o = I_c - m [c]x^2`).
+/// Stored as mass `m` \[kg\], first moment `h = m c` \[kg m\] (c: COM in that frame) and rotational
+/// inertia `I_o` \[kg m^2\] about the frame ORIGIN (`I_o = I_c - m [c]x^2`).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Inertia {
-    /// Mass [kg].
+    /// Mass \[kg\].
     pub mass: f64,
-    /// First moment `m c` [kg m].
+    /// First moment `m c` \[kg m\].
     pub first_moment: Vector3<f64>,
-    /// Rotational inertia about the frame origin [kg m^2], symmetric.
+    /// Rotational inertia about the frame origin \[kg m^2\], symmetric.
     pub rotational: Matrix3<f64>,
 }
 
@@ -229,7 +229,7 @@ impl Inertia {
         Self { mass: 0.0, first_moment: Vector3::zeros(), rotational: Matrix3::zeros() }
     }
 
-    /// From mass [kg], COM [m] and the inertia tensor about the COM [kg m^2], all in this frame.
+    /// From mass \[kg\], COM \[m\] and the inertia tensor about the COM \[kg m^2\], all in this frame.
     pub fn from_com(mass: f64, com: &Vector3<f64>, inertia_com: &Matrix3<f64>) -> Self {
         // I_o = I_c - m [c]x^2 = I_c + m (|c|^2 1 - c c^T)
         let rotational = inertia_com
@@ -237,12 +237,12 @@ impl Inertia {
         Self { mass, first_moment: com * mass, rotational }
     }
 
-    /// COM [m] in this frame (zero for a massless body).
+    /// COM \[m\] in this frame (zero for a massless body).
     pub fn com(&self) -> Vector3<f64> {
         if self.mass > 0.0 { self.first_moment / self.mass } else { Vector3::zeros() }
     }
 
-    /// Inertia tensor about the COM [kg m^2], axes of this frame.
+    /// Inertia tensor about the COM \[kg m^2\], axes of this frame.
     pub fn inertia_com(&self) -> Matrix3<f64> {
         let c = self.com();
         self.rotational
