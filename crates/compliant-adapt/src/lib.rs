@@ -15,7 +15,7 @@
 //! `f_ext = F* + K_S* x + K_D* xd` (eq 7) and `w = -F - K_S x - K_D xd` (eq 6), so a perfectly
 //! adapted law has `F = F*`, `K = K*` and `w` cancels the environment.
 //!
-//! Discrete time (NOTES.md): the gains `Q` of the paper are *rates* [1/s]: a tick of length
+//! Discrete time (NOTES.md): the gains `Q` of the paper are *rates* \[1/s\]: a tick of length
 //! `dt` changes a quantity by `dt * Q * (...)`. [`LawInput::dt`] carries `dt`.
 //!
 //! # Implementation
@@ -35,9 +35,9 @@ use serde::{Deserialize, Serialize};
 /// Inputs of one adaptation tick. All vectors have the law's `M` entries.
 #[derive(Debug, Clone, Copy)]
 pub struct LawInput<'a> {
-    /// Time since the start of the reproduction [s].
+    /// Time since the start of the reproduction \[s\].
     pub t: f64,
-    /// Control period [s]; the law's gains are rates and enter as `dt * Q`.
+    /// Control period \[s\]; the law's gains are rates and enter as `dt * Q`.
     pub dt: f64,
     /// Phase `s` of the canonical system (eq 26), the argument of the basis `g(s)` (eq 32).
     pub phase: f64,
@@ -91,11 +91,11 @@ impl Impedance {
 /// Learned parameter vectors of the impedance and feedforward profiles (eq 34), each `M x N`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct LearnedProfiles {
-    /// `theta_KS`, `M x N` [N/m or N m/rad].
+    /// `theta_KS`, `M x N` \[N/m or N m/rad\].
     pub theta_ks: DMatrix<f64>,
-    /// `theta_KD`, `M x N` [N s/m or N m s/rad].
+    /// `theta_KD`, `M x N` \[N s/m or N m s/rad\].
     pub theta_kd: DMatrix<f64>,
-    /// `theta_F`, `M x N` [N or N m].
+    /// `theta_F`, `M x N` \[N or N m\].
     pub theta_f: DMatrix<f64>,
 }
 
@@ -166,7 +166,7 @@ pub struct LawContext {
     pub dofs: Vec<String>,
     /// The control space the DOFs live in.
     pub space: ControlSpace,
-    /// Control period [s].
+    /// Control period \[s\].
     pub dt: f64,
     /// The basis `g(s)` of eq 32, shared with the skill's profiles.
     pub basis: Arc<dyn Basis>,

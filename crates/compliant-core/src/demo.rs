@@ -9,9 +9,9 @@ use serde::{Deserialize, Serialize};
 /// `x(t)` that the DMP encodes (eqs 24-30), `force` is `F_mes(t)` that the desired-force profile
 /// encodes (eq 33).
 ///
-/// - `t` [s]: strictly increasing sample times; `t[0]` need not be 0 (encoders use `t - t[0]`).
-/// - `position` [m or rad]: `T x M`, row `k` is `x(t_k)` in the skill's control space.
-/// - `force` [N or N m]: `T x M` like `position`, force exerted on the robot by the environment
+/// - `t` \[s\]: strictly increasing sample times; `t[0]` need not be 0 (encoders use `t - t[0]`).
+/// - `position` \[m or rad\]: `T x M`, row `k` is `x(t_k)` in the skill's control space.
+/// - `force` \[N or N m\]: `T x M` like `position`, force exerted on the robot by the environment
 ///   (paper eq 1, `f_ext`), or `None` for a free-space skill (the desired force is then zero).
 /// - `dofs`: one name per column (`"x"`, `"y"`, `"z"`, or joint names).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -20,7 +20,7 @@ pub struct Demonstration {
     pub source: String,
     /// DOF names, one per column of `position` and `force`.
     pub dofs: Vec<String>,
-    /// Sample times [s], strictly increasing, length `T`.
+    /// Sample times \[s\], strictly increasing, length `T`.
     pub t: Vec<f64>,
     /// Positions, `T x M`.
     pub position: DMatrix<f64>,
@@ -44,7 +44,7 @@ impl Demonstration {
         self.dofs.len()
     }
 
-    /// Duration `t[T-1] - t[0]` [s] (0 for fewer than two samples).
+    /// Duration `t[T-1] - t[0]` \[s\] (0 for fewer than two samples).
     pub fn duration(&self) -> f64 {
         match (self.t.first(), self.t.last()) {
             (Some(a), Some(b)) => b - a,

@@ -71,7 +71,7 @@ pub struct MotionParams {
     pub start: DVector<f64>,
     /// Demonstrated goal `x_goal` per DOF.
     pub goal: DVector<f64>,
-    /// Demonstrated duration [s] (the DMP's `tau`).
+    /// Demonstrated duration \[s\] (the DMP's `tau`).
     pub duration: f64,
 }
 
@@ -89,7 +89,7 @@ pub struct ProfileParams {
 pub struct Reference {
     /// Phase `s` of the canonical system (eq 26) at this tick.
     pub phase: f64,
-    /// Time since the start of the rollout [s].
+    /// Time since the start of the rollout \[s\].
     pub t: f64,
     /// Reference position `x_r` per DOF.
     pub x: DVector<f64>,

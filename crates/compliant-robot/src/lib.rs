@@ -33,15 +33,15 @@ pub struct RobotSpec {
     pub name: String,
     /// Actuated joints, in the order of `q`, `qd` and torques.
     pub joints: Vec<String>,
-    /// Lower and upper position limits [rad or m] per joint.
+    /// Lower and upper position limits \[rad or m\] per joint.
     pub position_limits: Vec<(f64, f64)>,
-    /// Velocity limits [rad/s] per joint.
+    /// Velocity limits \[rad/s\] per joint.
     pub velocity_limits: DVector<f64>,
-    /// Effort limits [N m or N] per joint; commanded torques are saturated at these.
+    /// Effort limits \[N m or N\] per joint; commanded torques are saturated at these.
     pub effort_limits: DVector<f64>,
     /// Name of the tool frame whose pose, twist and wrench are reported.
     pub tool_frame: String,
-    /// Control (and simulation) period [s].
+    /// Control (and simulation) period \[s\].
     pub dt: f64,
 }
 
@@ -58,26 +58,26 @@ impl RobotSpec {
 /// are world-aligned, about the tool-frame origin.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RobotState {
-    /// Simulation time [s].
+    /// Simulation time \[s\].
     pub t: f64,
-    /// Joint positions [rad or m].
+    /// Joint positions \[rad or m\].
     pub q: DVector<f64>,
     /// Joint velocities.
     pub qd: DVector<f64>,
-    /// Tool-frame origin [m].
+    /// Tool-frame origin \[m\].
     pub tool_position: Vector3<f64>,
     /// Tool-frame orientation (tool to world).
     pub tool_orientation: UnitQuaternion<f64>,
-    /// Tool-frame origin linear velocity [m/s].
+    /// Tool-frame origin linear velocity \[m/s\].
     pub tool_linear_velocity: Vector3<f64>,
-    /// Tool-frame angular velocity [rad/s].
+    /// Tool-frame angular velocity \[rad/s\].
     pub tool_angular_velocity: Vector3<f64>,
     /// Sensed contact wrench on the tool, exerted by the environment on the robot (`f_ext` of
-    /// eq 1): force [N] then torque [N m] about the tool origin. Includes sensor noise and filter.
+    /// eq 1): force \[N\] then torque \[N m\] about the tool origin. Includes sensor noise and filter.
     pub wrench: Vector6<f64>,
     /// The same wrench without noise and filter (ground truth, for tests and reports).
     pub wrench_true: Vector6<f64>,
-    /// Joint torques actually applied in the last step (after saturation) [N m].
+    /// Joint torques actually applied in the last step (after saturation) \[N m\].
     pub tau_applied: DVector<f64>,
 }
 
@@ -139,7 +139,7 @@ pub enum BackendError {
     /// The simulation produced a non-finite state (it diverged).
     #[error("the simulation diverged at t = {t_ms} ms")]
     Diverged {
-        /// Time of divergence [ms].
+        /// Time of divergence \[ms\].
         t_ms: u64,
     },
     /// The backend cannot do what was asked (for example, act as a tutor).
@@ -162,16 +162,16 @@ pub enum BackendError {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Push {
-    /// Start time [s] (from the start of the reproduction).
+    /// Start time \[s\] (from the start of the reproduction).
     pub start: f64,
-    /// Duration [s].
+    /// Duration \[s\].
     pub duration: f64,
-    /// Force on the tool [N], world axes.
+    /// Force on the tool \[N\], world axes.
     pub force: [f64; 3],
 }
 
 impl Push {
-    /// Force of all `pushes` active at time `t` [s], summed.
+    /// Force of all `pushes` active at time `t` \[s\], summed.
     pub fn total(pushes: &[Push], t: f64) -> Vector3<f64> {
         pushes
             .iter()
@@ -199,7 +199,7 @@ impl Push {
 pub enum Metric {
     /// A yes/no outcome (caught, rebound, contact kept).
     Flag(bool),
-    /// A number (first contact time [s], contact fraction).
+    /// A number (first contact time \[s\], contact fraction).
     Value(f64),
 }
 
@@ -209,11 +209,11 @@ pub type SceneReport = BTreeMap<String, Metric>;
 /// What a simulated tutor should demonstrate (Sec. V-B, V-C: kinesthetic demonstrations).
 #[derive(Debug, Clone, PartialEq)]
 pub struct DemoRequest {
-    /// Sample times [s], strictly increasing, starting at 0.
+    /// Sample times \[s\], strictly increasing, starting at 0.
     pub t: Vec<f64>,
-    /// Tool positions to drive along [m], world frame, one per sample.
+    /// Tool positions to drive along \[m\], world frame, one per sample.
     pub path: Vec<Vector3<f64>>,
-    /// Normal force to press with [N] per sample (0 with the pen up).
+    /// Normal force to press with \[N\] per sample (0 with the pen up).
     pub press_force: Vec<f64>,
     /// Seed of this demonstration's variation (noise, speed and force perturbations).
     pub seed: u64,
