@@ -5,9 +5,9 @@
 //! # Design
 //! Three layers:
 //! 1. [`ExperimentFile`]: the documents (a file and the chain of files it `extends`), the merged
-//!    base table, and the condition list ([`ConditionSpec`]): `[\[conditions\]]` tables (a name,
+//!    base table, and the condition list ([`ConditionSpec`]): `[[conditions]]` tables (a name,
 //!    a description, and any other keys as a partial config) followed by the expansion of every
-//!    `[\[sweep\]]` (one condition per value of a key).
+//!    `[[sweep]]` (one condition per value of a key).
 //! 2. [`ExperimentFile::resolve`]: base table + one condition's overrides, merged
 //!    ([`crate::document::merge`]) and deserialized into an [`ExperimentConfig`] with
 //!    `serde_path_to_error`; an error names the file, the line and the key path.
@@ -49,7 +49,13 @@ pub struct ExperimentConfig {
     /// Reproduction length \[s\] per trial (may exceed the skill's duration: the reference then
     /// holds the goal).
     pub duration: f64,
-    /// Seeds; every condition runs once per seed. Default `\[0\]`.
+    /// Reproductions per trial (default 1). With more, each reproduction starts from the
+    /// parametric profiles (`theta_KS`, `theta_KD`, `theta_F`) the previous one learned, the
+    /// skill refinement of Algorithm 1; the outputs are the last one's and `summary.json` lists
+    /// every reproduction's tool RMSE.
+    #[serde(default = "one")]
+    pub iterations: usize,
+    /// Seeds; every condition runs once per seed. Default `[0]`.
     #[serde(default = "default_seeds")]
     pub seeds: Vec<u64>,
     /// The robot backend and its scene (`type = "point_mass"`, `"rapier_panda"`, ...).
@@ -79,7 +85,7 @@ fn default_seeds() -> Vec<u64> {
     vec![0]
 }
 
-/// Basis and encoders of the skill (phase 1, Sec. IV-B): the `\[skill\]` table.
+/// Basis and encoders of the skill (phase 1, Sec. IV-B): the `[skill]` table.
 #[derive(Debug, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SkillSection {
@@ -262,9 +268,9 @@ pub struct ConditionSpec {
     pub overrides: Table,
     /// Which document defined it (index into [`ExperimentFile::docs`]).
     pub doc: usize,
-    /// Where its overrides sit in that document (`conditions\[2\]`, `sweep\[0\].with`).
+    /// Where its overrides sit in that document (`conditions[2]`, `sweep[0].with`).
     pub origin: KeyPath,
-    /// For a sweep value: the swept key and where the value sits (`sweep\[0\].values\[3\]`).
+    /// For a sweep value: the swept key and where the value sits (`sweep[0].values[3]`).
     pub swept: Option<(KeyPath, KeyPath)>,
 }
 

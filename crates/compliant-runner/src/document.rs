@@ -28,12 +28,12 @@ pub enum Seg {
     Index(usize),
 }
 
-/// A key path such as `law.q_s` or `conditions\[2\].backend.board_offset`.
+/// A key path such as `law.q_s` or `conditions[2].backend.board_offset`.
 #[derive(Debug, Clone, PartialEq, Eq, Default)]
 pub struct KeyPath(pub Vec<Seg>);
 
 impl KeyPath {
-    /// Parse a dotted path with optional `\[i\]` indices (`a.b\[2\].c`).
+    /// Parse a dotted path with optional `[i]` indices (`a.b[2].c`).
     pub fn parse(s: &str) -> Self {
         let mut out = Vec::new();
         for part in s.split('.') {

@@ -194,6 +194,9 @@ fn validate_top(file: &ExperimentFile, i: usize, c: &ExperimentConfig) -> Result
     if c.seeds.is_empty() {
         return bad("seeds", "needs at least one seed");
     }
+    if c.iterations == 0 || c.iterations > 1000 {
+        return bad("iterations", &format!("must be in 1..=1000, got {}", c.iterations));
+    }
     if c.outputs.csv_every == 0 {
         return bad("outputs.csv_every", "must be at least 1");
     }
@@ -658,21 +661,55 @@ pub fn run_trial(
     let ticks = (c.duration / c.dt).round() as usize;
     let parts = LoopParts { encoder, force, law, controller: c.controller.clone() };
     let mut lp = ControlLoop::new(parts, &spec, ticks).map_err(|e| loc("", &e))?;
-    lp.begin_demonstrated().map_err(|e| anyhow!("starting the rollout: {e}"))?;
+    // Reproductions: `iterations` of them, each starting from the profiles the previous one
+    // learned (Algorithm 1's skill refinement); the outputs are those of the last one.
     let mut tool: Vec<[f64; 3]> = Vec::with_capacity(ticks);
     let mut error = None;
-    for _ in 0..ticks {
-        let p = backend.state().tool_position;
-        tool.push([p.x, p.y, p.z]);
-        if let Err(e) = lp.tick(backend.as_mut()) {
-            error = Some(format!("t = {:.3} s: {e}", backend.state().t));
-            tool.pop();
+    let mut learned = None;
+    let mut per_iteration = Vec::new();
+    let ds = &skill.demo_series;
+    let scale_d = skill.motion.duration / ds.col("t").last().copied().unwrap_or(1.0).max(1e-9);
+    let demo_t: Vec<f64> = ds.col("t").iter().map(|x| x * scale_d).collect();
+    let demo_tool = [ds.col("tool_x"), ds.col("tool_y"), ds.col("tool_z")];
+    for it in 0..c.iterations {
+        if it > 0 {
+            backend.reset();
+        }
+        lp.begin_demonstrated().map_err(|e| anyhow!("starting the rollout: {e}"))?;
+        if let Some(prev) = &learned {
+            lp.law_mut()
+                .load(prev)
+                .map_err(|e| anyhow!("iteration {it}: loading the learned profiles: {e}"))?;
+        }
+        tool.clear();
+        for _ in 0..ticks {
+            let p = backend.state().tool_position;
+            tool.push([p.x, p.y, p.z]);
+            if let Err(e) = lp.tick(backend.as_mut()) {
+                error = Some(format!("iteration {it}, t = {:.3} s: {e}", backend.state().t));
+                tool.pop();
+                break;
+            }
+        }
+        learned = lp.law().learned();
+        if c.iterations > 1 {
+            let mut e = [0.0; 3];
+            for (a, ea) in e.iter_mut().enumerate() {
+                let sq: f64 = tool
+                    .iter()
+                    .enumerate()
+                    .map(|(k, p)| (p[a] - interp(&demo_t, &demo_tool[a], k as f64 * c.dt)).powi(2))
+                    .sum();
+                *ea = (sq / tool.len().max(1) as f64).sqrt();
+            }
+            per_iteration.push(e);
+        }
+        if error.is_some() {
             break;
         }
     }
     let rec = lp.record();
     let scene = backend.report();
-    let learned = lp.law().learned();
 
     // The per-tick series.
     let mut columns = rec.column_names(&dofs, &spec.joints);
@@ -695,7 +732,8 @@ pub fn run_trial(
         all_rows.push(r);
     }
     let full = Series { columns: columns.clone(), rows: all_rows };
-    let summary = metrics(exp, trial, skill, &full, scene, error);
+    let mut summary = metrics(exp, trial, skill, &full, scene, error);
+    summary.iterations = per_iteration;
     Ok(TrialOutcome { summary, series: Series { columns, rows }, learned })
 }
 
@@ -783,6 +821,7 @@ fn metrics(
         means,
         csv: None,
         error,
+        iterations: Vec::new(),
     }
 }
 

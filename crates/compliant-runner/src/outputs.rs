@@ -138,6 +138,10 @@ pub struct TrialSummary {
     pub csv: Option<String>,
     /// Error that stopped the trial early (divergence), if any.
     pub error: Option<String>,
+    /// With `iterations > 1`: the tool RMSE (x, y, z) \[m\] of each reproduction, each starting
+    /// from the profiles the previous one learned.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub iterations: Vec<[f64; 3]>,
 }
 
 /// The run's summary (`summary.json`).

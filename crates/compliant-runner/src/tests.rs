@@ -350,3 +350,31 @@ fn a_stored_skill_can_be_the_demonstration_source() {
     let e = run(&p2, &opts(&d.path().join("third"))).unwrap_err();
     assert!(format!("{e:#}").contains("no skill `nope`"), "{e:#}");
 }
+
+#[test]
+fn iterations_repeat_the_reproduction_and_report_each() {
+    let (d, p) = setup(&CONFIG.replace("seeds = [1, 2]", "seeds = [1]\niterations = 3"));
+    let r = run(&p, &opts(&d.path().join("run"))).unwrap();
+    for t in &r.summary.trials {
+        assert_eq!(t.iterations.len(), 3, "{}", t.condition);
+        // A fixed law learns nothing: every reproduction of the same physics is the same (to
+        // 1e-6 m: the encoder and controller restart, but not every internal state is bitwise
+        // identical after `reset` and `begin_demonstrated`).
+        for a in 0..3 {
+            assert!(
+                (t.iterations[0][a] - t.iterations[2][a]).abs() < 1e-6,
+                "{}: {:?}",
+                t.condition,
+                t.iterations
+            );
+        }
+        assert!(
+            (t.iterations[2][0] - t.tool_rmse[0]).abs() < 2e-3,
+            "{:?} vs {:?}",
+            t.iterations,
+            t.tool_rmse
+        );
+    }
+    let e = check_err(&CONFIG.replace("seeds = [1, 2]", "seeds = [1]\niterations = 0"));
+    assert!(e.starts_with("exp.toml:5: `iterations`: must be in 1..=1000"), "{e}");
+}

@@ -16,7 +16,7 @@ use compliant_adapt::{
 use nalgebra::DVector;
 use serde::{Deserialize, Serialize};
 
-/// Config of the error-scheduled law: a TOML table `\[law\] type = "error_scheduled" ...`.
+/// Config of the error-scheduled law: a TOML table `[law] type = "error_scheduled" ...`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ErrorScheduledConfig {
