@@ -511,6 +511,23 @@ fn derivatives(t: &[f64], x: &[f64], xd: &mut [f64], xdd: &mut [f64]) {
     xdd[len - 1] = xdd[len - 2];
 }
 
+/// `a^T b` with four independent accumulators: the naive `sum` is one dependent add per
+/// element (latency-bound, about 4 cycles each), which dominated the per-DOF cost of `step`.
+/// Differs from the sequential sum only by rounding.
+#[inline]
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    debug_assert_eq!(a.len(), b.len());
+    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
+    let tail: f64 = ca.remainder().iter().zip(cb.remainder()).map(|(x, y)| x * y).sum();
+    let mut s = [0.0f64; 4];
+    for (x, y) in ca.zip(cb) {
+        for l in 0..4 {
+            s[l] += x[l] * y[l];
+        }
+    }
+    (s[0] + s[1]) + (s[2] + s[3]) + tail
+}
+
 impl TrajectoryEncoder for Dmp {
     fn dofs(&self) -> usize {
         self.dofs.len()
@@ -636,16 +653,17 @@ impl TrajectoryEncoder for Dmp {
         self.basis.eval(s, &mut self.g);
         let inv_tau = 1.0 / tau;
         let n = self.g.len();
+        // Slices, not `DVector[j]` (nalgebra's linear index costs an integer division).
+        let (ox, oxd, oxdd) = (out.x.as_mut_slice(), out.xd.as_mut_slice(), out.xdd.as_mut_slice());
         for j in 0..m {
             let w = &f.rows[j * n..(j + 1) * n];
-            let dot: f64 = self.g.iter().zip(w).map(|(g, w)| g * w).sum();
-            let force = self.amplitude[j] * s * dot;
+            let force = self.amplitude[j] * s * dot(&self.g, w);
             let zd = (az * (bz * (self.goal[j] - self.x[j]) - self.z[j]) + force) * inv_tau;
             self.z[j] += dt * zd;
             self.x[j] += dt * self.z[j] * inv_tau;
-            out.x[j] = self.x[j];
-            out.xd[j] = self.z[j] * inv_tau;
-            out.xdd[j] = zd * inv_tau;
+            ox[j] = self.x[j];
+            oxd[j] = self.z[j] * inv_tau;
+            oxdd[j] = zd * inv_tau;
         }
         out.phase = s;
         out.t = self.t;
