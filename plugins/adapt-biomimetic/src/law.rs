@@ -49,7 +49,7 @@ pub fn parametric_update(
 /// One fused pass: update `theta` (whose current value is `y = theta^T g`) towards `omega`,
 /// clamp every weight to `bounds`, and return the new `theta^T g` (clamped too: `sum g = 1`
 /// only to rounding). `basis` is `(sum g, g^T g, guard)` as in [`parametric_update`].
-#[inline]
+#[inline(always)]
 fn update_row(
     update: Update,
     theta: &mut [f64],
@@ -61,34 +61,58 @@ fn update_row(
 ) -> f64 {
     let (g_sum, g_sq, guard) = basis;
     let (lo, hi) = bounds;
-    match update {
+    // `clamp` without `f64::clamp`'s `lo <= hi` assertion, as selects (`minpd`/`maxpd`-able);
+    // NaN stays NaN as with `clamp`.
+    let bound = |v: f64| {
+        let v = if lo > v { lo } else { v };
+        if hi < v { hi } else { v }
+    };
+    // Each variant is one branch-free pass (the per-weight conditions are selects, so the
+    // loop vectorizes) that also accumulates the new `theta^T g`.
+    let y_new = match update {
         Update::Projection => {
             // Minimum-norm change over the active weights (g_n >= guard); the inactive ones
             // are frozen, so theta^T g still becomes exactly omega.
             let k = (omega - y) / g_sq;
-            for (t, g) in theta.iter_mut().zip(g) {
-                if *g >= guard {
-                    *t = (*t + g * k).clamp(lo, hi);
-                }
-            }
+            update_and_dot(theta, g, |t, g| if g >= guard { bound(t + g * k) } else { t })
         }
         Update::PaperPractical => {
             // theta_n(t+1) = Omega - sum_{j != n} theta_j(t) g_j, all n from theta(t).
-            for (t, g) in theta.iter_mut().zip(g) {
-                *t = (omega - (y - *t * g)).clamp(lo, hi);
-            }
+            update_and_dot(theta, g, |t, g| bound(omega - (y - t * g)))
         }
         Update::PaperExact => {
             // theta_n(t+1) = (Omega - sum_{j != n} theta_j g_j) / (1 - sum_{j != n} g_j).
-            for (t, g) in theta.iter_mut().zip(g) {
+            update_and_dot(theta, g, |t, g| {
                 let den = 1.0 - (g_sum - g);
-                if den >= guard {
-                    *t = ((omega - (y - *t * g)) / den).clamp(lo, hi);
-                }
-            }
+                if den >= guard { bound((omega - (y - t * g)) / den) } else { t }
+            })
+        }
+    };
+    bound(y_new)
+}
+
+/// `theta_n <- f(theta_n, g_n)` for every weight, returning the new `theta^T g` (summed in
+/// four lanes as [`dot`], so identical to `dot(theta, g)` after the update).
+#[inline(always)]
+fn update_and_dot(theta: &mut [f64], g: &[f64], f: impl Fn(f64, f64) -> f64) -> f64 {
+    debug_assert_eq!(theta.len(), g.len());
+    let mut tc = theta.chunks_exact_mut(4);
+    let mut gc = g.chunks_exact(4);
+    let mut s = [0.0f64; 4];
+    for (t, g) in (&mut tc).zip(&mut gc) {
+        for l in 0..4 {
+            let v = f(t[l], g[l]);
+            t[l] = v;
+            s[l] += v * g[l];
         }
     }
-    dot(theta, g).clamp(lo, hi)
+    let mut tail = 0.0;
+    for (t, g) in tc.into_remainder().iter_mut().zip(gc.remainder()) {
+        let v = f(*t, *g);
+        *t = v;
+        tail += v * g;
+    }
+    (s[0] + s[1]) + (s[2] + s[3]) + tail
 }
 
 /// `a^T b` with four independent accumulators (the naive sum is latency-bound: one add per
