@@ -275,6 +275,13 @@ impl Basis for GaussianBasis {
         let mut sums = [0.0f64; 4];
         let mut go = g.chunks_exact_mut(4);
         for o in &mut go {
+            // A chunk entirely below the skip threshold (most of them for large N: the basis
+            // is local) is zeroed without evaluating the polynomial.
+            let far = a_min + SKIP_EXPONENT;
+            if (o[0] > far) & (o[1] > far) & (o[2] > far) & (o[3] > far) {
+                o.fill(0.0);
+                continue;
+            }
             for l in 0..4 {
                 let e = exp_neg(o[l] - a_min);
                 o[l] = e;
