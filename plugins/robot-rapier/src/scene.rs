@@ -282,7 +282,7 @@ impl WhiteboardConfig {
         (v.cross(&n), v)
     }
 
-    /// World point at board coordinates `(u, v)` [m] from the start point (see
+    /// World point at board coordinates `(u, v)` \[m\] from the start point (see
     /// [`WhiteboardConfig::surface_axes`]).
     pub fn board_point(&self, u: f64, v: f64) -> Vector3<f64> {
         let (eu, ev) = self.surface_axes();
