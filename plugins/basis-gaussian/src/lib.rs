@@ -358,6 +358,26 @@ mod tests {
     }
 
     #[test]
+    fn skipped_chunks_match_libm_reference_for_large_n() {
+        // N = 200: most 4-chunks are beyond the skip threshold and zeroed without the
+        // polynomial. Against the libm `exp` quotient, every value must agree to 1e-14
+        // absolute (values are <= 1; skipped terms are < 4.2e-18 relative to the largest).
+        let b = GaussianConfig::with_n(200).build_gaussian(&ctx()).unwrap();
+        let (mut w, mut g) = (vec![0.0; 200], vec![0.0; 200]);
+        for k in 0..=50 {
+            let s = (-4.0 * k as f64 / 50.0).exp();
+            b.eval_unnormalized(s, &mut w);
+            b.eval(s, &mut g);
+            let sum: f64 = w.iter().sum();
+            for i in 0..200 {
+                assert!((g[i] - w[i] / sum).abs() < 1e-14, "s = {s}, i = {i}");
+            }
+            let total: f64 = g.iter().sum();
+            assert!((total - 1.0).abs() < 1e-14);
+        }
+    }
+
+    #[test]
     fn phase_far_outside_centres_does_not_underflow() {
         let b = GaussianConfig::with_n(200).build_gaussian(&ctx()).unwrap();
         let mut g = vec![0.0; 200];
