@@ -190,6 +190,13 @@ pub struct Dmp {
     amplitude: Vec<f64>,
     t: f64,
     tau: f64,
+    // Phase `s` advanced multiplicatively, `s <- s exp(-alpha_s dt / tau)` (eq 26 solved over
+    // one step, exact for any dt); the factor is cached for the last `dt`, so a fixed-rate
+    // rollout costs no `exp` for the phase. Relative drift from the closed form after n steps
+    // is about n * 1e-16 (1e-12 after 10^4 steps).
+    s: f64,
+    decay_dt: f64,
+    decay: f64,
     g: Vec<f64>,
 }
 
@@ -210,6 +217,9 @@ impl Dmp {
             amplitude: vec![1.0; m],
             t: 0.0,
             tau: 1.0,
+            s: 1.0,
+            decay_dt: f64::NAN,
+            decay: 1.0,
             g: vec![0.0; n],
         }
     }
@@ -632,6 +642,8 @@ impl TrajectoryEncoder for Dmp {
         self.z.fill(0.0);
         self.t = 0.0;
         self.tau = duration;
+        self.s = 1.0;
+        self.decay_dt = f64::NAN;
         Ok(())
     }
 
@@ -649,7 +661,12 @@ impl TrajectoryEncoder for Dmp {
         };
         let (az, bz, tau) = (self.cfg.alpha_z, self.beta_z, self.tau);
         self.t += dt;
-        let s = (-self.cfg.alpha_s * self.t / tau).exp();
+        if dt != self.decay_dt {
+            self.decay = (-self.cfg.alpha_s * dt / tau).exp();
+            self.decay_dt = dt;
+        }
+        self.s *= self.decay;
+        let s = self.s;
         self.basis.eval(s, &mut self.g);
         let inv_tau = 1.0 / tau;
         let n = self.g.len();
