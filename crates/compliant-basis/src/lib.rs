@@ -18,6 +18,8 @@
 
 #![warn(missing_docs)]
 
+pub mod kernel;
+
 use std::fmt::Debug;
 use std::sync::Arc;
 

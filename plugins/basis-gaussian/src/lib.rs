@@ -30,12 +30,10 @@
 
 use std::sync::Arc;
 
+use compliant_basis::kernel::normalized_gaussians;
 use compliant_basis::{Basis, BasisConfig, BasisContext};
 use compliant_core::BuildError;
 use serde::{Deserialize, Serialize};
-
-/// Terms whose exponent is this much below the largest one are skipped (exp(-40) = 4.2e-18).
-const SKIP_EXPONENT: f64 = 40.0;
 
 /// Configuration of the Gaussian basis (`[basis] type = "gaussian"`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -140,59 +138,6 @@ fn default_widths(centers: &[f64], overlap: f64) -> Result<Vec<f64>, String> {
     Ok(w)
 }
 
-/// `exp(-a)` for `a >= 0`, `0` for `a > SKIP_EXPONENT` (and for NaN `a`: never reached, `eval`
-/// checks the exponents first). Branch-free, so the loops in `eval` vectorize (SSE2: two
-/// lanes; no `target-cpu` flag needed), unlike a call to libm's `exp`.
-///
-/// Method: Cody-Waite range reduction `-a = k ln2 + r`, `|r| <= ln2 / 2`, with `k` rounded by
-/// the `1.5 * 2^52` shifter (whose low mantissa bits then hold `k`, giving `2^k` by an integer
-/// add and shift), and `e^r` by its degree-13 Taylor polynomial (truncation
-/// `(ln2/2)^14 / 14! < 5e-18` relative), evaluated by Estrin's scheme. Measured relative error against
-/// `f64::exp` over `[0, 40]`: below `4.5e-16` (2 ulp), see the test `fast_exp_matches_std`.
-#[inline(always)]
-fn exp_neg(a: f64) -> f64 {
-    const SHIFT: f64 = 6_755_399_441_055_744.0; // 1.5 * 2^52
-    const LOG2E: f64 = std::f64::consts::LOG2_E;
-    // fdlibm's split of ln 2: LN2_HI has 32 trailing zero bits, so k * LN2_HI is exact.
-    const LN2_HI: f64 = f64::from_bits(0x3fe6_2e42_fee0_0000); // 6.93147180369123816490e-1
-    const LN2_LO: f64 = f64::from_bits(0x3dea_39ef_3579_3c76); // 1.90821492927058770002e-10
-    // a_n = 1/n!, n = 0..13.
-    const A: [f64; 14] = [
-        1.0,
-        1.0,
-        1.0 / 2.0,
-        1.0 / 6.0,
-        1.0 / 24.0,
-        1.0 / 120.0,
-        1.0 / 720.0,
-        1.0 / 5_040.0,
-        1.0 / 40_320.0,
-        1.0 / 362_880.0,
-        1.0 / 3_628_800.0,
-        1.0 / 39_916_800.0,
-        1.0 / 479_001_600.0,
-        1.0 / 6_227_020_800.0,
-    ];
-    let x = -a.min(SKIP_EXPONENT);
-    let t = x * LOG2E + SHIFT;
-    let k = t - SHIFT;
-    let r = (x - k * LN2_HI) - k * LN2_LO;
-    // Estrin's scheme: dependency depth 6 instead of Horner's 26 (the loop is latency-bound
-    // otherwise: only 2 vectors are in flight per chunk of 4).
-    let (r2, r4) = (r * r, r * r * (r * r));
-    let r8 = r4 * r4;
-    let q = |i: usize| A[i] + A[i + 1] * r;
-    let s0 = q(0) + q(2) * r2;
-    let s1 = q(4) + q(6) * r2;
-    let s2 = q(8) + q(10) * r2;
-    let s3 = q(12);
-    let p = (s0 + s1 * r4) + (s2 + s3 * r4) * r8;
-    // k in [-58, 0]: 2^k is a normal number; (k + 1023) sits in the low 12 bits of t's bits.
-    let scale = f64::from_bits(t.to_bits().wrapping_add(1023) << 52);
-    let e = p * scale;
-    if a > SKIP_EXPONENT { 0.0 } else { e }
-}
-
 #[typetag::serde(name = "gaussian")]
 impl BasisConfig for GaussianConfig {
     fn build(&self, ctx: &BasisContext) -> Result<Arc<dyn Basis>, BuildError> {
@@ -245,60 +190,7 @@ impl Basis for GaussianBasis {
 
     #[inline]
     fn eval(&self, s: f64, g: &mut [f64]) {
-        debug_assert_eq!(g.len(), self.centers.len());
-        // Exponents a_n and their minimum (four lanes: the `<` select maps to `minpd`, and
-        // independent lanes let the loop vectorize and avoid a serial dependency chain).
-        let mut lanes = [f64::INFINITY; 4];
-        let mut go = g.chunks_exact_mut(4);
-        let mut co = self.centers.chunks_exact(4);
-        let mut ho = self.half_widths.chunks_exact(4);
-        for ((o, c), h) in (&mut go).zip(&mut co).zip(&mut ho) {
-            for l in 0..4 {
-                let d = s - c[l];
-                let a = h[l] * d * d;
-                o[l] = a;
-                lanes[l] = if a < lanes[l] { a } else { lanes[l] };
-            }
-        }
-        let mut a_min = lanes[0].min(lanes[1]).min(lanes[2].min(lanes[3]));
-        for ((o, c), h) in go.into_remainder().iter_mut().zip(co.remainder()).zip(ho.remainder()) {
-            let d = s - c;
-            let a = h * d * d;
-            *o = a;
-            a_min = if a < a_min { a } else { a_min };
-        }
-        if !a_min.is_finite() {
-            // s is NaN or infinite: propagate NaN rather than inventing a value.
-            g.fill(f64::NAN);
-            return;
-        }
-        let mut sums = [0.0f64; 4];
-        let mut go = g.chunks_exact_mut(4);
-        for o in &mut go {
-            // A chunk entirely below the skip threshold (most of them for large N: the basis
-            // is local) is zeroed without evaluating the polynomial.
-            let far = a_min + SKIP_EXPONENT;
-            if (o[0] > far) & (o[1] > far) & (o[2] > far) & (o[3] > far) {
-                o.fill(0.0);
-                continue;
-            }
-            for l in 0..4 {
-                let e = exp_neg(o[l] - a_min);
-                o[l] = e;
-                sums[l] += e;
-            }
-        }
-        let mut sum = (sums[0] + sums[1]) + (sums[2] + sums[3]);
-        for o in go.into_remainder() {
-            let e = exp_neg(*o - a_min);
-            *o = e;
-            sum += e;
-        }
-        // sum >= 1 (the minimising term is exp(0) = 1).
-        let inv = 1.0 / sum;
-        for o in g.iter_mut() {
-            *o *= inv;
-        }
+        normalized_gaussians(s, &self.centers, &self.half_widths, g);
     }
 
     fn centers(&self) -> &[f64] {
@@ -313,6 +205,7 @@ impl Basis for GaussianBasis {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use compliant_basis::kernel::exp_neg;
     use compliant_core::CanonicalSystem;
 
     fn ctx() -> BasisContext {

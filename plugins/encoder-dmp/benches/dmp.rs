@@ -1,54 +1,19 @@
 //! `encoder/dmp_fit`: DMP fit of a 2-D data set of 7 demonstrations x 1000 samples for
 //! N in {15, 50} (LWR and least squares); `encoder/dmp_step`: one rollout step for 2 and 3 DOFs.
 //!
-//! The basis is a local normalized Gaussian (the same definition as the `basis-gaussian` plugin,
-//! which this crate does not depend on; its own `eval` is benchmarked in that crate).
+//! The basis is a local normalized Gaussian evaluated by `compliant_basis::kernel` (the kernel
+//! the `basis-gaussian` plugin uses; this crate may not depend on that plugin).
 
 use std::hint::black_box;
 use std::sync::Arc;
 
 use compliant_basis::Basis;
+use compliant_basis::kernel::normalized_gaussians;
 use compliant_core::Demonstration;
 use compliant_encoder::{Reference, TrajectoryEncoder};
 use compliant_encoder_dmp::{Dmp, DmpConfig, FitMethod};
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use nalgebra::DMatrix;
-
-/// A copy of the `basis-gaussian` plugin's branch-free `exp(-a)` (0 above 40), so this local
-/// basis costs what the plugin's does (see that crate for the derivation and error bound).
-#[inline(always)]
-fn exp_neg(a: f64) -> f64 {
-    const SHIFT: f64 = 6_755_399_441_055_744.0;
-    const LN2_HI: f64 = f64::from_bits(0x3fe6_2e42_fee0_0000);
-    const LN2_LO: f64 = f64::from_bits(0x3dea_39ef_3579_3c76);
-    // 1/n!, n = 0..13.
-    const FACT: [f64; 14] = [
-        1.0,
-        1.0,
-        1.0 / 2.0,
-        1.0 / 6.0,
-        1.0 / 24.0,
-        1.0 / 120.0,
-        1.0 / 720.0,
-        1.0 / 5_040.0,
-        1.0 / 40_320.0,
-        1.0 / 362_880.0,
-        1.0 / 3_628_800.0,
-        1.0 / 39_916_800.0,
-        1.0 / 479_001_600.0,
-        1.0 / 6_227_020_800.0,
-    ];
-    let x = -a.min(40.0);
-    let t = x * std::f64::consts::LOG2_E + SHIFT;
-    let k = t - SHIFT;
-    let r = (x - k * LN2_HI) - k * LN2_LO;
-    let (r2, r4) = (r * r, r * r * (r * r));
-    let q = |i: usize| FACT[i] + FACT[i + 1] * r;
-    let p = ((q(0) + q(2) * r2) + (q(4) + q(6) * r2) * r4)
-        + ((q(8) + q(10) * r2) + q(12) * r4) * (r4 * r4);
-    let e = p * f64::from_bits(t.to_bits().wrapping_add(1023) << 52);
-    if a > 40.0 { 0.0 } else { e }
-}
 
 #[derive(Debug)]
 struct Gauss {
@@ -73,42 +38,9 @@ impl Basis for Gauss {
     fn len(&self) -> usize {
         self.c.len()
     }
-    // The plugin's `eval` (four lanes so that the min, exp and sum loops vectorize).
+    // The plugin's kernel, from the trait crate.
     fn eval(&self, s: f64, g: &mut [f64]) {
-        let mut lanes = [f64::INFINITY; 4];
-        let mut go = g.chunks_exact_mut(4);
-        let mut co = self.c.chunks_exact(4);
-        let mut ho = self.h.chunks_exact(4);
-        for ((o, c), h) in (&mut go).zip(&mut co).zip(&mut ho) {
-            for l in 0..4 {
-                let d = s - c[l];
-                let a = h[l] * d * d;
-                o[l] = a;
-                lanes[l] = if a < lanes[l] { a } else { lanes[l] };
-            }
-        }
-        let mut amin = lanes[0].min(lanes[1]).min(lanes[2].min(lanes[3]));
-        for ((o, c), h) in go.into_remainder().iter_mut().zip(co.remainder()).zip(ho.remainder()) {
-            let d = s - c;
-            let a = h * d * d;
-            *o = a;
-            amin = if a < amin { a } else { amin };
-        }
-        let mut sums = [0.0f64; 4];
-        let mut go = g.chunks_exact_mut(4);
-        for o in &mut go {
-            for l in 0..4 {
-                o[l] = exp_neg(o[l] - amin);
-                sums[l] += o[l];
-            }
-        }
-        let mut sum = (sums[0] + sums[1]) + (sums[2] + sums[3]);
-        for o in go.into_remainder() {
-            *o = exp_neg(*o - amin);
-            sum += *o;
-        }
-        let inv = 1.0 / sum;
-        g.iter_mut().for_each(|o| *o *= inv);
+        normalized_gaussians(s, &self.c, &self.h, g);
     }
     fn centers(&self) -> &[f64] {
         &self.c
