@@ -4,7 +4,7 @@ use compliant_adapt::Impedance;
 use compliant_control::{ControlError, ControlInput, ControllerConfig};
 use compliant_core::{ControlSpace, PerDof};
 use compliant_robot::{ArmModel, RobotBackend};
-use compliant_testkit::mock::{MockArm, MockRobot};
+use compliant_testkit::mock::{MockArm, MockRobot, random_arm};
 use nalgebra::{DVector, UnitQuaternion, Vector3};
 
 fn spec_for(arm: &MockArm, effort: f64) -> compliant_robot::RobotSpec {
@@ -15,7 +15,7 @@ fn spec_for(arm: &MockArm, effort: f64) -> compliant_robot::RobotSpec {
 #[test]
 fn joint_space_torque_matches_eq_3() {
     let n = 4;
-    let arm = MockArm::random(n, 7);
+    let arm = random_arm(n, 7);
     let spec = spec_for(&arm, 1e9);
     let cfg = ControllerConfig {
         space: ControlSpace::Joint,
@@ -53,7 +53,7 @@ fn joint_space_torque_matches_eq_3() {
 fn task_space_gives_operational_space_dynamics_and_null_space_is_invisible() {
     for seed in 0..5 {
         let n = 7;
-        let arm = MockArm::random(n, 100 + seed);
+        let arm = random_arm(n, 100 + seed);
         let spec = spec_for(&arm, 1e9);
         let cfg = ControllerConfig {
             space: ControlSpace::Task,

@@ -118,6 +118,62 @@ pub trait ArmModel {
     fn tool_jdot_qd(&self) -> &Vector6<f64>;
 }
 
+/// An [`ArmModel`] whose quantities are stored as plain public fields: for plants whose model is
+/// constant (a point mass) or set by hand (test mocks). A backend updates the fields after each
+/// step; the controller reads them through the trait.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ArmTerms {
+    /// `M(q)`, `n x n`.
+    pub mass: DMatrix<f64>,
+    /// `C(q, qd) qd + G(q)`, length `n`.
+    pub bias: DVector<f64>,
+    /// `G(q)`, length `n`.
+    pub gravity: DVector<f64>,
+    /// World-aligned tool Jacobian, `6 x n`.
+    pub jacobian: Matrix6xX<f64>,
+    /// `Jdot qd` of the tool frame.
+    pub jdot_qd: Vector6<f64>,
+}
+
+impl ArmTerms {
+    /// A point mass `m` with `n <= 3` DOFs: `M = m I`, no bias or gravity, `J` maps DOF `i` to
+    /// linear axis `i` (DOFs beyond 3 get zero Jacobian columns).
+    pub fn point_mass(n: usize, m: f64) -> Self {
+        let mut jacobian = Matrix6xX::zeros(n);
+        for i in 0..n.min(3) {
+            jacobian[(i, i)] = 1.0;
+        }
+        Self {
+            mass: DMatrix::identity(n, n) * m,
+            bias: DVector::zeros(n),
+            gravity: DVector::zeros(n),
+            jacobian,
+            jdot_qd: Vector6::zeros(),
+        }
+    }
+}
+
+impl ArmModel for ArmTerms {
+    fn dofs(&self) -> usize {
+        self.mass.nrows()
+    }
+    fn mass_matrix(&self) -> &DMatrix<f64> {
+        &self.mass
+    }
+    fn bias(&self) -> &DVector<f64> {
+        &self.bias
+    }
+    fn gravity(&self) -> &DVector<f64> {
+        &self.gravity
+    }
+    fn tool_jacobian(&self) -> &Matrix6xX<f64> {
+        &self.jacobian
+    }
+    fn tool_jdot_qd(&self) -> &Vector6<f64> {
+        &self.jdot_qd
+    }
+}
+
 /// A backend failed to step.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
 #[non_exhaustive]

@@ -12,7 +12,9 @@ use compliant_encoder::{
     EncoderError, FitReport, MotionParams, ProfileEncoder, ProfileParams, Reference,
     TrajectoryEncoder,
 };
-use compliant_robot::{ArmModel, BackendError, Push, RobotBackend, RobotSpec, RobotState};
+use compliant_robot::{
+    ArmModel, ArmTerms, BackendError, Push, RobotBackend, RobotSpec, RobotState,
+};
 use nalgebra::{DMatrix, DVector, Matrix6xX, Vector3, Vector6};
 
 /// Deterministic pseudo-random numbers in `[-1, 1)` (SplitMix64), so mocks need no `rand`.
@@ -31,70 +33,21 @@ impl SplitMix {
     }
 }
 
-/// An [`ArmModel`] whose quantities are plain public fields.
-#[derive(Debug, Clone, PartialEq)]
-pub struct MockArm {
-    /// `M(q)`, `n x n`.
-    pub mass: DMatrix<f64>,
-    /// `C qd + G`, `n`.
-    pub bias: DVector<f64>,
-    /// `G`, `n`.
-    pub gravity: DVector<f64>,
-    /// Tool Jacobian, `6 x n`.
-    pub jacobian: Matrix6xX<f64>,
-    /// `Jdot qd`.
-    pub jdot_qd: Vector6<f64>,
-}
+/// An [`ArmModel`] whose quantities are plain public fields (`compliant_robot::ArmTerms`;
+/// `MockArm::point_mass(n, m)` builds a point mass).
+pub type MockArm = ArmTerms;
 
-impl MockArm {
-    /// A point mass `m` with `n <= 3` DOFs: `M = m I`, no bias, `J` maps DOF `i` to axis `i`.
-    pub fn point_mass(n: usize, m: f64) -> Self {
-        let mut jacobian = Matrix6xX::zeros(n);
-        for i in 0..n.min(3) {
-            jacobian[(i, i)] = 1.0;
-        }
-        Self {
-            mass: DMatrix::identity(n, n) * m,
-            bias: DVector::zeros(n),
-            gravity: DVector::zeros(n),
-            jacobian,
-            jdot_qd: Vector6::zeros(),
-        }
-    }
-
-    /// A random arm with `n` joints: SPD `M = A A^T + n I / 2`, random bias, gravity,
-    /// Jacobian and `Jdot qd` (the linear rows have full rank with probability 1).
-    pub fn random(n: usize, seed: u64) -> Self {
-        let mut r = SplitMix(seed);
-        let a = DMatrix::from_fn(n, n, |_, _| r.next_f64());
-        let mass = &a * a.transpose() + DMatrix::identity(n, n) * (0.5 * n as f64);
-        let bias = DVector::from_fn(n, |_, _| r.next_f64() * 5.0);
-        let gravity = DVector::from_fn(n, |_, _| r.next_f64() * 5.0);
-        let jacobian = Matrix6xX::from_fn(n, |_, _| r.next_f64());
-        let jdot_qd = Vector6::from_fn(|_, _| r.next_f64());
-        Self { mass, bias, gravity, jacobian, jdot_qd }
-    }
-}
-
-impl ArmModel for MockArm {
-    fn dofs(&self) -> usize {
-        self.mass.nrows()
-    }
-    fn mass_matrix(&self) -> &DMatrix<f64> {
-        &self.mass
-    }
-    fn bias(&self) -> &DVector<f64> {
-        &self.bias
-    }
-    fn gravity(&self) -> &DVector<f64> {
-        &self.gravity
-    }
-    fn tool_jacobian(&self) -> &Matrix6xX<f64> {
-        &self.jacobian
-    }
-    fn tool_jdot_qd(&self) -> &Vector6<f64> {
-        &self.jdot_qd
-    }
+/// A random arm with `n` joints: SPD `M = A A^T + n I / 2`, random bias, gravity,
+/// Jacobian and `Jdot qd` (the linear rows have full rank with probability 1).
+pub fn random_arm(n: usize, seed: u64) -> MockArm {
+    let mut r = SplitMix(seed);
+    let a = DMatrix::from_fn(n, n, |_, _| r.next_f64());
+    let mass = &a * a.transpose() + DMatrix::identity(n, n) * (0.5 * n as f64);
+    let bias = DVector::from_fn(n, |_, _| r.next_f64() * 5.0);
+    let gravity = DVector::from_fn(n, |_, _| r.next_f64() * 5.0);
+    let jacobian = Matrix6xX::from_fn(n, |_, _| r.next_f64());
+    let jdot_qd = Vector6::from_fn(|_, _| r.next_f64());
+    MockArm { mass, bias, gravity, jacobian, jdot_qd }
 }
 
 /// Linear environment on the tool position (eq 7): `f = F* + K* x + D* xd`, per world axis.

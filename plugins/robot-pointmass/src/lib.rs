@@ -38,8 +38,8 @@
 
 use compliant_core::{BuildError, PerDof};
 use compliant_robot::{
-    ArmModel, BackendContext, BackendError, Metric, Push, RobotBackend, RobotBackendConfig,
-    RobotSpec, RobotState, SceneReport,
+    ArmModel, ArmTerms, BackendContext, BackendError, Metric, Push, RobotBackend,
+    RobotBackendConfig, RobotSpec, RobotState, SceneReport,
 };
 use nalgebra::{DMatrix, DVector, Matrix6xX, Vector3, Vector6};
 use serde::{Deserialize, Serialize};
@@ -260,7 +260,13 @@ impl PointMassConfig {
         }
         let mut pm = PointMass {
             spec,
-            model: Model { mass, bias: grav.clone(), gravity: grav, jac, jdot: Vector6::zeros() },
+            model: ArmTerms {
+                mass,
+                bias: grav.clone(),
+                gravity: grav,
+                jacobian: jac,
+                jdot_qd: Vector6::zeros(),
+            },
             m_inv,
             segments,
             walls: self.walls.clone(),
@@ -290,41 +296,10 @@ impl RobotBackendConfig for PointMassConfig {
     }
 }
 
-/// Model quantities of the point mass (constant).
-#[derive(Debug, Clone)]
-struct Model {
-    mass: DMatrix<f64>,
-    bias: DVector<f64>,
-    gravity: DVector<f64>,
-    jac: Matrix6xX<f64>,
-    jdot: Vector6<f64>,
-}
-
-impl ArmModel for Model {
-    fn dofs(&self) -> usize {
-        self.mass.nrows()
-    }
-    fn mass_matrix(&self) -> &DMatrix<f64> {
-        &self.mass
-    }
-    fn bias(&self) -> &DVector<f64> {
-        &self.bias
-    }
-    fn gravity(&self) -> &DVector<f64> {
-        &self.gravity
-    }
-    fn tool_jacobian(&self) -> &Matrix6xX<f64> {
-        &self.jac
-    }
-    fn tool_jdot_qd(&self) -> &Vector6<f64> {
-        &self.jdot
-    }
-}
-
 /// The running point mass. Build it with [`PointMassConfig::build_backend`].
 pub struct PointMass {
     spec: RobotSpec,
-    model: Model,
+    model: ArmTerms,
     m_inv: DMatrix<f64>,
     segments: Vec<Segment>,
     walls: Vec<Wall>,
