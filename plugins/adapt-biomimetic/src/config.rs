@@ -62,6 +62,31 @@ pub enum Coupling {
     Off,
 }
 
+/// Which force the reference adaptation (eq 15) drives to `F_d`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum ReferenceForce {
+    /// The paper (eqs 15-18): the *model* force `F + xi_r = F + K_S x_r~ + K_D xd_r` is driven
+    /// to `F_d`: `Delta xi_r = h q_r (F_d - F - xi_r)`, `Delta x_r = K_S(t+1)^-1 (Delta xi_r -
+    /// Delta K_S x_r~ - Delta K_D xd_r)`. On a passive wall (`K* < 0` in eq 7's sign) the
+    /// commanded force converges but the sensed force drifts (the loop is a saddle:
+    /// docs/adaptation.md, section 5).
+    #[default]
+    Model,
+    /// **Our extension, outside the paper**: eq 15 with the model force `F + xi_r` replaced by
+    /// the *sensed* contact force `f_ext` (force on the robot, eq 1/7 sign, the sign of `F_d`):
+    /// `Delta xi_r = h q_r (F_d - f_ext)`, and eq 18 inverts the slope of a passive
+    /// environment, `d f_ext / d x_r = -K_S` (not the model's `+K_S`): `Delta x_r = -Delta xi_r
+    /// / K_S(t+1)` per DOF (the `Delta K` terms of eq 18 are dropped: they only keep the model
+    /// force `xi_r` consistent, and would move the reference whenever `K_S` changes). Eq 19 is
+    /// unchanged (`coupling`), which then adds an integral action of the sensed force error to
+    /// `F`. For any passive environment `f_ext -> F_d` is a stable equilibrium, with a time
+    /// constant of about `K_S / (q_r k_c)`, `k_c` the wall stiffness in series with the
+    /// controller's `Gamma alpha` (derivation: docs/adaptation.md, section 5b). With `F_d = 0`
+    /// and no contact the reference does not move.
+    Sensed,
+}
+
 /// Structure of `K_S`, `K_D` in the trajectory form.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "snake_case")]
@@ -106,6 +131,9 @@ pub struct BiomimeticConfig {
     /// `Q_r` (= `Q_R`) \[1/s\], reference adaptation rate (eqs 15, 19). `0` disables reference
     /// adaptation (catching). Drawing: 0.05.
     pub q_r: PerDof,
+    /// What eq 15 drives to `F_d`: `model` (the paper's `F + xi_r`, default) or `sensed` (the
+    /// measured `f_ext`; our extension, see [`ReferenceForce`]).
+    pub reference_force: ReferenceForce,
     /// How eq 19 couples the reference adaptation into the force update: `rate`,
     /// `increment` or `off` (default `rate`; see [`Coupling`]).
     pub coupling: Coupling,
@@ -175,6 +203,7 @@ impl BiomimeticConfig {
             q_d: PerDof::Scalar(2.0),
             q_f: PerDof::Scalar(4.0),
             q_r: PerDof::Scalar(0.05),
+            reference_force: ReferenceForce::Model,
             coupling: Coupling::Rate,
             beta_forget: 0.05,
             alpha_track: 30.0,

@@ -10,7 +10,7 @@ use compliant_basis::Basis;
 use compliant_core::BuildError;
 use nalgebra::{DMatrix, DVector};
 
-use crate::config::{BiomimeticConfig, Coupling, Form, Matrix, Update};
+use crate::config::{BiomimeticConfig, Coupling, Form, Matrix, ReferenceForce, Update};
 
 /// One explicit-Euler step of a trajectory-level update (eqs 11-13 per entry):
 /// `k + h q (drive - beta k)`, with `h` the step \[s\] and `q` the rate \[1/s\].
@@ -141,12 +141,14 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
 /// 3. trajectory-level targets `Omega_1 = K_S + h q_s (eps x~ - beta K_S)` (eq 11/36),
 ///    `Omega_2 = K_D + h q_d (eps xd~ - beta K_D)` (eq 12/38), clamped to the bounds;
 /// 4. reference (if `q_r > 0`): `xi_r` (eq 16, initialized at the first tick) moves by
-///    `Delta xi_r = h q_r (F_d - F - xi_r)` (eq 15);
+///    `Delta xi_r = h q_r (F_d - F - xi_r)` (eq 15; `reference_force = "sensed"`:
+///    `h q_r (F_d - f_ext)`);
 ///    `Omega_3 = F + h q_f (eps - beta F + q_r xidot_r)` (eq 19/40, `xidot_r = Delta xi_r / h`);
 /// 5. parametric: `theta` rows move towards `Omega` with the [`Update`] variant, weights are
 ///    clamped to the bounds; trajectory: `K <- Omega`;
 /// 6. `Delta x_r = K_S(t+1)^-1 (Delta xi_r - Delta K_S x_r~ - Delta K_D xd_r)` (eq 18, exact
-///    differential of eq 16), optionally rate- and offset-limited, accumulated;
+///    differential of eq 16; sensed: `-Delta xi_r / K_S(t+1)` per DOF), optionally rate- and
+///    offset-limited, accumulated;
 /// 7. `w = -F - K_S x~ - K_D xd~` (eq 6) with the new values.
 pub struct Biomimetic {
     m: usize,
@@ -171,6 +173,8 @@ pub struct Biomimetic {
     rate_limit: Option<DVector<f64>>,
     offset_limit: Option<DVector<f64>>,
     reference_on: bool,
+    // `reference_force = "sensed"`: eq 15 on f_ext, eq 18 with the passive slope -K_S.
+    sensed: bool,
     coupling: Coupling,
     basis: Arc<dyn Basis>,
     k_s0: DVector<f64>,
@@ -335,6 +339,7 @@ impl Biomimetic {
             rate_limit,
             offset_limit,
             reference_on,
+            sensed: c.reference_force == ReferenceForce::Sensed,
             coupling: c.coupling,
             basis: ctx.basis.clone(),
             k_s0,
@@ -442,12 +447,13 @@ impl Biomimetic {
         }
         // NOTE: slices, not `DVector[i]`: nalgebra's linear indexing converts `i` to (row, col)
         // with an integer division, which cost more than the law's arithmetic at M = 3.
-        let (x, xd, x_r, xd_r, f_d) = (
+        let (x, xd, x_r, xd_r, f_d, f_ext) = (
             input.x.as_slice(),
             input.xd.as_slice(),
             input.x_r.as_slice(),
             input.xd_r.as_slice(),
             input.f_d.as_slice(),
+            input.f_ext.as_slice(),
         );
         let state_regressor = matches!(self.regressor, ResolvedRegressor::State(_));
         for i in 0..self.m {
@@ -490,7 +496,9 @@ impl Biomimetic {
                 if !self.xi_ready {
                     xi[i] = ks * xro + kd * xdr; // eq 16 at the first tick
                 }
-                xidot = self.q_r[i] * (f_d[i] - f - xi[i]); // eq 15 (rate)
+                // eq 15 (rate): the model force F + xi_r, or (sensed) the measured f_ext.
+                let force = if self.sensed { f_ext[i] } else { f + xi[i] };
+                xidot = self.q_r[i] * (f_d[i] - force);
             }
             // eq 19 (coupling term per `coupling`).
             let om3 =
@@ -538,8 +546,13 @@ impl Biomimetic {
             if self.reference_on {
                 let dxi = h * xidot;
                 self.xi.as_mut_slice()[i] += dxi;
-                // eq 18; K_S(t+1) >= k_s_min > 0 (checked in build).
-                let d = (dxi - (ks_new - ks) * xro - (kd_new - kd) * xdr) / ks_new;
+                // eq 18; K_S(t+1) >= k_s_min > 0 (checked in build). Sensed: the passive
+                // slope d f_ext / d x_r = -K_S, no Delta K terms (docs/adaptation.md, 5b).
+                let d = if self.sensed {
+                    -dxi / ks_new
+                } else {
+                    (dxi - (ks_new - ks) * xro - (kd_new - kd) * xdr) / ks_new
+                };
                 if d.is_finite() {
                     self.limit_reference(i, d, h);
                 }
@@ -599,7 +612,8 @@ impl Biomimetic {
                     }
                     self.xi[i] = s;
                 }
-                xidot = self.q_r[i] * (input.f_d[i] - self.f[i] - self.xi[i]);
+                let force = if self.sensed { input.f_ext[i] } else { self.f[i] + self.xi[i] };
+                xidot = self.q_r[i] * (input.f_d[i] - force);
             }
             let f = self.f[i];
             let fnew = trajectory_step(
@@ -621,6 +635,17 @@ impl Biomimetic {
         if self.reference_on {
             self.xi += &self.rhs;
             self.xi_ready = true;
+            if self.sensed {
+                // Per DOF on the (bounded, positive) diagonal: the sign argument of the sensed
+                // loop holds per DOF; the environment's cross-coupling is unknown.
+                for i in 0..m {
+                    let d = -self.rhs[i] / self.k_s[(i, i)];
+                    if d.is_finite() {
+                        self.limit_reference(i, d, h);
+                    }
+                }
+                return Ok(());
+            }
             // rhs = Delta xi - Delta K_S x_r~ - Delta K_D xd_r
             for i in 0..m {
                 let mut s = self.rhs[i];

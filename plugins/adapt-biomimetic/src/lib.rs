@@ -40,5 +40,5 @@
 mod config;
 mod law;
 
-pub use config::{BiomimeticConfig, Coupling, Form, Matrix, Update};
+pub use config::{BiomimeticConfig, Coupling, Form, Matrix, ReferenceForce, Update};
 pub use law::{Biomimetic, parametric_update, trajectory_step};

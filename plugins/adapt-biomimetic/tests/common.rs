@@ -33,6 +33,7 @@ pub fn free_space(beta: f64) -> BiomimeticConfig {
 }
 
 use compliant_control::{ControlLoop, ControllerConfig, LoopParts};
+use compliant_encoder::ProfileEncoder;
 use compliant_robot::RobotBackend;
 use compliant_testkit::mock::{ConstantProfile, MockRobot, MockTrajectory};
 
@@ -47,6 +48,19 @@ pub fn wall_run(
     gamma: f64,
     seconds: f64,
 ) -> ControlLoop {
+    wall_run_with(cfg, k_w, x_ref, Box::new(ConstantProfile(vec![f_d])), gamma, seconds)
+}
+
+/// [`wall_run`] with any desired-force profile `F_d(s)` (the phase of the constant reference
+/// is `s = exp(-4 t / seconds)`).
+pub fn wall_run_with(
+    cfg: &BiomimeticConfig,
+    k_w: f64,
+    x_ref: f64,
+    force: Box<dyn ProfileEncoder>,
+    gamma: f64,
+    seconds: f64,
+) -> ControlLoop {
     let mut robot = MockRobot::point_mass(1, 1.0, 1e-3);
     robot.env.f[0] = 0.0;
     robot.env.k[0] = -k_w;
@@ -57,7 +71,7 @@ pub fn wall_run(
     let law = cfg.build_law(&c).unwrap();
     let parts = LoopParts {
         encoder: Box::new(MockTrajectory::constant(vec![x_ref], seconds)),
-        force: Some(Box::new(ConstantProfile(vec![f_d]))),
+        force: Some(force),
         law: Box::new(law),
         controller: ControllerConfig {
             space: ControlSpace::Joint,

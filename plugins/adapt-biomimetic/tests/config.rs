@@ -1,7 +1,7 @@
 //! Configuration: TOML, typetag name, validation messages, the stable region.
 
 use compliant_adapt::{AdaptationLawConfig, PerDof};
-use compliant_adapt_biomimetic::{BiomimeticConfig, Update};
+use compliant_adapt_biomimetic::{BiomimeticConfig, ReferenceForce, Update};
 
 use crate::common::*;
 
@@ -22,6 +22,13 @@ fn typetag_name_and_fields_load_from_toml() {
     assert_eq!(l.learned().unwrap().theta_ks.shape(), (3, 15));
     let c: BiomimeticConfig = toml::from_str("update = \"projection\"").unwrap();
     assert_eq!(c.update, Update::Projection);
+    assert_eq!(c.reference_force, ReferenceForce::Model, "the paper's eq 15 is the default");
+    let c: BiomimeticConfig = toml::from_str("reference_force = \"sensed\"").unwrap();
+    assert_eq!(c.reference_force, ReferenceForce::Sensed);
+    let e = toml::from_str::<BiomimeticConfig>("reference_force = \"measured\"")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("sensed") && e.contains("model"), "{e}");
 }
 
 #[test]
