@@ -4,16 +4,29 @@
 //! `n <= 3` DOFs of a mass (diagonal, or a full SPD mass matrix for coupled DOFs) moving along
 //! the world axes x, y, z, in an environment whose parameters are known, so every adaptation
 //! law can be checked against closed forms:
-//! - eq 7, `f_ext = F* + K_S* (x - origin) + K_D* xd` per DOF, piecewise constant in time
-//!   (`[\[environment\]]` segments, each active from its `start`); in eq 7's sign a positive
-//!   `k_s` is a destabilizing field, a negative one a restoring spring;
+//! - eq 7, `f_ext = F* + K_S* (x - origin) + K_D* xd`, piecewise constant in time
+//!   (`[\[environment\]]` segments, each active from its `start`); `K_S*` is diagonal (`k_s`)
+//!   or a full matrix (`stiffness`, coupled DOFs); in eq 7's sign a positive `k_s` is a
+//!   destabilizing field, a negative one a restoring spring;
 //! - one-sided walls (`[\[walls\]]`), spring-dampers that only push (position-dependent contact);
 //! - disturbance pushes ([`compliant_robot::Push`]), gravity.
 //!
 //! The sensed wrench is exactly `f_ext` (environment + walls + pushes) at the new state, no
-//! noise. Integration: the torque is held over the control period and the state is
-//! integrated with classical RK4 over `substeps` sub-steps (exact for constant forces, error
-//! `O((omega dt)^5)` per step for springs).
+//! noise. The torque is held over the control period.
+//!
+//! # Integration
+//! With `integration = "exact"` (default) a control period in which the dynamics are linear
+//! and time-invariant (one environment segment, no wall in contact at the start or the end of
+//! the period, no push starting or ending inside it) is integrated exactly: with
+//! `z = (x, xd)`, `zd = A z + B c`, `A = [[0, I], [M^-1 K_S*, M^-1 K_D*]]`, `B = [0; M^-1]` and
+//! the constant force `c = tau - G + F* - K_S* origin + push`, one step is
+//! `z(t + dt) = Phi z(t) + Psi c` with `Phi = exp(A dt)` and `Psi = int_0^dt exp(A s) ds B`,
+//! both taken once per segment at build time from the exponential of the augmented matrix
+//! `[[A, B], [0, 0]] dt` (nalgebra's Pade scaling-and-squaring `exp`). Every other period
+//! (wall contact, a boundary inside it) falls back to classical RK4 over `substeps` sub-steps
+//! (exact for constant forces, error `O((omega h)^5)` per sub-step for springs). A wall
+//! contact that starts and ends inside one period (under 1 ms) is not seen by the exact step.
+//! `integration = "rk4"` always uses RK4.
 //!
 //! Model ([`compliant_robot::ArmModel`]): `M` (constant), `C = 0`, `G = -M g`, tool Jacobian
 //! `J\[i\]\[i\] = 1` for linear axis `i` (rows 3-5 zero), `Jdot qd = 0`, so task-space control works
@@ -52,8 +65,12 @@ pub struct EnvironmentSegment {
     pub start: f64,
     /// `F*` \[N\] per DOF.
     pub f: PerDof,
-    /// `K_S*` \[N/m\] per DOF (eq 7 sign: positive pushes away from `origin`).
+    /// `K_S*` \[N/m\] per DOF, the diagonal (eq 7 sign: positive pushes away from `origin`).
     pub k_s: PerDof,
+    /// Optional full `K_S*` \[N/m\], `n` rows of `n` values; overrides `k_s`. Entry `(i, j)` is
+    /// the force on DOF `i` per metre of displacement of DOF `j` from `origin` (eq 7 with a
+    /// coupled environment stiffness; need not be symmetric).
+    pub stiffness: Option<Vec<Vec<f64>>>,
     /// `K_D*` \[N s/m\] per DOF.
     pub k_d: PerDof,
     /// Origin of `x` in eq 7 \[m\] per DOF.
@@ -66,6 +83,7 @@ impl Default for EnvironmentSegment {
             start: 0.0,
             f: PerDof::Scalar(0.0),
             k_s: PerDof::Scalar(0.0),
+            stiffness: None,
             k_d: PerDof::Scalar(0.0),
             origin: PerDof::Scalar(0.0),
         }
@@ -96,6 +114,18 @@ fn one() -> f64 {
     1.0
 }
 
+/// How a control period is integrated (see the crate docs, "Integration").
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Integration {
+    /// Exact (matrix-exponential) step whenever the period is linear and time-invariant, RK4
+    /// otherwise. Default.
+    #[default]
+    Exact,
+    /// Classical RK4 over `substeps` sub-steps, always.
+    Rk4,
+}
+
 /// Configuration of the point-mass backend.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -110,7 +140,9 @@ pub struct PointMassConfig {
     pub gravity: [f64; 3],
     /// Control period \[s\] (default 1 ms).
     pub dt: f64,
-    /// RK4 sub-steps per control period (default 4).
+    /// Integration of a control period (default `exact`; see the crate docs).
+    pub integration: Integration,
+    /// RK4 sub-steps per control period, for the periods RK4 integrates (default 4).
     pub substeps: u32,
     /// Initial position \[m\].
     pub initial_position: PerDof,
@@ -134,6 +166,7 @@ impl Default for PointMassConfig {
             mass_matrix: None,
             gravity: [0.0; 3],
             dt: 1e-3,
+            integration: Integration::Exact,
             substeps: 4,
             initial_position: PerDof::Scalar(0.0),
             initial_velocity: PerDof::Scalar(0.0),
@@ -145,12 +178,79 @@ impl Default for PointMassConfig {
     }
 }
 
+/// Small fixed-size storage: `n <= 3` DOFs, `2n <= 6` states.
+type V3 = [f64; 3];
+type M3 = [[f64; 3]; 3];
+
+/// One eq 7 segment, as used in a step: `f_ext = f0 + K x + d .* xd` (with `f0 = F* - K o`),
+/// and its exact one-period propagator `z1 = phi z0 + psi c`.
+#[derive(Debug, Clone)]
 struct Segment {
     start: f64,
-    f: DVector<f64>,
-    k: DVector<f64>,
-    d: DVector<f64>,
-    o: DVector<f64>,
+    f0: V3,
+    k: M3,
+    d: V3,
+    phi: [[f64; 6]; 6],
+    psi: [[f64; 3]; 6],
+}
+
+/// The linear segment of the free space (no environment, or before the first segment).
+fn free_segment() -> Segment {
+    Segment {
+        start: f64::NEG_INFINITY,
+        f0: [0.0; 3],
+        k: [[0.0; 3]; 3],
+        d: [0.0; 3],
+        phi: [[0.0; 6]; 6],
+        psi: [[0.0; 3]; 6],
+    }
+}
+
+/// `Phi = exp(A dt)`, `Psi = int_0^dt exp(A s) ds B` for `zd = A z + B c` (see the crate
+/// docs), from the exponential of the augmented `3n x 3n` matrix `[[A, B], [0, 0]] dt`.
+fn propagator(seg: &mut Segment, m_inv: &M3, n: usize, dt: f64) -> Result<(), BuildError> {
+    let mut aug = DMatrix::<f64>::zeros(3 * n, 3 * n);
+    for i in 0..n {
+        aug[(i, n + i)] = dt; // xd
+        for j in 0..n {
+            let (mut mk, mut md) = (0.0, 0.0);
+            for l in 0..n {
+                mk += m_inv[i][l] * seg.k[l][j];
+                md += if l == j { m_inv[i][l] * seg.d[l] } else { 0.0 };
+            }
+            aug[(n + i, j)] = mk * dt;
+            aug[(n + i, n + j)] = md * dt;
+            aug[(n + i, 2 * n + j)] = m_inv[i][j] * dt;
+        }
+    }
+    let e = aug.exp();
+    if e.iter().any(|v| !v.is_finite()) {
+        return Err(BuildError::invalid("environment", "the exact propagator is not finite"));
+    }
+    for i in 0..2 * n {
+        for j in 0..2 * n {
+            seg.phi[i][j] = e[(i, j)];
+        }
+        for j in 0..n {
+            seg.psi[i][j] = e[(i, 2 * n + j)];
+        }
+    }
+    Ok(())
+}
+
+fn matrix_rows(field: &str, rows: &[Vec<f64>], n: usize) -> Result<M3, BuildError> {
+    BuildError::check_len(field, n, rows.len())?;
+    let mut m = [[0.0; 3]; 3];
+    for (i, r) in rows.iter().enumerate() {
+        BuildError::check_len(&format!("{field}[{i}]"), n, r.len())?;
+        for (j, v) in r.iter().enumerate() {
+            if !v.is_finite() {
+                return Err(BuildError::invalid(format!("{field}[{i}][{j}]"), "must be finite"));
+            }
+            m[i][j] = *v;
+        }
+    }
+    Ok(m)
 }
 
 impl PointMassConfig {
@@ -169,14 +269,8 @@ impl PointMassConfig {
         }
         let mass = match &self.mass_matrix {
             Some(rows) => {
-                BuildError::check_len("mass_matrix", n, rows.len())?;
-                let mut mm = DMatrix::zeros(n, n);
-                for (i, r) in rows.iter().enumerate() {
-                    BuildError::check_len(&format!("mass_matrix[{i}]"), n, r.len())?;
-                    for (j, v) in r.iter().enumerate() {
-                        mm[(i, j)] = *v;
-                    }
-                }
+                let m3 = matrix_rows("mass_matrix", rows, n)?;
+                let mm = DMatrix::from_fn(n, n, |i, j| m3[i][j]);
                 if (&mm - mm.transpose()).amax() > 1e-12 * mm.amax()
                     || mm.clone().cholesky().is_none()
                 {
@@ -195,10 +289,18 @@ impl PointMassConfig {
                 DMatrix::from_diagonal(&m)
             }
         };
-        let m_inv = mass
+        let m_inv_d = mass
             .clone()
             .try_inverse()
             .ok_or_else(|| BuildError::invalid("mass", "mass matrix is not invertible"))?;
+        let mut m_inv = [[0.0; 3]; 3];
+        for i in 0..n {
+            for j in 0..n {
+                m_inv[i][j] = m_inv_d[(i, j)];
+            }
+        }
+        let mut free = free_segment();
+        propagator(&mut free, &m_inv, n, self.dt)?;
         let mut segments = Vec::new();
         let mut last = f64::NEG_INFINITY;
         for (k, s) in self.environment.iter().enumerate() {
@@ -208,13 +310,30 @@ impl PointMassConfig {
                 return Err(BuildError::invalid(p("start"), "segments must be sorted by start"));
             }
             last = s.start;
-            segments.push(Segment {
-                start: s.start,
-                f: s.f.expand(&p("f"), n)?,
-                k: s.k_s.expand(&p("k_s"), n)?,
-                d: s.k_d.expand(&p("k_d"), n)?,
-                o: s.origin.expand(&p("origin"), n)?,
-            });
+            let f = s.f.expand(&p("f"), n)?;
+            let o = s.origin.expand(&p("origin"), n)?;
+            let d = s.k_d.expand(&p("k_d"), n)?;
+            let kmat = match &s.stiffness {
+                Some(rows) => matrix_rows(&p("stiffness"), rows, n)?,
+                None => {
+                    let kd = s.k_s.expand(&p("k_s"), n)?;
+                    let mut m = [[0.0; 3]; 3];
+                    for i in 0..n {
+                        m[i][i] = kd[i];
+                    }
+                    m
+                }
+            };
+            let mut seg = free_segment();
+            seg.start = s.start;
+            seg.k = kmat;
+            for i in 0..n {
+                seg.d[i] = d[i];
+                seg.f0[i] = f[i] - (0..n).map(|j| kmat[i][j] * o[j]).sum::<f64>();
+            }
+            propagator(&mut seg, &m_inv, n, self.dt)
+                .map_err(|_| BuildError::invalid(p("k_s"), "the exact propagator is not finite"))?;
+            segments.push(seg);
         }
         for (k, w) in self.walls.iter().enumerate() {
             let p = |name: &str| format!("walls[{k}].{name}");
@@ -250,7 +369,7 @@ impl PointMassConfig {
             joints: names[..n].iter().map(|s| s.to_string()).collect(),
             position_limits: vec![(f64::NEG_INFINITY, f64::INFINITY); n],
             velocity_limits: DVector::from_element(n, f64::INFINITY),
-            effort_limits: effort,
+            effort_limits: effort.clone(),
             tool_frame: "mass".into(),
             dt: self.dt,
         };
@@ -259,7 +378,12 @@ impl PointMassConfig {
             jac[(i, i)] = 1.0;
         }
         let mut pm = PointMass {
+            n,
+            dt: self.dt,
+            exact: self.integration == Integration::Exact,
             spec,
+            gravity: std::array::from_fn(|i| if i < n { grav[i] } else { 0.0 }),
+            effort: std::array::from_fn(|i| if i < n { effort[i] } else { 0.0 }),
             model: ArmTerms {
                 mass,
                 bias: grav.clone(),
@@ -268,6 +392,7 @@ impl PointMassConfig {
                 jdot_qd: Vector6::zeros(),
             },
             m_inv,
+            free,
             segments,
             walls: self.walls.clone(),
             pushes: self.pushes.clone(),
@@ -276,13 +401,9 @@ impl PointMassConfig {
             qd0,
             state: RobotState::zeros(n),
             steps: 0,
-            k: [(); 4].map(|_| (DVector::zeros(n), DVector::zeros(n))),
-            tmp_q: DVector::zeros(n),
-            tmp_v: DVector::zeros(n),
-            force: DVector::zeros(n),
-            u: DVector::zeros(n),
             max_wall_force: 0.0,
             contact_ticks: 0,
+            exact_steps: 0,
         };
         pm.reset();
         Ok(pm)
@@ -298,9 +419,15 @@ impl RobotBackendConfig for PointMassConfig {
 
 /// The running point mass. Build it with [`PointMassConfig::build_backend`].
 pub struct PointMass {
+    n: usize,
+    dt: f64,
+    exact: bool,
     spec: RobotSpec,
+    gravity: V3,
+    effort: V3,
     model: ArmTerms,
-    m_inv: DMatrix<f64>,
+    m_inv: M3,
+    free: Segment,
     segments: Vec<Segment>,
     walls: Vec<Wall>,
     pushes: Vec<Push>,
@@ -309,25 +436,36 @@ pub struct PointMass {
     qd0: DVector<f64>,
     state: RobotState,
     steps: u64,
-    k: [(DVector<f64>, DVector<f64>); 4],
-    tmp_q: DVector<f64>,
-    tmp_v: DVector<f64>,
-    force: DVector<f64>,
-    u: DVector<f64>,
     max_wall_force: f64,
     contact_ticks: u64,
+    exact_steps: u64,
 }
 
 impl PointMass {
-    /// External force `f_ext(t, x, xd)` per DOF into `out` (environment + walls + pushes);
-    /// returns the wall part's largest magnitude.
-    fn external(&self, t: f64, x: &DVector<f64>, v: &DVector<f64>, out: &mut DVector<f64>) -> f64 {
-        out.fill(0.0);
-        if let Some(s) = self.segments.iter().rev().find(|s| t >= s.start) {
-            for i in 0..out.len() {
-                out[i] = s.f[i] + s.k[i] * (x[i] - s.o[i]) + s.d[i] * v[i];
+    /// Number of control periods integrated exactly (see the crate docs) since the last reset;
+    /// the others used RK4.
+    pub fn exact_steps(&self) -> u64 {
+        self.exact_steps
+    }
+
+    /// The segment active at time `t`.
+    fn segment(&self, t: f64) -> &Segment {
+        self.segments.iter().rev().find(|s| t >= s.start).unwrap_or(&self.free)
+    }
+
+    /// Sum of the pushes active at `t` into `out` (first `n` components).
+    fn pushes_at(&self, t: f64, out: &mut V3) {
+        for p in &self.pushes {
+            if t >= p.start && t < p.start + p.duration {
+                for i in 0..self.n {
+                    out[i] += p.force[i];
+                }
             }
         }
+    }
+
+    /// Wall force per DOF at `(x, v)` added to `out`; returns the largest wall force.
+    fn walls_at(&self, x: &V3, v: &V3, out: &mut V3) -> f64 {
         let mut wall_max: f64 = 0.0;
         for w in &self.walls {
             let depth = w.normal * (w.position - x[w.dof]);
@@ -337,49 +475,132 @@ impl PointMass {
                 wall_max = wall_max.max(f);
             }
         }
-        for p in &self.pushes {
-            if t >= p.start && t < p.start + p.duration {
-                for i in 0..out.len() {
-                    out[i] += p.force[i];
-                }
-            }
-        }
         wall_max
     }
 
-    /// Acceleration for stage `k` at `(t, x, v)` with held input `u` (tau - G).
-    fn stage(&mut self, k: usize, t: f64, use_tmp: bool) {
-        let (x, v) =
-            if use_tmp { (&self.tmp_q, &self.tmp_v) } else { (&self.state.q, &self.state.qd) };
-        let mut f = std::mem::take(&mut self.force);
+    /// True if some wall is penetrated at `x`.
+    fn in_contact(&self, x: &V3) -> bool {
+        self.walls.iter().any(|w| w.normal * (w.position - x[w.dof]) > 0.0)
+    }
+
+    /// External force `f_ext(t, x, xd)` per DOF (environment + walls + pushes); returns the
+    /// wall part's largest magnitude.
+    fn external(&self, t: f64, x: &V3, v: &V3, out: &mut V3) -> f64 {
+        let n = self.n;
+        let s = self.segment(t);
+        for i in 0..n {
+            let mut f = s.f0[i] + s.d[i] * v[i];
+            for j in 0..n {
+                f += s.k[i][j] * x[j];
+            }
+            out[i] = f;
+        }
+        self.pushes_at(t, out);
+        self.walls_at(x, v, out)
+    }
+
+    /// Acceleration `M^-1 (u + f_ext)` at `(t, x, v)`.
+    fn accel(&self, t: f64, x: &V3, v: &V3, u: &V3) -> V3 {
+        let n = self.n;
+        let mut f = [0.0; 3];
         self.external(t, x, v, &mut f);
-        f += &self.u;
-        let (kx, kv) = &mut self.k[k];
-        kx.copy_from(if use_tmp { &self.tmp_v } else { &self.state.qd });
-        self.m_inv.mul_to(&f, kv);
-        self.force = f;
+        for i in 0..n {
+            f[i] += u[i];
+        }
+        let mut a = [0.0; 3];
+        for i in 0..n {
+            for j in 0..n {
+                a[i] += self.m_inv[i][j] * f[j];
+            }
+        }
+        a
+    }
+
+    /// Classical RK4 over `substeps` sub-steps from `t` with held input `u` (`tau - G`).
+    fn rk4(&self, t: f64, x: &mut V3, v: &mut V3, u: &V3) {
+        let n = self.n;
+        let h = self.dt / self.substeps as f64;
+        let mut t = t;
+        for _ in 0..self.substeps {
+            let (x0, v0) = (*x, *v);
+            let mut kx = [[0.0; 3]; 4];
+            let mut kv = [[0.0; 3]; 4];
+            kx[0] = v0;
+            kv[0] = self.accel(t, &x0, &v0, u);
+            for (s, c) in [(1usize, 0.5), (2, 0.5), (3, 1.0)] {
+                let (mut xs, mut vs) = ([0.0; 3], [0.0; 3]);
+                for i in 0..n {
+                    xs[i] = x0[i] + c * h * kx[s - 1][i];
+                    vs[i] = v0[i] + c * h * kv[s - 1][i];
+                }
+                kx[s] = vs;
+                kv[s] = self.accel(t + c * h, &xs, &vs, u);
+            }
+            for i in 0..n {
+                x[i] = x0[i] + h / 6.0 * (kx[0][i] + 2.0 * kx[1][i] + 2.0 * kx[2][i] + kx[3][i]);
+                v[i] = v0[i] + h / 6.0 * (kv[0][i] + 2.0 * kv[1][i] + 2.0 * kv[2][i] + kv[3][i]);
+            }
+            t += h;
+        }
+    }
+
+    /// The exact step over `[t, t + dt]` if the period is linear and time-invariant (no
+    /// segment or push boundary strictly inside it, no wall contact at its start or end).
+    fn exact_step(&self, t: f64, x: &mut V3, v: &mut V3, u: &V3) -> bool {
+        let n = self.n;
+        let t1 = t + self.dt;
+        let inside = |b: f64| b > t && b < t1;
+        if self.segments.iter().any(|s| inside(s.start))
+            || self.pushes.iter().any(|p| inside(p.start) || inside(p.start + p.duration))
+            || self.in_contact(x)
+        {
+            return false;
+        }
+        let s = self.segment(t);
+        let mut c = [0.0; 3];
+        for i in 0..n {
+            c[i] = u[i] + s.f0[i];
+        }
+        self.pushes_at(t, &mut c);
+        let mut z0 = [0.0; 6];
+        z0[..n].copy_from_slice(&x[..n]);
+        z0[n..2 * n].copy_from_slice(&v[..n]);
+        let mut z1 = [0.0; 6];
+        for i in 0..2 * n {
+            let (row, prow) = (&s.phi[i], &s.psi[i]);
+            let mut acc = 0.0;
+            for j in 0..2 * n {
+                acc += row[j] * z0[j];
+            }
+            for j in 0..n {
+                acc += prow[j] * c[j];
+            }
+            z1[i] = acc;
+        }
+        let x1: V3 = std::array::from_fn(|i| if i < n { z1[i] } else { 0.0 });
+        if self.in_contact(&x1) {
+            return false;
+        }
+        *x = x1;
+        v[..n].copy_from_slice(&z1[n..2 * n]);
+        true
     }
 
     fn update_outputs(&mut self) {
-        let n = self.spec.dofs();
-        self.state.tool_position = Vector3::zeros();
-        self.state.tool_linear_velocity = Vector3::zeros();
-        for i in 0..n {
-            self.state.tool_position[i] = self.state.q[i];
-            self.state.tool_linear_velocity[i] = self.state.qd[i];
-        }
-        let mut f = std::mem::take(&mut self.force);
-        let wall = self.external(self.state.t, &self.state.q, &self.state.qd, &mut f);
+        let n = self.n;
+        let (mut x, mut v) = ([0.0; 3], [0.0; 3]);
+        x[..n].copy_from_slice(self.state.q.as_slice());
+        v[..n].copy_from_slice(self.state.qd.as_slice());
+        self.state.tool_position = Vector3::from(x);
+        self.state.tool_linear_velocity = Vector3::from(v);
+        let mut f = [0.0; 3];
+        let wall = self.external(self.state.t, &x, &v, &mut f);
         if wall > 0.0 {
             self.contact_ticks += 1;
             self.max_wall_force = self.max_wall_force.max(wall);
         }
-        self.state.wrench = Vector6::zeros();
-        for i in 0..n {
-            self.state.wrench[i] = f[i];
-        }
+        self.state.wrench = Vector6::new(f[0], f[1], f[2], 0.0, 0.0, 0.0);
         self.state.wrench_true = self.state.wrench;
-        self.force = f;
     }
 }
 
@@ -397,43 +618,35 @@ impl RobotBackend for PointMass {
     }
 
     fn step(&mut self, tau: &DVector<f64>) -> Result<(), BackendError> {
-        let n = self.spec.dofs();
+        let n = self.n;
         if tau.len() != n {
             return Err(BackendError::TorqueLength { expected: n, found: tau.len() });
         }
+        let tau = tau.as_slice();
         if let Some(joint) = tau.iter().position(|t| !t.is_finite()) {
             return Err(BackendError::NonFiniteTorque { joint });
         }
+        let mut u = [0.0; 3];
+        let applied = self.state.tau_applied.as_mut_slice();
         for i in 0..n {
-            let lim = self.spec.effort_limits[i];
-            let t = tau[i].clamp(-lim, lim);
-            self.state.tau_applied[i] = t;
-            self.u[i] = t - self.model.gravity[i];
+            let t = tau[i].clamp(-self.effort[i], self.effort[i]);
+            applied[i] = t;
+            u[i] = t - self.gravity[i];
         }
-        let h = self.spec.dt / self.substeps as f64;
-        let mut t = self.state.t;
-        for _ in 0..self.substeps {
-            // Classical RK4 on (x, v).
-            self.stage(0, t, false);
-            for (s, c) in [(1usize, 0.5), (2, 0.5), (3, 1.0)] {
-                for i in 0..n {
-                    self.tmp_q[i] = self.state.q[i] + c * h * self.k[s - 1].0[i];
-                    self.tmp_v[i] = self.state.qd[i] + c * h * self.k[s - 1].1[i];
-                }
-                self.stage(s, t + c * h, true);
-            }
-            for i in 0..n {
-                let k = &self.k;
-                self.state.q[i] +=
-                    h / 6.0 * (k[0].0[i] + 2.0 * k[1].0[i] + 2.0 * k[2].0[i] + k[3].0[i]);
-                self.state.qd[i] +=
-                    h / 6.0 * (k[0].1[i] + 2.0 * k[1].1[i] + 2.0 * k[2].1[i] + k[3].1[i]);
-            }
-            t += h;
+        let (mut x, mut v) = ([0.0; 3], [0.0; 3]);
+        x[..n].copy_from_slice(self.state.q.as_slice());
+        v[..n].copy_from_slice(self.state.qd.as_slice());
+        let t = self.state.t;
+        if self.exact && self.exact_step(t, &mut x, &mut v, &u) {
+            self.exact_steps += 1;
+        } else {
+            self.rk4(t, &mut x, &mut v, &u);
         }
+        self.state.q.as_mut_slice().copy_from_slice(&x[..n]);
+        self.state.qd.as_mut_slice().copy_from_slice(&v[..n]);
         self.steps += 1;
-        self.state.t = self.steps as f64 * self.spec.dt;
-        if self.state.q.iter().chain(self.state.qd.iter()).any(|v| !v.is_finite()) {
+        self.state.t = self.steps as f64 * self.dt;
+        if x.iter().chain(v.iter()).any(|v| !v.is_finite()) {
             return Err(BackendError::Diverged { t_ms: (self.state.t * 1e3) as u64 });
         }
         self.update_outputs();
@@ -441,11 +654,12 @@ impl RobotBackend for PointMass {
     }
 
     fn reset(&mut self) {
-        let n = self.spec.dofs();
+        let n = self.n;
         self.state = RobotState::zeros(n);
         self.state.q.copy_from(&self.q0);
         self.state.qd.copy_from(&self.qd0);
         self.steps = 0;
+        self.exact_steps = 0;
         self.max_wall_force = 0.0;
         self.contact_ticks = 0;
         self.update_outputs();

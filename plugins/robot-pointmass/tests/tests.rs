@@ -2,14 +2,15 @@
 
 use compliant_core::PerDof;
 use compliant_robot::{BackendError, Metric, Push, RobotBackend, RobotBackendConfig};
-use compliant_robot_pointmass::{EnvironmentSegment, PointMassConfig, Wall};
+use compliant_robot_pointmass::{EnvironmentSegment, Integration, PointMassConfig, Wall};
 use compliant_testkit::alloc::{CountingAlloc, allocations_in};
 use nalgebra::DVector;
 
 #[global_allocator]
 static ALLOC: CountingAlloc = CountingAlloc;
 
-/// Constant force (gravity + push + constant torque): RK4 is exact for a parabola.
+/// Constant force (gravity + push + constant torque): the exact step (and RK4) reproduce the
+/// parabola to rounding.
 #[test]
 fn constant_forces_give_exact_parabola() {
     let cfg = PointMassConfig {
@@ -28,7 +29,7 @@ fn constant_forces_give_exact_parabola() {
     let t: f64 = 1.0;
     let want = [0.5 * 2.0 * t * t, 0.5 * 0.5 * t * t, -0.5 * 9.81 * t * t];
     for i in 0..3 {
-        // Rounding of 4000 RK4 sub-steps.
+        // Rounding of 1000 steps.
         assert!((s.q[i] - want[i]).abs() < 1e-10, "{i}: {} vs {}", s.q[i], want[i]);
     }
     // Sensed force = f_ext (push only: gravity is not an external contact force).
@@ -157,4 +158,111 @@ fn toml_config_and_errors() {
         ..Default::default()
     };
     assert!(bad.build_backend().err().unwrap().to_string().contains("positive definite"));
+}
+
+/// Damped restoring spring (eq 7 with `K_S* = -100`, `K_D* = -2`, 1 kg):
+/// `x(t) = x0 e^-t (cos(w t) + sin(w t) / w)`, `w = sqrt(99)`. The exact step is the matrix
+/// exponential of the linear system, so after 2000 steps only rounding remains: bound 1e-14 m
+/// (measured 4e-16). RK4 with 4 sub-steps, measured 9e-14 here, fails that bound, so the test
+/// also shows the exact branch was taken.
+#[test]
+fn exact_step_matches_damped_closed_form() {
+    let run = |integration| {
+        let cfg = PointMassConfig {
+            dofs: 1,
+            mass: PerDof::Scalar(1.0),
+            initial_position: PerDof::Scalar(0.1),
+            integration,
+            environment: vec![EnvironmentSegment {
+                k_s: PerDof::Scalar(-100.0),
+                k_d: PerDof::Scalar(-2.0),
+                ..Default::default()
+            }],
+            ..Default::default()
+        };
+        let mut pm = cfg.build_backend().unwrap();
+        let tau = DVector::zeros(1);
+        for _ in 0..2000 {
+            pm.step(&tau).unwrap();
+        }
+        let w = 99f64.sqrt();
+        let t: f64 = 2.0;
+        let want = 0.1 * (-t).exp() * ((w * t).cos() + (w * t).sin() / w);
+        ((pm.state().q[0] - want).abs(), pm.exact_steps())
+    };
+    let (err_exact, exact_steps) = run(Integration::Exact);
+    let (err_rk4, rk4_exact_steps) = run(Integration::Rk4);
+    assert_eq!((exact_steps, rk4_exact_steps), (2000, 0));
+    assert!(err_exact < 1e-14, "exact: {err_exact:e}");
+    assert!(err_rk4 > 1e-14 && err_rk4 < 1e-9, "rk4: {err_rk4:e}");
+}
+
+/// Coupled 3-DOF mass (full SPD `mass_matrix`), full environment `stiffness` with off-diagonal
+/// terms, damping, `F*`, gravity, a torque and a push that starts and ends between control
+/// ticks: the exact steps (and the RK4 fallback at the push boundaries) agree with a fine RK4
+/// (400 sub-steps per ms, truncation error far below rounding) to 1e-11 m and 1e-10 m/s after
+/// 1 s (measured ~1e-14: rounding of 1000 steps).
+#[test]
+fn coupled_exact_step_matches_fine_rk4() {
+    let run = |integration, substeps| {
+        let cfg = PointMassConfig {
+            mass_matrix: Some(vec![vec![2.0, 0.6, 0.3], vec![0.6, 2.0, 0.6], vec![0.3, 0.6, 2.0]]),
+            gravity: [0.0, 0.0, -9.81],
+            initial_position: PerDof::List(vec![0.1, -0.05, 0.02]),
+            integration,
+            substeps,
+            environment: vec![EnvironmentSegment {
+                f: PerDof::List(vec![1.0, -2.0, 0.5]),
+                stiffness: Some(vec![
+                    vec![-200.0, 60.0, 0.0],
+                    vec![60.0, -150.0, 40.0],
+                    vec![0.0, 40.0, -100.0],
+                ]),
+                k_d: PerDof::Scalar(-3.0),
+                origin: PerDof::List(vec![0.0, 0.01, -0.01]),
+                ..Default::default()
+            }],
+            pushes: vec![Push { start: 0.2005, duration: 0.3, force: [0.0, 5.0, 0.0] }],
+            ..Default::default()
+        };
+        let mut pm = cfg.build_backend().unwrap();
+        let tau = DVector::from_vec(vec![0.5, 0.0, 19.62]);
+        for _ in 0..1000 {
+            pm.step(&tau).unwrap();
+        }
+        (pm.state().q.clone(), pm.state().qd.clone(), pm.exact_steps())
+    };
+    let (q, qd, exact) = run(Integration::Exact, 400);
+    let (q_ref, qd_ref, _) = run(Integration::Rk4, 400);
+    // The push boundaries 0.2005 and 0.5005 s fall inside a period: exactly 2 RK4 periods,
+    // done by both runs with the same sub-steps, so only the exact periods differ.
+    assert_eq!(exact, 998);
+    assert!((&q - &q_ref).amax() < 1e-11, "q {q} vs {q_ref}");
+    assert!((&qd - &qd_ref).amax() < 1e-10, "qd {qd} vs {qd_ref}");
+    // The coupling is real: y and z move although only x and z are driven initially.
+    assert!((q[1] - (-0.05)).abs() > 1e-3);
+}
+
+/// In wall contact the step falls back to RK4 (the wall force is one-sided, not linear).
+#[test]
+fn wall_contact_falls_back_to_rk4_and_errors_name_stiffness() {
+    let cfg = PointMassConfig {
+        dofs: 1,
+        initial_position: PerDof::Scalar(-1e-3),
+        walls: vec![Wall { dof: 0, position: 0.0, normal: 1.0, stiffness: 1e4, damping: 50.0 }],
+        ..Default::default()
+    };
+    let mut pm = cfg.build_backend().unwrap();
+    pm.step(&DVector::zeros(1)).unwrap();
+    assert_eq!(pm.exact_steps(), 0);
+    let bad = PointMassConfig {
+        dofs: 2,
+        environment: vec![EnvironmentSegment {
+            stiffness: Some(vec![vec![1.0, 0.0], vec![0.0]]),
+            ..Default::default()
+        }],
+        ..Default::default()
+    };
+    let e = bad.build_backend().err().unwrap().to_string();
+    assert!(e.contains("environment[0].stiffness[1]"), "{e}");
 }
