@@ -3,10 +3,10 @@
 use compliant_adapt::Impedance;
 use compliant_core::{BuildError, ControlSpace, PerDof};
 use compliant_robot::{ArmModel, RobotSpec, RobotState};
-use nalgebra::{DMatrix, DVector, Matrix3, UnitQuaternion, Vector3};
+use nalgebra::{DVector, UnitQuaternion};
 use serde::{Deserialize, Serialize};
 
-use crate::linalg::{cholesky_in_place, cholesky_solve_in_place};
+use crate::linalg::{cholesky_in_place, cholesky_solve_in_place, inverse3};
 
 /// Configuration of the controller of eqs 2-6 (plain serde, not a plugin).
 ///
@@ -105,10 +105,14 @@ impl ControllerConfig {
             m,
             gamma,
             effort: spec.effort_limits.clone(),
-            chol: DMatrix::zeros(n, n),
-            y: DMatrix::zeros(n, 3),
-            tmp_n: DVector::zeros(n),
-            tau0: DVector::zeros(n),
+            chol: vec![0.0; n * n],
+            y: vec![0.0; 3 * n],
+            lam: [[0.0; 3]; 3],
+            mass_key: vec![0.0; n * n],
+            jac_key: vec![0.0; 6 * n],
+            cached: false,
+            jw_zero: false,
+            tau0: vec![0.0; n],
             eps: DVector::zeros(m),
             a: DVector::zeros(m),
             q_hold: DVector::zeros(n),
@@ -180,10 +184,20 @@ pub struct Controller {
     m: usize,
     gamma: DVector<f64>,
     effort: DVector<f64>,
-    chol: DMatrix<f64>,
-    y: DMatrix<f64>,
-    tmp_n: DVector<f64>,
-    tau0: DVector<f64>,
+    /// Task space: Cholesky factor of `M` (column-major `n x n`).
+    chol: Vec<f64>,
+    /// Task space: `Y = M^-1 Jv^T`, column-major `n x 3`.
+    y: Vec<f64>,
+    /// Task space: `Lambda = (Jv M^-1 Jv^T)^-1`, row-major.
+    lam: [[f64; 3]; 3],
+    /// Task space: the `M` and `J` that `chol`, `y`, `lam`, `jw_zero` were computed from.
+    mass_key: Vec<f64>,
+    jac_key: Vec<f64>,
+    /// True when `mass_key`/`jac_key` hold the inputs of the cached factors.
+    cached: bool,
+    /// True when the angular rows `Jw` of the cached Jacobian are all zero.
+    jw_zero: bool,
+    tau0: Vec<f64>,
     eps: DVector<f64>,
     a: DVector<f64>,
     q_hold: DVector<f64>,
@@ -285,6 +299,47 @@ impl Controller {
         Ok(())
     }
 
+    /// Recompute the factors that depend on `M` and `J` only (Cholesky of `M`,
+    /// `Y = M^-1 Jv^T`, `Lambda`), unless both are bit-for-bit those of the last call: then the
+    /// cached factors are exactly what the recomputation would give. Comparing `n^2 + 6n`
+    /// values costs far less than the factorization, and for a moving arm the first entry
+    /// usually differs, so the check is nearly free there.
+    fn task_factors(&mut self, model: &dyn ArmModel) -> Result<(), ControlError> {
+        let n = self.n;
+        let (mass, jac) = (model.mass_matrix().as_slice(), model.tool_jacobian().as_slice());
+        if self.cached && self.mass_key == mass && self.jac_key == jac {
+            return Ok(());
+        }
+        self.cached = false;
+        self.chol.copy_from_slice(mass);
+        cholesky_in_place(&mut self.chol, n).map_err(|pivot| ControlError::MassMatrix { pivot })?;
+        // Y = M^-1 Jv^T: column r of Y is row r of Jv (jac is column-major 6 x n).
+        for i in 0..n {
+            for r in 0..3 {
+                self.y[r * n + i] = jac[i * 6 + r];
+            }
+        }
+        cholesky_solve_in_place(&self.chol, n, &mut self.y);
+        // Lambda^-1 = Jv Y.
+        let mut lam_inv = [[0.0; 3]; 3];
+        for r in 0..3 {
+            for c in 0..3 {
+                let yc = &self.y[c * n..(c + 1) * n];
+                let mut s = 0.0;
+                for k in 0..n {
+                    s += jac[k * 6 + r] * yc[k];
+                }
+                lam_inv[r][c] = s;
+            }
+        }
+        self.lam = inverse3(&lam_inv).ok_or(ControlError::Singular)?;
+        self.jw_zero = (0..n).all(|i| jac[i * 6 + 3..i * 6 + 6].iter().all(|v| *v == 0.0));
+        self.mass_key.copy_from_slice(mass);
+        self.jac_key.copy_from_slice(jac);
+        self.cached = true;
+        Ok(())
+    }
+
     fn task_space(
         &mut self,
         model: &dyn ArmModel,
@@ -293,46 +348,29 @@ impl Controller {
         tau: &mut DVector<f64>,
     ) -> Result<(), ControlError> {
         let n = self.n;
-        let jac = model.tool_jacobian();
-        let bias = model.bias();
+        self.task_factors(model)?;
+        let jac = model.tool_jacobian().as_slice(); // column-major 6 x n
+        let bias = model.bias().as_slice();
         let jdqd = model.tool_jdot_qd();
-        // Cholesky of M, then Y = M^-1 Jv^T (n x 3).
-        self.chol.copy_from(model.mass_matrix());
-        cholesky_in_place(&mut self.chol).map_err(|pivot| ControlError::MassMatrix { pivot })?;
-        for i in 0..n {
-            for r in 0..3 {
-                self.y[(i, r)] = jac[(r, i)];
-            }
-        }
-        cholesky_solve_in_place(&self.chol, &mut self.y);
-        // Lambda^-1 = Jv Y.
-        let mut lam_inv = Matrix3::zeros();
+        let (y, lam) = (self.y.as_slice(), &self.lam);
+        let (a, eps, gamma, w) =
+            (self.a.as_slice(), self.eps.as_slice(), self.gamma.as_slice(), imp.w.as_slice());
+        // mu + p = Lambda (Jv M^-1 bias - Jvdot qd); Jv M^-1 bias = Y^T bias. With xdd_e:
+        // F_t = Lambda (xdd_e + Y^T bias - Jvdot qd) - Gamma eps + w.
+        let mut rhs = [0.0; 3];
         for r in 0..3 {
-            for c in 0..3 {
-                let mut s = 0.0;
-                for k in 0..n {
-                    s += jac[(r, k)] * self.y[(k, c)];
-                }
-                lam_inv[(r, c)] = s;
-            }
-        }
-        let scale = lam_inv.amax();
-        let lam = match lam_inv.try_inverse() {
-            Some(l) if scale > 0.0 && lam_inv.determinant().abs() > 1e-12 * scale.powi(3) => l,
-            _ => return Err(ControlError::Singular),
-        };
-        // mu + p = Lambda (Jv M^-1 bias - Jvdot qd); Jv M^-1 bias = Y^T bias.
-        let mut rhs = Vector3::zeros();
-        for r in 0..3 {
-            let mut s = self.a[r] - jdqd[r];
+            let yr = &y[r * n..(r + 1) * n];
+            let mut s = a[r] - jdqd[r];
             for k in 0..n {
-                s += self.y[(k, r)] * bias[k];
+                s += yr[k] * bias[k];
             }
             rhs[r] = s;
         }
-        let mut f_t = lam * rhs;
+        let mut f_t = [0.0; 3];
         for r in 0..3 {
-            f_t[r] += -self.gamma[r] * self.eps[r] + imp.w[r];
+            f_t[r] = lam[r][0] * rhs[0] + lam[r][1] * rhs[1] + lam[r][2] * rhs[2]
+                - gamma[r] * eps[r]
+                + w[r];
         }
         // Secondary terms tau_0: orientation and posture, captured at the first tick.
         if !self.holding {
@@ -340,35 +378,41 @@ impl Controller {
             self.r_hold = state.tool_orientation;
             self.holding = true;
         }
-        let phi = (state.tool_orientation * self.r_hold.inverse()).scaled_axis();
-        let torque = -self.cfg.orientation_stiffness * phi
-            - self.cfg.orientation_damping * state.tool_angular_velocity;
+        let (q, qd, q_hold) = (state.q.as_slice(), state.qd.as_slice(), self.q_hold.as_slice());
+        let (kp, dp) = (self.cfg.posture_stiffness, self.cfg.posture_damping);
         for i in 0..n {
-            let mut s = -self.cfg.posture_stiffness * (state.q[i] - self.q_hold[i])
-                - self.cfg.posture_damping * state.qd[i];
-            for r in 0..3 {
-                s += jac[(3 + r, i)] * torque[r];
+            self.tau0[i] = -kp * (q[i] - q_hold[i]) - dp * qd[i];
+        }
+        // The orientation term enters through Jw^T only: with Jw = 0 (a point mass) it adds
+        // exactly zero and is not evaluated.
+        if !self.jw_zero {
+            let phi = (state.tool_orientation * self.r_hold.inverse()).scaled_axis();
+            let torque = -self.cfg.orientation_stiffness * phi
+                - self.cfg.orientation_damping * state.tool_angular_velocity;
+            for i in 0..n {
+                let col = &jac[i * 6 + 3..i * 6 + 6];
+                self.tau0[i] += col[0] * torque[0] + col[1] * torque[1] + col[2] * torque[2];
             }
-            self.tau0[i] = s;
         }
         // N^T tau_0 = tau_0 - Jv^T Lambda Y^T tau_0.
-        let mut yt = Vector3::zeros();
+        let mut yt = [0.0; 3];
         for r in 0..3 {
+            let yr = &y[r * n..(r + 1) * n];
             let mut s = 0.0;
             for k in 0..n {
-                s += self.y[(k, r)] * self.tau0[k];
+                s += yr[k] * self.tau0[k];
             }
             yt[r] = s;
         }
-        let proj = lam * yt;
-        for i in 0..n {
-            let mut s = self.tau0[i];
-            for r in 0..3 {
-                s += jac[(r, i)] * (f_t[r] - proj[r]);
-            }
-            self.tmp_n[i] = s;
+        let mut g = [0.0; 3];
+        for r in 0..3 {
+            g[r] = f_t[r] - (lam[r][0] * yt[0] + lam[r][1] * yt[1] + lam[r][2] * yt[2]);
         }
-        tau.copy_from(&self.tmp_n);
+        let t = tau.as_mut_slice();
+        for i in 0..n {
+            let col = &jac[i * 6..i * 6 + 3];
+            t[i] = self.tau0[i] + col[0] * g[0] + col[1] * g[1] + col[2] * g[2];
+        }
         Ok(())
     }
 }

@@ -14,6 +14,9 @@ pub struct Record {
     m: usize,
     n: usize,
     capacity: usize,
+    /// Rows written.
+    rows: usize,
+    /// `capacity * width()` values, zero-filled when built; rows `0..rows` are valid.
     data: Vec<f64>,
 }
 
@@ -47,9 +50,8 @@ pub struct RecordRow<'a> {
 impl Record {
     /// An empty record for `m` DOFs and `n` joints with room for `capacity` rows.
     pub fn new(m: usize, n: usize, capacity: usize) -> Self {
-        let mut r = Self { m, n, capacity, data: Vec::new() };
-        r.data.reserve_exact(capacity * r.width());
-        r
+        let width = 2 + 8 * m + n;
+        Self { m, n, capacity, rows: 0, data: vec![0.0; capacity * width] }
     }
 
     /// Values per row: `2 + 8 M + n`.
@@ -59,12 +61,12 @@ impl Record {
 
     /// Rows written so far.
     pub fn len(&self) -> usize {
-        self.data.len() / self.width()
+        self.rows
     }
 
     /// True when no row has been written.
     pub fn is_empty(&self) -> bool {
-        self.data.is_empty()
+        self.rows == 0
     }
 
     /// Maximum number of rows.
@@ -74,23 +76,26 @@ impl Record {
 
     /// True when another row would not fit.
     pub fn is_full(&self) -> bool {
-        self.len() >= self.capacity
+        self.rows >= self.capacity
     }
 
     /// Drop all rows (keeps the buffer).
     pub fn clear(&mut self) {
-        self.data.clear();
+        self.rows = 0;
     }
 
     /// The flat row-major buffer (`len() * width()` values).
     pub fn as_slice(&self) -> &[f64] {
-        &self.data
+        &self.data[..self.rows * self.width()]
     }
 
     /// Row `i`, or `None` past the end.
     pub fn row(&self, i: usize) -> Option<RecordRow<'_>> {
+        if i >= self.rows {
+            return None;
+        }
         let w = self.width();
-        let r = self.data.get(i * w..(i + 1) * w)?;
+        let r = &self.data[i * w..(i + 1) * w];
         let m = self.m;
         let seg = |k: usize| &r[2 + k * m..2 + (k + 1) * m];
         Some(RecordRow {
@@ -141,7 +146,7 @@ impl Record {
         joints: &[String],
     ) -> std::io::Result<()> {
         writeln!(w, "{}", self.column_names(dofs, joints).join(","))?;
-        for row in self.data.chunks(self.width()) {
+        for row in self.as_slice().chunks(self.width()) {
             let mut first = true;
             for v in row {
                 if !first {
@@ -155,16 +160,23 @@ impl Record {
         Ok(())
     }
 
-    /// Append a row (no allocation while `!is_full()`). Returns `false` when full.
+    /// Append a row into the presized buffer (never allocates). Returns `false` when full.
+    /// `parts` are `8` segments of `M` values and `tau` (`n`), in the row layout's order.
     pub(crate) fn push_parts(&mut self, t: f64, phase: f64, parts: [&[f64]; 9]) -> bool {
         if self.is_full() {
             return false;
         }
-        self.data.push(t);
-        self.data.push(phase);
+        let w = self.width();
+        let row = &mut self.data[self.rows * w..(self.rows + 1) * w];
+        row[0] = t;
+        row[1] = phase;
+        let mut k = 2;
         for p in parts {
-            self.data.extend_from_slice(p);
+            row[k..k + p.len()].copy_from_slice(p);
+            k += p.len();
         }
+        debug_assert_eq!(k, w);
+        self.rows += 1;
         true
     }
 }

@@ -147,3 +147,50 @@ fn config_rejects_unknown_keys() {
     let ok: ControllerConfig = toml::from_str("space = \"joint\"\ngamma = [1.0, 2.0]\n").unwrap();
     assert_eq!(ok.space, ControlSpace::Joint);
 }
+
+/// The task-space factors (Cholesky of `M`, `Y = M^-1 Jv^T`, `Lambda`) are cached on the exact
+/// `M` and `J`: a controller that saw other models before gives bit for bit the torque of a
+/// fresh controller, after a change of `M` only, of `J` only (an angular row, which also
+/// switches the orientation term on and off), and back to the first model.
+#[test]
+fn task_space_factor_cache_follows_every_model_change() {
+    let n = 4;
+    let a = random_arm(n, 11);
+    let mut b = a.clone();
+    b.mass[(0, 0)] += 0.5;
+    let mut c_arm = b.clone();
+    c_arm.jacobian[(4, 2)] += 0.1;
+    let mut pm = MockArm::point_mass(3, 2.0);
+    pm.mass[(1, 2)] = 0.3;
+    pm.mass[(2, 1)] = 0.3;
+    let cfg = ControllerConfig { space: ControlSpace::Task, ..Default::default() };
+    let x = DVector::from_vec(vec![0.3, 0.1, 0.5]);
+    let xd = DVector::from_vec(vec![0.1, -0.2, 0.05]);
+    let xdd_r = DVector::from_vec(vec![0.5, 0.2, -0.1]);
+    let mut imp = Impedance::zeros(3);
+    imp.x_r = DVector::from_vec(vec![0.31, 0.09, 0.52]);
+    imp.w = DVector::from_vec(vec![2.0, -1.0, 0.5]);
+    let input = ControlInput { x: &x, xd: &xd, xdd_r: &xdd_r };
+    let eval = |c: &mut compliant_control::Controller, arm: &MockArm| {
+        let n = arm.dofs();
+        let mut state = compliant_robot::RobotState::zeros(n);
+        state.q = DVector::from_fn(n, |i, _| 0.1 * i as f64);
+        state.qd = DVector::from_fn(n, |i, _| 0.05 - 0.02 * i as f64);
+        state.tool_angular_velocity = Vector3::new(0.3, 0.1, -0.2);
+        c.reset();
+        let mut tau = DVector::zeros(n);
+        c.compute(arm, &state, &input, &imp, &mut tau).unwrap();
+        tau
+    };
+    let mut c = cfg.build(&spec_for(&a, 1e9)).unwrap();
+    for arm in [&a, &b, &c_arm, &a, &a] {
+        let fresh = eval(&mut cfg.build(&spec_for(arm, 1e9)).unwrap(), arm);
+        assert_eq!(eval(&mut c, arm), fresh);
+    }
+    // A 3-DOF coupled point mass (Jw = 0): same check.
+    let mut c = cfg.build(&spec_for(&pm, 1e9)).unwrap();
+    let fresh = eval(&mut cfg.build(&spec_for(&pm, 1e9)).unwrap(), &pm);
+    for _ in 0..3 {
+        assert_eq!(eval(&mut c, &pm), fresh);
+    }
+}

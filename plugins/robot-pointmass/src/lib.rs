@@ -183,7 +183,8 @@ type V3 = [f64; 3];
 type M3 = [[f64; 3]; 3];
 
 /// One eq 7 segment, as used in a step: `f_ext = f0 + K x + d .* xd` (with `f0 = F* - K o`),
-/// and its exact one-period propagator `z1 = phi z0 + psi c`.
+/// and its exact one-period propagator `z1 = phi z0 + psi c` over `z = (x_0..2, xd_0..2)`
+/// (slots of DOFs beyond `n` are zero).
 #[derive(Debug, Clone)]
 struct Segment {
     start: f64,
@@ -227,12 +228,15 @@ fn propagator(seg: &mut Segment, m_inv: &M3, n: usize, dt: f64) -> Result<(), Bu
     if e.iter().any(|v| !v.is_finite()) {
         return Err(BuildError::invalid("environment", "the exact propagator is not finite"));
     }
+    // Fixed slots: x_i at i, xd_i at 3 + i (unused slots stay zero), so the step's loops have
+    // constant bounds.
+    let slot = |i: usize| if i < n { i } else { 3 + i - n };
     for i in 0..2 * n {
         for j in 0..2 * n {
-            seg.phi[i][j] = e[(i, j)];
+            seg.phi[slot(i)][slot(j)] = e[(i, j)];
         }
         for j in 0..n {
-            seg.psi[i][j] = e[(i, 2 * n + j)];
+            seg.psi[slot(i)][j] = e[(i, 2 * n + j)];
         }
     }
     Ok(())
@@ -486,14 +490,11 @@ impl PointMass {
     /// External force `f_ext(t, x, xd)` per DOF (environment + walls + pushes); returns the
     /// wall part's largest magnitude.
     fn external(&self, t: f64, x: &V3, v: &V3, out: &mut V3) -> f64 {
-        let n = self.n;
+        // Constant bounds: entries of DOFs beyond `n` are zero in the segment and the state.
         let s = self.segment(t);
-        for i in 0..n {
-            let mut f = s.f0[i] + s.d[i] * v[i];
-            for j in 0..n {
-                f += s.k[i][j] * x[j];
-            }
-            out[i] = f;
+        for i in 0..3 {
+            out[i] =
+                s.f0[i] + s.d[i] * v[i] + s.k[i][0] * x[0] + s.k[i][1] * x[1] + s.k[i][2] * x[2];
         }
         self.pushes_at(t, out);
         self.walls_at(x, v, out)
@@ -562,35 +563,27 @@ impl PointMass {
             c[i] = u[i] + s.f0[i];
         }
         self.pushes_at(t, &mut c);
-        let mut z0 = [0.0; 6];
-        z0[..n].copy_from_slice(&x[..n]);
-        z0[n..2 * n].copy_from_slice(&v[..n]);
+        let z0 = [x[0], x[1], x[2], v[0], v[1], v[2]];
         let mut z1 = [0.0; 6];
-        for i in 0..2 * n {
+        for i in 0..6 {
             let (row, prow) = (&s.phi[i], &s.psi[i]);
-            let mut acc = 0.0;
-            for j in 0..2 * n {
+            let mut acc = prow[0] * c[0] + prow[1] * c[1] + prow[2] * c[2];
+            for j in 0..6 {
                 acc += row[j] * z0[j];
-            }
-            for j in 0..n {
-                acc += prow[j] * c[j];
             }
             z1[i] = acc;
         }
-        let x1: V3 = std::array::from_fn(|i| if i < n { z1[i] } else { 0.0 });
+        let x1 = [z1[0], z1[1], z1[2]];
         if self.in_contact(&x1) {
             return false;
         }
         *x = x1;
-        v[..n].copy_from_slice(&z1[n..2 * n]);
+        *v = [z1[3], z1[4], z1[5]];
         true
     }
 
-    fn update_outputs(&mut self) {
-        let n = self.n;
-        let (mut x, mut v) = ([0.0; 3], [0.0; 3]);
-        x[..n].copy_from_slice(self.state.q.as_slice());
-        v[..n].copy_from_slice(self.state.qd.as_slice());
+    /// Tool outputs and the sensed wrench at the state `(x, v)` (= `q`, `qd`, zero-padded).
+    fn update_outputs(&mut self, x: V3, v: V3) {
         self.state.tool_position = Vector3::from(x);
         self.state.tool_linear_velocity = Vector3::from(v);
         let mut f = [0.0; 3];
@@ -649,7 +642,7 @@ impl RobotBackend for PointMass {
         if x.iter().chain(v.iter()).any(|v| !v.is_finite()) {
             return Err(BackendError::Diverged { t_ms: (self.state.t * 1e3) as u64 });
         }
-        self.update_outputs();
+        self.update_outputs(x, v);
         Ok(())
     }
 
@@ -662,7 +655,10 @@ impl RobotBackend for PointMass {
         self.exact_steps = 0;
         self.max_wall_force = 0.0;
         self.contact_ticks = 0;
-        self.update_outputs();
+        let (mut x, mut v) = ([0.0; 3], [0.0; 3]);
+        x[..n].copy_from_slice(self.q0.as_slice());
+        v[..n].copy_from_slice(self.qd0.as_slice());
+        self.update_outputs(x, v);
         self.contact_ticks = 0;
     }
 
