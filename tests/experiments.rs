@@ -72,41 +72,40 @@ fn catch_ball_runs_every_condition_and_reports_the_scene() {
 #[test]
 fn draw_line_board_raised_stiffens_and_pushes_along_z_only_and_pushes_move_f_y() {
     let s = run_config("draw_line.toml");
+    for t in &s.trials {
+        assert!(t.error.is_none(), "{}: {:?}", t.condition, t.error);
+        // The sensed-force reference adaptation keeps the pen on the board in every condition
+        // (the paper's eq 15 lifted it in A: docs/reproduction.md, V.B).
+        let kept = t.contact_kept.expect("a pen task");
+        assert!(kept >= 0.9, "{}: contact kept {:.1} %", t.condition, kept * 100.0);
+    }
     let (a, b) = (trial(&s, "A"), trial(&s, "B"));
     let (ka, kb) = (&a.means["k_s"], &b.means["k_s"]);
     let (fa, fb) = (&a.means["f"], &b.means["f"]);
-    // B (board 5 cm higher): z stiffness and z feedforward force over the contact phase exceed A's.
+    // B (board 5 cm higher): z stiffness and z feedforward force over the contact phase exceed
+    // A's (the pen is held above the reference while the reference rises: eps_z > 0 in eqs 11,
+    // 13). The stiffness difference is small (~0.02 N/m of 177): with the paper's gains as
+    // rates the forgetting term dominates eps e (docs/reproduction.md, V.B).
     assert!(kb[2] > ka[2], "K_S,z: B {} vs A {}", kb[2], ka[2]);
     assert!(fb[2] > fa[2], "F_z: B {} vs A {}", fb[2], fa[2]);
-    // ... while y's stiffness changes by less than 10 %. The y feedforward force holds the
-    // demonstrated friction, which grows with the normal force on the raised board (Coulomb,
-    // mu = 0.2): it changes by 10-20 % in our scene, so we only require it to change less than
-    // the z feedforward does (docs/reproduction.md, V.B).
-    assert!((kb[1] - ka[1]).abs() < 0.1 * ka[1], "K_S,y: B {} vs A {}", kb[1], ka[1]);
-    assert!(
-        (fb[1] - fa[1]).abs() < 0.5 * (fb[2] - fa[2]).abs(),
-        "F_y: B {} vs A {}; F_z: B {} vs A {}",
-        fb[1],
-        fa[1],
-        fb[2],
-        fa[2]
-    );
+    // ... while y's stiffness and y's feedforward force change by less than 10 % (the issue's
+    // wording; measured 0.0 % and 5 %: F_y is small, -0.045 N, because the servo term
+    // Gamma alpha e carries the friction and F integrates only the residual eps).
+    assert!((kb[1] - ka[1]).abs() < 0.1 * ka[1].abs(), "K_S,y: B {} vs A {}", kb[1], ka[1]);
+    assert!((fb[1] - fa[1]).abs() < 0.1 * fa[1].abs(), "F_y: B {} vs A {}", fb[1], fa[1]);
     // D and E (pushes along +y): the feedforward force along y responds, more to the larger push.
     let fy = |c: &str| trial(&s, c).means["f"][1];
     assert!(
-        fy("E") > fy("A") && fy("E") > fy("D"),
+        fy("E") > fy("A") && fy("E") > fy("D") && fy("D") > fy("A"),
         "F_y: A {} D {} E {}",
         fy("A"),
         fy("D"),
         fy("E")
     );
-    for t in &s.trials {
-        assert!(t.error.is_none(), "{}: {:?}", t.condition, t.error);
-    }
 }
 
 #[test]
-fn write_keeps_pen_contact_on_every_glyph() {
+fn write_every_glyph_under_1_cm_rmse_with_pen_contact_kept() {
     let s = run_config("write.toml");
     assert_eq!(s.trials.len(), 6, "six glyphs");
     for t in &s.trials {
@@ -118,8 +117,8 @@ fn write_keeps_pen_contact_on_every_glyph() {
             t.condition,
             kept * 100.0
         );
-        // The issue asks for per-axis RMSE below 1 cm; we reach 1.2-1.7 cm in the board plane
-        // (docs/reproduction.md, V.C). Guard the current level so a regression shows.
-        assert!(t.tool_rmse.iter().all(|e| *e < 0.025), "{}: {:?}", t.condition, t.tool_rmse);
+        // Per-axis RMSE against the mean demonstration, whole trial (issue 7: below 1 cm;
+        // measured 0.02-0.38 cm, the largest the DMP's N = 50 fit of w's sharp corners).
+        assert!(t.tool_rmse.iter().all(|e| *e < 0.01), "{}: {:?}", t.condition, t.tool_rmse);
     }
 }
