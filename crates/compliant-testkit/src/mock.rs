@@ -15,7 +15,7 @@ use compliant_encoder::{
 use compliant_robot::{
     ArmModel, ArmTerms, BackendError, Push, RobotBackend, RobotSpec, RobotState,
 };
-use nalgebra::{DMatrix, DVector, Matrix6xX, Vector3, Vector6};
+use nalgebra::{DMatrix, DVector, Matrix3, Matrix6xX, Vector3, Vector6};
 
 /// Deterministic pseudo-random numbers in `[-1, 1)` (SplitMix64), so mocks need no `rand`.
 #[derive(Debug, Clone)]
@@ -50,13 +50,17 @@ pub fn random_arm(n: usize, seed: u64) -> MockArm {
     MockArm { mass, bias, gravity, jacobian, jdot_qd }
 }
 
-/// Linear environment on the tool position (eq 7): `f = F* + K* x + D* xd`, per world axis.
+/// Linear environment on the tool position (eq 7): `f = F* + (diag(k) + k_cross) x + D* xd`,
+/// world axes.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct MockEnvironment {
     /// `F*` \[N\].
     pub f: Vector3<f64>,
     /// `K_S*` diagonal \[N/m\] (positive = destabilizing, the paper's sign of eq 7).
     pub k: Vector3<f64>,
+    /// Coupling part of `K_S*` \[N/m\], added to `diag(k)`: entry `(i, j)` is the force along
+    /// axis `i` per metre along axis `j` (zero by default: decoupled axes).
+    pub k_cross: Matrix3<f64>,
     /// `K_D*` diagonal \[N s/m\].
     pub d: Vector3<f64>,
 }
@@ -147,7 +151,10 @@ impl MockRobot {
         }
         self.state.tool_position = p;
         self.state.tool_linear_velocity = v;
-        let mut f = self.env.f + self.env.k.component_mul(&p) + self.env.d.component_mul(&v);
+        let mut f = self.env.f
+            + self.env.k.component_mul(&p)
+            + self.env.k_cross * p
+            + self.env.d.component_mul(&v);
         for push in &self.pushes {
             if self.state.t >= push.start && self.state.t < push.start + push.duration {
                 f += Vector3::from(push.force);
