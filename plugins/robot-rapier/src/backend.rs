@@ -223,7 +223,7 @@ impl RapierBackend {
                 .map(|j| (j.limits.lower, j.limits.upper))
                 .collect(),
             velocity_limits: model.velocity_limits().clone(),
-            effort_limits: model.effort_limits().clone(),
+            effort_limits: model.effort_limits() * cfg.effort_limit_scale,
             tool_frame: tool_name,
             dt: cfg.dt,
         };
@@ -341,6 +341,15 @@ impl RapierBackend {
             SceneState::Catch(c) => {
                 Some(crate::world::nv(self.arm.world.bodies[c.ball].translation()))
             }
+            _ => None,
+        }
+    }
+
+    /// Compression of the cup liner \[m\] (positive when pressed; catch scene with a liner
+    /// only), as of the last step.
+    pub fn liner_compression(&self) -> Option<f64> {
+        match &self.scene {
+            SceneState::Catch(c) if c.liner.is_some() => Some(c.liner_compression),
             _ => None,
         }
     }

@@ -48,6 +48,10 @@ pub struct ArmConfig {
     pub damping: PerDof,
     /// Enforce the URDF position limits as rapier joint limits. Default true.
     pub joint_limits: bool,
+    /// Commanded torques are saturated at this multiple of the URDF effort limits (Panda
+    /// 87/12 N m). Default 1 (the real robot's limits); a larger value models a simulator that
+    /// does not enforce them (`docs/scenes.md`, catch_ball).
+    pub effort_limit_scale: f64,
     /// Give the arm links their URDF primitive collision shapes (capsules/cylinders/boxes);
     /// meshes are skipped. Default true. The tool (cup, pen) always collides.
     pub arm_collisions: bool,
@@ -68,6 +72,7 @@ impl Default for ArmConfig {
             armature: PerDof::Scalar(0.1),
             damping: PerDof::Scalar(0.0),
             joint_limits: true,
+            effort_limit_scale: 1.0,
             arm_collisions: true,
             sensor: SensorConfig::default(),
             pushes: Vec::new(),
@@ -95,6 +100,7 @@ impl ArmConfig {
                 format!("must be in 1..=64, got {}", self.substeps),
             ));
         }
+        BuildError::check_positive("effort_limit_scale", self.effort_limit_scale)?;
         self.sensor.validate("sensor")?;
         for (i, p) in self.pushes.iter().enumerate() {
             p.validate(&format!("pushes[{i}]"))?;

@@ -42,6 +42,6 @@ pub use backend::{
     ArmDynamics, CATCH_POSE_DEG, PANDA_READY_DEG, RapierBackend, Robot, SAWYER_NEUTRAL_RAD,
 };
 pub use config::{ArmConfig, RapierPandaConfig, RapierSawyerConfig, SceneConfig};
-pub use scene::{BoardMount, CatchBallConfig, WhiteboardConfig};
+pub use scene::{BoardMount, CatchBallConfig, CupLiner, WhiteboardConfig};
 pub use sensor::SensorConfig;
 pub use tutor::TutorConfig;

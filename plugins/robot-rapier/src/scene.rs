@@ -47,6 +47,50 @@ pub struct CatchBallConfig {
     /// A gap of at least this long \[s\] without ball-cup contact after the first contact counts
     /// as a rebound. Default 0.02 (20 steps at 1 ms: a real bounce, not contact chatter).
     pub rebound_gap_s: f64,
+    /// The compliant liner on the cup's bottom (a foam pad under a thin rigid disk). Default:
+    /// see [`CupLiner`]; `stiffness = 0` removes it (the rigid cup).
+    pub liner: CupLiner,
+}
+
+/// A compliant liner on the inside of the cup's bottom: a foam pad of `thickness` under a thin
+/// rigid disk of `mass` that the ball lands on. The disk is its own rigid body, a link of the
+/// arm's multibody on a prismatic joint along the cup axis, held by a linear spring
+/// `stiffness` and a viscous damper `damping` (both integrated implicitly by rapier, so a stiff
+/// pad on a light disk stays stable at 1 ms). The pad bottoms out (a joint limit) at 90 % of its
+/// thickness. The ball-disk contact itself is rigid with the ball's restitution: the
+/// elasticity of the catch is the pad's. The disk's mass is added to the cup payload of the
+/// controller's model.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct CupLiner {
+    /// Pad stiffness along the cup axis \[N/m\]; 0 = no liner (rigid cup bottom).
+    pub stiffness: f64,
+    /// Pad damping along the cup axis [N s/m].
+    pub damping: f64,
+    /// Pad thickness at rest \[m\] (raises the cup floor by this much).
+    pub thickness: f64,
+    /// Mass of the rigid disk on the pad \[kg\].
+    pub mass: f64,
+}
+
+impl Default for CupLiner {
+    fn default() -> Self {
+        Self { stiffness: LINER_K, damping: LINER_C, thickness: 0.02, mass: 0.02 }
+    }
+}
+
+/// Default liner stiffness \[N/m\] (see `docs/scenes.md`).
+const LINER_K: f64 = 60_000.0;
+/// Default liner damping [N s/m] (see `docs/scenes.md`).
+const LINER_C: f64 = 75.0;
+/// Thickness of the liner's rigid disk \[m\].
+const LINER_DISK: f64 = 0.002;
+
+impl CupLiner {
+    /// True if the liner is present.
+    pub fn enabled(&self) -> bool {
+        self.stiffness > 0.0
+    }
 }
 
 impl Default for CatchBallConfig {
@@ -64,6 +108,7 @@ impl Default for CatchBallConfig {
             cup_segments: 12,
             cup_mass: 0.1,
             rebound_gap_s: 0.02,
+            liner: CupLiner::default(),
         }
     }
 }
@@ -81,6 +126,31 @@ impl CatchBallConfig {
         BuildError::check_positive(&format!("{p}cup_wall"), self.cup_wall)?;
         BuildError::check_positive(&format!("{p}cup_mass"), self.cup_mass)?;
         BuildError::check_non_negative(&format!("{p}rebound_gap_s"), self.rebound_gap_s)?;
+        let l = &self.liner;
+        BuildError::check_non_negative(&format!("{p}liner.stiffness"), l.stiffness)?;
+        if l.enabled() {
+            BuildError::check_non_negative(&format!("{p}liner.damping"), l.damping)?;
+            BuildError::check_positive(&format!("{p}liner.mass"), l.mass)?;
+            if !(l.thickness.is_finite() && l.thickness > 2.0 * LINER_DISK) {
+                return Err(BuildError::invalid(
+                    format!("{p}liner.thickness"),
+                    format!(
+                        "must exceed {} m (twice the disk), got {}",
+                        2.0 * LINER_DISK,
+                        l.thickness
+                    ),
+                ));
+            }
+            if l.thickness >= self.cup_depth {
+                return Err(BuildError::invalid(
+                    format!("{p}liner.thickness"),
+                    format!(
+                        "must be less than the cup depth {}, got {}",
+                        self.cup_depth, l.thickness
+                    ),
+                ));
+            }
+        }
         if self.cup_segments < 6 {
             return Err(BuildError::invalid(format!("{p}cup_segments"), "must be at least 6"));
         }
@@ -326,6 +396,15 @@ pub(crate) fn add_tool(cfg: &crate::SceneConfig, flange: &str, opts: &mut ModelO
                 xyz: [0.0, 0.0, c.cup_wall],
                 rpy: [0.0; 3],
             });
+            if c.liner.enabled() {
+                opts.payloads.push(Payload {
+                    name: "cup_liner".into(),
+                    parent: flange.into(),
+                    mass: c.liner.mass,
+                    com: [0.0, 0.0, c.cup_wall + c.liner.thickness - LINER_DISK / 2.0],
+                    inertia: [0.0; 6],
+                });
+            }
             opts.payloads.push(Payload {
                 name: "cup".into(),
                 parent: flange.into(),
@@ -354,6 +433,13 @@ pub(crate) fn add_tool(cfg: &crate::SceneConfig, flange: &str, opts: &mut ModelO
     }
 }
 
+impl CatchState {
+    /// Height of the cup's floor above the cup frame at rest \[m\]: the liner's thickness.
+    fn floor(&self) -> f64 {
+        if self.cfg.liner.enabled() { self.cfg.liner.thickness } else { 0.0 }
+    }
+}
+
 /// Running state of the catch scene.
 #[derive(Debug, Clone)]
 pub(crate) struct CatchState {
@@ -369,6 +455,12 @@ pub(crate) struct CatchState {
     pub max_height_after_contact: f64,
     pub in_cup: bool,
     pub cup_pose: Isometry3<f64>,
+    /// The liner's disk body, if the cup has a liner.
+    pub liner: Option<RigidBodyHandle>,
+    /// Current compression of the liner \[m\] (positive when pressed).
+    pub liner_compression: f64,
+    /// Largest compression so far \[m\].
+    pub liner_max_compression: f64,
 }
 
 /// Running state of the whiteboard scene.
@@ -403,6 +495,64 @@ fn floor(arm: &mut ArmWorld) {
         InteractionTestMode::And,
     ));
     arm.world.colliders.insert_with_parent(c, h, &mut arm.world.bodies);
+}
+
+/// Add the cup liner's disk as a link of the arm's multibody (child of the cup's body `body`)
+/// on a prismatic spring-damper joint along the cup axis; returns the disk's collider.
+fn add_liner(
+    arm: &mut ArmWorld,
+    body: RigidBodyHandle,
+    tool_in_body: &Isometry3<f64>,
+    tool_world: &Isometry3<f64>,
+    c: &CatchBallConfig,
+) -> (RigidBodyHandle, ColliderHandle) {
+    let l = &c.liner;
+    // Disk centre in the cup frame at rest: its top is the raised floor z = thickness.
+    let centre = nalgebra::Translation3::new(0.0, 0.0, l.thickness - LINER_DISK / 2.0);
+    let radius = c.cup_inner_radius - 0.002;
+    let (h, r) = (LINER_DISK, radius);
+    let inertia = Vector::new(
+        l.mass * (3.0 * r * r + h * h) / 12.0,
+        l.mass * (3.0 * r * r + h * h) / 12.0,
+        l.mass * r * r / 2.0,
+    );
+    let disk = arm.world.bodies.insert(
+        RigidBodyBuilder::dynamic()
+            .pose(gpose(&(tool_world * centre)))
+            .additional_mass_properties(MassProperties::new(Vector::ZERO, l.mass, inertia))
+            .can_sleep(false),
+    );
+    let collider = ColliderBuilder::cylinder(h / 2.0, r)
+        .rotation(Rotation::from_rotation_arc(Vector::Y, Vector::Z).to_scaled_axis())
+        .density(0.0)
+        .friction(c.ball_friction)
+        .restitution(0.0)
+        .restitution_combine_rule(CoefficientCombineRule::Max)
+        .collision_groups(groups_tool());
+    let collider = arm.world.colliders.insert_with_parent(collider, disk, &mut arm.world.bodies);
+    // The joint's x axis is the cup axis: q = displacement of the disk along +z of the cup.
+    let to_z = Rotation::from_rotation_arc(Vector::X, Vector::Z);
+    let joint = GenericJointBuilder::new(JointAxesMask::LOCKED_PRISMATIC_AXES)
+        .local_frame1(gpose(&(tool_in_body * centre)) * Pose::from_rotation(to_z))
+        .local_frame2(Pose::from_rotation(to_z))
+        .limits(JointAxis::LinX, [-0.9 * (l.thickness - LINER_DISK), LINER_DISK])
+        .contacts_enabled(false)
+        .build();
+    let jh = arm
+        .world
+        .multibody_joints
+        .insert(body, disk, joint, true)
+        .expect("the cup body is a multibody link");
+    let (mb, id) = arm.world.multibody_joints.get_mut(jh).expect("liner joint");
+    let link = mb.link_mut(id).expect("liner link");
+    link.joint.set_spring(0, l.stiffness, 0.0);
+    let dof = link.assembly_id();
+    mb.damping_mut()[dof] = l.damping;
+    mb.armature_mut()[dof] = 0.0;
+    mb.forward_kinematics(&arm.world.bodies, true);
+    mb.update_rigid_bodies(&mut arm.world.bodies, true);
+    arm.refresh_dofs();
+    (disk, collider)
 }
 
 fn groups_tool() -> InteractionGroups {
@@ -462,6 +612,13 @@ pub(crate) fn build(
                     .collision_groups(groups_tool());
                 cup.push(arm.world.colliders.insert_with_parent(wall, body, &mut arm.world.bodies));
             }
+            let liner = if c.liner.enabled() {
+                let (disk, collider) = add_liner(arm, body, tool_in_body, tool_world, c);
+                cup.push(collider);
+                Some(disk)
+            } else {
+                None
+            };
             let p = tool_world.translation.vector;
             let ball = arm.world.bodies.insert(
                 RigidBodyBuilder::dynamic()
@@ -500,6 +657,9 @@ pub(crate) fn build(
                 max_height_after_contact: 0.0,
                 in_cup: false,
                 cup_pose: *tool_world,
+                liner,
+                liner_compression: 0.0,
+                liner_max_compression: 0.0,
             }))
         }
         crate::SceneConfig::Whiteboard(wc) => {
@@ -656,11 +816,17 @@ impl SceneState {
                 let local = tool.inverse_transform_point(&ball.into());
                 if c.first_contact.is_some() {
                     c.max_height_after_contact =
-                        c.max_height_after_contact.max(local.z - c.cfg.ball_radius);
+                        c.max_height_after_contact.max(local.z - c.cfg.ball_radius - c.floor());
                 }
                 if let Some(last) = c.last_contact {
                     // An ongoing gap counts too (the ball may be in flight at the end).
                     c.longest_gap = c.longest_gap.max(t - last);
+                }
+                if let Some(disk) = c.liner {
+                    let d = nv(world.bodies[disk].translation());
+                    let rest = c.cfg.liner.thickness - LINER_DISK / 2.0;
+                    c.liner_compression = rest - tool.inverse_transform_point(&d.into()).z;
+                    c.liner_max_compression = c.liner_max_compression.max(c.liner_compression);
                 }
                 let radial = (local.x * local.x + local.y * local.y).sqrt();
                 c.in_cup = radial < c.cfg.cup_inner_radius
@@ -699,6 +865,12 @@ impl SceneState {
                 );
                 r.insert("longest_gap_s".into(), Metric::Value(c.longest_gap));
                 r.insert("rebound_height_m".into(), Metric::Value(c.max_height_after_contact));
+                if c.liner.is_some() {
+                    r.insert(
+                        "liner_max_compression_m".into(),
+                        Metric::Value(c.liner_max_compression),
+                    );
+                }
                 r.insert(
                     "contact_fraction".into(),
                     Metric::Value(if c.steps > 0 {

@@ -212,6 +212,16 @@ impl ArmWorld {
         arm
     }
 
+    /// Re-read each joint's generalized-velocity index after links were added to the
+    /// multibody (a scene's own links, e.g. the cup liner).
+    pub fn refresh_dofs(&mut self) {
+        let Some(&h0) = self.joints.first() else { return };
+        let (mb, _) = self.world.multibody_joints.get(h0).expect("joint");
+        for jj in 0..self.joints.len() {
+            self.dof[jj] = mb.link(self.links[jj]).expect("link").assembly_id();
+        }
+    }
+
     /// Teleport the arm to `q` (and `qd`, zero if `None`), updating the link poses.
     pub fn set_state(&mut self, q: &[f64], qd: Option<&[f64]>) {
         let Some(&h0) = self.joints.first() else { return };

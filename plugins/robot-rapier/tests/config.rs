@@ -59,6 +59,13 @@ fn bad_values_are_errors() {
     assert!(e.contains("dt"), "{e}");
     let e = build_err("type = \"rapier_panda\"\n[scene]\nkind = \"catch_ball\"\nball_mass = 0.0");
     assert!(e.contains("scene.ball_mass"), "{e}");
+    let catch = "type = \"rapier_panda\"\n[scene]\nkind = \"catch_ball\"\n";
+    let e = build_err(&format!("{catch}liner = {{ stiffness = -1.0 }}"));
+    assert!(e.contains("scene.liner.stiffness"), "{e}");
+    let e = build_err(&format!("{catch}liner = {{ thickness = 0.07 }}"));
+    assert!(e.contains("scene.liner.thickness") && e.contains("cup depth"), "{e}");
+    let e = build_err("type = \"rapier_panda\"\neffort_limit_scale = 0.0");
+    assert!(e.contains("effort_limit_scale"), "{e}");
     let e = build_err("type = \"rapier_sawyer\"\narmature = [0.1, 0.1]");
     assert!(e.contains("armature"), "{e}");
     let e = build_err(

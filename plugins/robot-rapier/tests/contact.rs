@@ -1,12 +1,20 @@
 //! Contacts: free fall before contact, the catch scene's outcome, the pen's sensed force.
 
 use compliant_robot::{Metric, RobotBackend};
-use compliant_robot_rapier::{ArmConfig, CatchBallConfig, SceneConfig};
+use compliant_robot_rapier::{ArmConfig, CatchBallConfig, CupLiner, SceneConfig};
 
 use crate::common::{joint_pd, panda};
 
 fn catch_cfg(ball: CatchBallConfig, substeps: usize) -> ArmConfig {
     ArmConfig { substeps, scene: SceneConfig::CatchBall(ball), ..ArmConfig::default() }
+}
+
+/// The cup without its liner: the ball lands on the rigid bottom.
+fn rigid_cup() -> CatchBallConfig {
+    CatchBallConfig {
+        liner: CupLiner { stiffness: 0.0, ..Default::default() },
+        ..Default::default()
+    }
 }
 
 /// Before contact the ball follows the closed form of rapier's integrator, semi-implicit
@@ -50,12 +58,13 @@ fn run_catch(ball: CatchBallConfig, k: f64, d: f64, steps: usize) -> compliant_r
     b.report()
 }
 
-/// Hand-made case 1: a stiff, lightly damped joint hold (3000 N m/rad, 10 N m s/rad) is
-/// pushed down by the 1 kg ball and springs back fast enough (deceleration above g) to throw it:
-/// contact at the free-fall time, a gap of more than 20 ms, and the ball back in the cup.
+/// Hand-made case 1 (rigid cup, no liner): a stiff, lightly damped joint hold (3000 N m/rad,
+/// 10 N m s/rad) is pushed down by the 1 kg ball and springs back fast enough (deceleration
+/// above g) to throw it: contact at the free-fall time, a gap of more than 20 ms, and the ball
+/// back in the cup.
 #[test]
 fn stiff_hold_rebounds() {
-    let r = run_catch(CatchBallConfig::default(), 3000.0, 10.0, 1500);
+    let r = run_catch(rigid_cup(), 3000.0, 10.0, 1500);
     assert_eq!(r["contact"], Metric::Flag(true));
     let Metric::Value(t) = r["first_contact_s"] else { panic!() };
     // Free fall from 1.6 m to the cup: the ball's bottom meets the cup floor at
@@ -65,11 +74,11 @@ fn stiff_hold_rebounds() {
     assert_eq!(r["caught"], Metric::Flag(true), "{r:?}");
 }
 
-/// Hand-made case 2: a soft, well damped hold (300 N m/rad, 60 N m s/rad) absorbs the impact:
-/// contact, caught, no rebound.
+/// Hand-made case 2 (rigid cup, no liner): a soft, well damped hold (300 N m/rad,
+/// 60 N m s/rad) absorbs the impact: contact, caught, no rebound.
 #[test]
 fn soft_hold_catches_without_rebound() {
-    let r = run_catch(CatchBallConfig::default(), 300.0, 60.0, 1500);
+    let r = run_catch(rigid_cup(), 300.0, 60.0, 1500);
     assert_eq!(r["contact"], Metric::Flag(true));
     assert_eq!(r["rebound"], Metric::Flag(false), "{r:?}");
     assert_eq!(r["caught"], Metric::Flag(true), "{r:?}");
@@ -88,10 +97,10 @@ fn missed_ball_is_not_caught() {
 /// The ball resting in the cup weighs on the tool: the sensed force is its weight, straight
 /// down (m g = 9.81 N on the robot along -z), to 1 %, once the cup has settled (2 s after
 /// the release, stiff critically damped hold), and the torque about the cup centre is small
-/// (the ball rests on the axis).
+/// (the ball rests on the axis of the rigid cup).
 #[test]
 fn resting_ball_weighs_on_the_tool() {
-    let mut b = panda(catch_cfg(CatchBallConfig::default(), 1));
+    let mut b = panda(catch_cfg(rigid_cup(), 1));
     let q0 = b.initial_q().to_vec();
     for _ in 0..2500 {
         let tau = joint_pd(&b, &q0, 3000.0, 100.0);
@@ -140,4 +149,66 @@ fn report_without_contact_has_no_first_contact_time() {
     let r = run_catch(ball, 3000.0, 100.0, 10);
     assert!(!r.contains_key("first_contact_s"));
     assert!(r.values().all(|m| !matches!(m, Metric::Value(v) if !v.is_finite())));
+}
+
+/// The liner is a spring: a 1 kg ball resting on a soft pad (5000 N/m) compresses it by the
+/// weight it carries over the stiffness, `(m_ball + m_disk) g / k` = 2.001 mm (to 2 %: the
+/// settling of the pad's damped oscillation after 2.5 s), and the sensed force is still the
+/// ball's weight (the contact is on the disk, a tool collider).
+#[test]
+fn liner_compresses_by_weight_over_stiffness() {
+    let liner = CupLiner { stiffness: 5000.0, damping: 40.0, ..Default::default() };
+    let ball = CatchBallConfig { liner: liner.clone(), ..Default::default() };
+    let mut b = panda(catch_cfg(ball, 1));
+    let q0 = b.initial_q().to_vec();
+    for _ in 0..2500 {
+        let tau = joint_pd(&b, &q0, 3000.0, 100.0);
+        b.step(&tau).unwrap();
+    }
+    let expected = (1.0 + liner.mass) * 9.81 / liner.stiffness;
+    let got = b.liner_compression().expect("a liner");
+    assert!((got - expected).abs() < 0.02 * expected, "compression {got} expected {expected}");
+    let w = b.state().wrench_true;
+    assert!((w[2] + 9.81).abs() < 0.1, "{w:?}");
+    let Metric::Value(max) = b.report()["liner_max_compression_m"] else { panic!() };
+    assert!(max > got && max < 0.9 * liner.thickness, "max compression {max}");
+}
+
+/// The liner's bounce against a closed form. A 0.1 kg ball landing on the pad (default
+/// 60 kN/m, 75 N s/m, 20 g disk) of a stiffly held cup (30x the ball's mass at the cup, so
+/// nearly a fixed base) first shares its momentum with the disk (rigid contact, restitution 0:
+/// velocity factor `m / (m + m_d)`), then ball and disk ride the spring-damper, a Kelvin-Voigt
+/// oscillator with `zeta = c / (2 sqrt(k (m + m_d)))` = 0.44, which returns
+/// `exp(-pi zeta / sqrt(1 - zeta^2))` = 0.213 of the velocity. The ball rises
+/// `e^2 H` = 2.97 cm above the pad for the fall `H` = 0.944 m. With 16 substeps the simulated
+/// rebound is within 10 % of that (the cup's small motion and the integrator). With one substep
+/// (the default) the implicit pad at `omega dt` = 0.7 is numerically overdamped and the ball
+/// rises less than a third of it (documented in docs/scenes.md; the outcome of a catch does
+/// not hinge on it).
+#[test]
+fn liner_bounce_matches_the_kelvin_voigt_restitution() {
+    let l = CupLiner::default();
+    let m = 0.1;
+    let zeta = l.damping / (2.0 * (l.stiffness * (m + l.mass)).sqrt());
+    let e = m / (m + l.mass) * (-std::f64::consts::PI * zeta / (1.0 - zeta * zeta).sqrt()).exp();
+    let mut heights = Vec::new();
+    for substeps in [16, 1] {
+        let ball = CatchBallConfig { ball_mass: m, ..Default::default() };
+        let mut b = panda(catch_cfg(ball, substeps));
+        let q0 = b.initial_q().to_vec();
+        // Ball bottom at release above the pad's top at rest.
+        let fall = 1.6 - 0.05 - (b.state().tool_position.z + l.thickness);
+        for _ in 0..1500 {
+            let tau = joint_pd(&b, &q0, 3000.0, 100.0);
+            b.step(&tau).unwrap();
+        }
+        let r = b.report();
+        assert_eq!(r["rebound"], Metric::Flag(true), "{r:?}");
+        let Metric::Value(h) = r["rebound_height_m"] else { panic!() };
+        heights.push((h, e * e * fall));
+    }
+    let (h16, want) = heights[0];
+    assert!((h16 - want).abs() < 0.1 * want, "16 substeps: rebound {h16} m, closed form {want} m");
+    let (h1, _) = heights[1];
+    assert!(h1 < want / 3.0, "1 substep: rebound {h1} m");
 }
