@@ -179,7 +179,9 @@ fn panel<DB: DrawingBackend>(
             }
         }
     }
-    if p.lines.len() > 1 {
+    // Equal-scale panels (written glyphs) fill their square: a legend box would hide strokes,
+    // so their figure title names the lines instead.
+    if p.lines.len() > 1 && !p.equal {
         chart
             .configure_series_labels()
             .label_font(("sans-serif", 10))
@@ -413,7 +415,9 @@ pub fn standard_figures(
         }
         save(
             &Figure {
-                title: format!("{experiment}: written glyphs"),
+                title: format!(
+                    "{experiment}: written glyphs, demonstration (black) and reproduction (blue)"
+                ),
                 cols: panels.len().clamp(1, 3),
                 panels,
             },
