@@ -32,8 +32,10 @@ fn flag(t: &TrialSummary, key: &str) -> bool {
 }
 
 #[test]
-#[ignore = "the simulated catch does not yet separate the conditions: every sigma catches without \
-            rebound (docs/reproduction.md, V.A); run with --ignored to see the current outcome"]
+#[ignore = "no documented physics separates the conditions: with the cup liner every condition, E \
+            included, catches and rebounds alike (rebound 1.0-1.2 cm; rigid cup: none rebounds); \
+            the impact saturates joint 2 for 150 ms and the controller's own M alpha + Gamma \
+            damping overdamps every hold (docs/reproduction.md, V.A); run with --ignored"]
 fn catch_ball_adaptive_catches_without_rebound_and_a_fixed_sigma_fails() {
     let s = run_config("catch_ball.toml");
     let e = trial(&s, "E");
