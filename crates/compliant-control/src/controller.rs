@@ -250,11 +250,13 @@ impl Controller {
         debug_assert_eq!(input.x.len(), m);
         debug_assert_eq!(imp.w.len(), m);
         let alpha = self.cfg.alpha_track;
-        // NOTE: slices, not `DVector[i]` (nalgebra's linear index divides by the row count).
+        // NOTE: slices cut to their length up front, not `DVector[i]` (nalgebra's linear index
+        // divides by the row count): the loops below then carry no bounds checks.
         {
-            let (x, xd, xdd_r) = (input.x.as_slice(), input.xd.as_slice(), input.xdd_r.as_slice());
-            let (x_r, xd_r) = (imp.x_r.as_slice(), imp.xd_r.as_slice());
-            let (eps, a) = (self.eps.as_mut_slice(), self.a.as_mut_slice());
+            let (x, xd, xdd_r) =
+                (&input.x.as_slice()[..m], &input.xd.as_slice()[..m], &input.xdd_r.as_slice()[..m]);
+            let (x_r, xd_r) = (&imp.x_r.as_slice()[..m], &imp.xd_r.as_slice()[..m]);
+            let (eps, a) = (&mut self.eps.as_mut_slice()[..m], &mut self.a.as_mut_slice()[..m]);
             // eqs 4-5: eps = ed + alpha e; a = xdd_e = xdd_r - alpha ed.
             for i in 0..m {
                 let e = x[i] - x_r[i];
@@ -265,34 +267,33 @@ impl Controller {
         }
         match self.cfg.space {
             ControlSpace::Joint => {
-                // eq 3: tau = M xdd_e + (C qd + G) - Gamma eps + w.
-                let mass = model.mass_matrix().as_slice(); // column-major n x n
-                let bias = model.bias().as_slice();
+                // eq 3: tau = M xdd_e + (C qd + G) - Gamma eps + w (m = n).
+                let mass = &model.mass_matrix().as_slice()[..n * n]; // column-major n x n
+                let bias = &model.bias().as_slice()[..n];
                 let (gamma, eps, a, w) = (
-                    self.gamma.as_slice(),
-                    self.eps.as_slice(),
-                    self.a.as_slice(),
-                    imp.w.as_slice(),
+                    &self.gamma.as_slice()[..n],
+                    &self.eps.as_slice()[..n],
+                    &self.a.as_slice()[..n],
+                    &imp.w.as_slice()[..n],
                 );
-                let t = tau.as_mut_slice();
+                let t = &mut tau.as_mut_slice()[..n];
                 for i in 0..n {
                     t[i] = bias[i] - gamma[i] * eps[i] + w[i];
                 }
-                for j in 0..n {
-                    let col = &mass[j * n..(j + 1) * n];
+                for (col, aj) in mass.chunks_exact(n).zip(a) {
                     for i in 0..n {
-                        t[i] += col[i] * a[j];
+                        t[i] += col[i] * aj;
                     }
                 }
             }
             ControlSpace::Task => self.task_space(model, state, imp, tau)?,
         }
-        let (t, effort) = (tau.as_mut_slice(), self.effort.as_slice());
-        for i in 0..n {
-            if !t[i].is_finite() {
-                return Err(ControlError::NonFinite { joint: i });
-            }
-            if self.cfg.saturate {
+        let (t, effort) = (&mut tau.as_mut_slice()[..n], &self.effort.as_slice()[..n]);
+        if let Some(joint) = t.iter().position(|v| !v.is_finite()) {
+            return Err(ControlError::NonFinite { joint });
+        }
+        if self.cfg.saturate {
+            for i in 0..n {
                 t[i] = t[i].clamp(-effort[i], effort[i]);
             }
         }
@@ -349,12 +350,16 @@ impl Controller {
     ) -> Result<(), ControlError> {
         let n = self.n;
         self.task_factors(model)?;
-        let jac = model.tool_jacobian().as_slice(); // column-major 6 x n
-        let bias = model.bias().as_slice();
+        let jac = &model.tool_jacobian().as_slice()[..6 * n]; // column-major 6 x n
+        let bias = &model.bias().as_slice()[..n];
         let jdqd = model.tool_jdot_qd();
-        let (y, lam) = (self.y.as_slice(), &self.lam);
-        let (a, eps, gamma, w) =
-            (self.a.as_slice(), self.eps.as_slice(), self.gamma.as_slice(), imp.w.as_slice());
+        let (y, lam) = (&self.y[..3 * n], &self.lam);
+        let (a, eps, gamma, w) = (
+            &self.a.as_slice()[..3],
+            &self.eps.as_slice()[..3],
+            &self.gamma.as_slice()[..3],
+            &imp.w.as_slice()[..3],
+        );
         // mu + p = Lambda (Jv M^-1 bias - Jvdot qd); Jv M^-1 bias = Y^T bias. With xdd_e:
         // F_t = Lambda (xdd_e + Y^T bias - Jvdot qd) - Gamma eps + w.
         let mut rhs = [0.0; 3];
@@ -378,10 +383,12 @@ impl Controller {
             self.r_hold = state.tool_orientation;
             self.holding = true;
         }
-        let (q, qd, q_hold) = (state.q.as_slice(), state.qd.as_slice(), self.q_hold.as_slice());
+        let (q, qd, q_hold) =
+            (&state.q.as_slice()[..n], &state.qd.as_slice()[..n], &self.q_hold.as_slice()[..n]);
         let (kp, dp) = (self.cfg.posture_stiffness, self.cfg.posture_damping);
+        let tau0 = &mut self.tau0[..n];
         for i in 0..n {
-            self.tau0[i] = -kp * (q[i] - q_hold[i]) - dp * qd[i];
+            tau0[i] = -kp * (q[i] - q_hold[i]) - dp * qd[i];
         }
         // The orientation term enters through Jw^T only: with Jw = 0 (a point mass) it adds
         // exactly zero and is not evaluated.
@@ -389,9 +396,8 @@ impl Controller {
             let phi = (state.tool_orientation * self.r_hold.inverse()).scaled_axis();
             let torque = -self.cfg.orientation_stiffness * phi
                 - self.cfg.orientation_damping * state.tool_angular_velocity;
-            for i in 0..n {
-                let col = &jac[i * 6 + 3..i * 6 + 6];
-                self.tau0[i] += col[0] * torque[0] + col[1] * torque[1] + col[2] * torque[2];
+            for (t0, col) in tau0.iter_mut().zip(jac.chunks_exact(6)) {
+                *t0 += col[3] * torque[0] + col[4] * torque[1] + col[5] * torque[2];
             }
         }
         // N^T tau_0 = tau_0 - Jv^T Lambda Y^T tau_0.
@@ -400,7 +406,7 @@ impl Controller {
             let yr = &y[r * n..(r + 1) * n];
             let mut s = 0.0;
             for k in 0..n {
-                s += yr[k] * self.tau0[k];
+                s += yr[k] * tau0[k];
             }
             yt[r] = s;
         }
@@ -408,10 +414,9 @@ impl Controller {
         for r in 0..3 {
             g[r] = f_t[r] - (lam[r][0] * yt[0] + lam[r][1] * yt[1] + lam[r][2] * yt[2]);
         }
-        let t = tau.as_mut_slice();
-        for i in 0..n {
-            let col = &jac[i * 6..i * 6 + 3];
-            t[i] = self.tau0[i] + col[0] * g[0] + col[1] * g[1] + col[2] * g[2];
+        let t = &mut tau.as_mut_slice()[..n];
+        for ((ti, t0), col) in t.iter_mut().zip(tau0.iter()).zip(jac.chunks_exact(6)) {
+            *ti = t0 + col[0] * g[0] + col[1] * g[1] + col[2] * g[2];
         }
         Ok(())
     }

@@ -346,13 +346,15 @@ pub fn map_state(
         ControlSpace::Joint => {
             x.copy_from(&state.q);
             xd.copy_from(&state.qd);
-            // f_ext = J^T wrench, computed without allocation.
-            for j in 0..x.len() {
-                let mut s = 0.0;
-                for r in 0..6 {
-                    s += jac[(r, j)] * state.wrench[r];
-                }
-                f_ext[j] = s;
+            // f_ext = J^T wrench, computed without allocation (jac is column-major 6 x n).
+            let w = &state.wrench;
+            for (f, col) in f_ext.as_mut_slice().iter_mut().zip(jac.as_slice().chunks_exact(6)) {
+                *f = col[0] * w[0]
+                    + col[1] * w[1]
+                    + col[2] * w[2]
+                    + col[3] * w[3]
+                    + col[4] * w[4]
+                    + col[5] * w[5];
             }
         }
     }
