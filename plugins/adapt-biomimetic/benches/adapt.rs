@@ -1,6 +1,10 @@
 //! `adapt/step`: one adaptation tick, M = 3, N = 15, per variant and the trajectory law;
 //! `control/tick`: one full control tick (reference, law, controller of eqs 2-6, point-mass
-//! plant step) through `compliant_control::ControlLoop`.
+//! plant step) through `compliant_control::ControlLoop`. The basis is the gaussian plugin's
+//! default rebuilt from the shared kernel (`support/kernel_basis.rs`).
+
+#[path = "support/kernel_basis.rs"]
+mod kernel_basis;
 
 use std::hint::black_box;
 
@@ -9,8 +13,9 @@ use compliant_adapt_biomimetic::{BiomimeticConfig, Form, Matrix, Update};
 use compliant_control::{ControlLoop, ControllerConfig, LoopParts};
 use compliant_core::ControlSpace;
 use compliant_robot::RobotBackend;
-use compliant_testkit::mock::{ConstantProfile, MockBasis, MockRobot, MockTrajectory};
+use compliant_testkit::mock::{ConstantProfile, MockRobot, MockTrajectory};
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
+use kernel_basis::KernelBasis;
 use nalgebra::DVector;
 
 fn ctx(m: usize, n: usize) -> LawContext {
@@ -18,7 +23,7 @@ fn ctx(m: usize, n: usize) -> LawContext {
         dofs: (0..m).map(|i| format!("d{i}")).collect(),
         space: ControlSpace::Task,
         dt: 1e-3,
-        basis: MockBasis::shared(n, 4.0),
+        basis: KernelBasis::shared(n, 4.0),
         start: DVector::zeros(m),
     }
 }

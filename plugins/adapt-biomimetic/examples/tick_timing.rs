@@ -2,7 +2,16 @@
 //! full point-mass control tick: robust to other processes on a shared machine (criterion's
 //! medians are in `benches/adapt.rs`).
 //!
-//! Run: `cargo run --release -p compliant-adapt-biomimetic --example tick_timing`
+//! Run: `cargo run --release -p compliant-adapt-biomimetic --example tick_timing [filter]
+//! [ticks]`. With `ticks`, each selected item runs exactly that many ticks once (no timing
+//! batches), for instruction counts: `valgrind --tool=callgrind` at two tick counts, the
+//! difference divided by the difference of ticks is the cost of one tick.
+//!
+//! The basis is the gaussian plugin's default rebuilt from the shared kernel
+//! (`benches/support/kernel_basis.rs`).
+
+#[path = "../benches/support/kernel_basis.rs"]
+mod kernel_basis;
 
 use std::hint::black_box;
 use std::time::Instant;
@@ -13,13 +22,22 @@ use compliant_basis::Basis;
 use compliant_control::{ControlLoop, ControllerConfig, LoopParts};
 use compliant_core::ControlSpace;
 use compliant_robot::RobotBackend;
-use compliant_testkit::mock::{ConstantProfile, MockBasis, MockRobot, MockTrajectory};
+use compliant_testkit::mock::{ConstantProfile, MockRobot, MockTrajectory};
+use kernel_basis::KernelBasis;
 use nalgebra::DVector;
 
 const BATCH: usize = 2000;
 const BATCHES: usize = 200;
 
 fn min_ns(mut f: impl FnMut()) -> f64 {
+    if let Some(n) = std::env::args().nth(2) {
+        // Instruction-count mode: exactly `n` ticks, once.
+        let n: usize = n.parse().expect("ticks: a count");
+        for _ in 0..n {
+            f();
+        }
+        return f64::NAN;
+    }
     let mut best = f64::MAX;
     for _ in 0..BATCHES {
         let t0 = Instant::now();
@@ -34,15 +52,17 @@ fn min_ns(mut f: impl FnMut()) -> f64 {
 fn main() {
     // Optional filter: only items whose name contains the first argument (for `perf stat`).
     let filter = std::env::args().nth(1).unwrap_or_default();
-    let run = |name: &str| name.contains(filter.as_str());
+    // With a tick count (instruction-count mode) the filter must match the name exactly.
+    let exact = std::env::args().nth(2).is_some();
+    let run = |name: &str| if exact { name == filter } else { name.contains(filter.as_str()) };
     let ctx = LawContext {
         dofs: vec!["x".into(), "y".into(), "z".into()],
         space: ControlSpace::Task,
         dt: 1e-3,
-        basis: MockBasis::shared(15, 4.0),
+        basis: KernelBasis::shared(15, 4.0),
         start: DVector::zeros(3),
     };
-    let basis = MockBasis::new(15, 4.0);
+    let basis = KernelBasis::new(15, 4.0);
     let mut g = vec![0.0; 15];
     let mut k = 0usize;
     let ns = if !run("basis") {
@@ -54,7 +74,7 @@ fn main() {
             black_box(&g);
         })
     };
-    println!("{:28} {ns:7.1} ns", "basis eval N=15 (mock)");
+    println!("{:28} {ns:7.1} ns", "basis eval N=15 (kernel)");
     let base = BiomimeticConfig::drawing();
     let variants = [
         ("projection", BiomimeticConfig { update: Update::Projection, ..base.clone() }),

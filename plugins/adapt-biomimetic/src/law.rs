@@ -132,6 +132,219 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
     (s[0] + s[1]) + (s[2] + s[3]) + tail
 }
 
+/// Update variants as `const` parameters of the parametric path.
+const V_PROJECTION: u8 = 0;
+const V_PRACTICAL: u8 = 1;
+const V_EXACT: u8 = 2;
+
+/// The input vectors as slices (nalgebra's linear indexing converts `i` to (row, col) with an
+/// integer division, which cost more than the law's arithmetic at M = 3).
+struct Slices<'a> {
+    x: &'a [f64],
+    xd: &'a [f64],
+    x_r: &'a [f64],
+    xd_r: &'a [f64],
+    f_d: &'a [f64],
+    f_ext: &'a [f64],
+}
+
+impl<'a> Slices<'a> {
+    #[inline(always)]
+    fn of(input: &LawInput<'a>) -> Self {
+        Self {
+            x: input.x.as_slice(),
+            xd: input.xd.as_slice(),
+            x_r: input.x_r.as_slice(),
+            xd_r: input.xd_r.as_slice(),
+            f_d: input.f_d.as_slice(),
+            f_ext: input.f_ext.as_slice(),
+        }
+    }
+}
+
+/// The per-DOF quantities between the targets and the commit of one update.
+struct DofStep {
+    /// Bounded current `K_S`, `K_D`.
+    ks: f64,
+    kd: f64,
+    /// `[Omega_1, Omega_2, Omega_3, 0]`.
+    omega: [f64; 4],
+    /// `xidot_r` (eq 15 as a rate).
+    xidot: f64,
+    /// `x_r~` (adapted reference from the state origin) and `xd_r`.
+    xro: f64,
+    xdr: f64,
+    /// Every target and `xidot` finite.
+    finite: bool,
+}
+
+/// Per-DOF constants of the parametric path (one bounds check per DOF in the tick).
+#[derive(Debug, Clone, Copy)]
+struct DofParams {
+    /// Rates `[q_s, q_d, q_f, 0]` \[1/s\].
+    q: [f64; 4],
+    /// `q_r` \[1/s\].
+    q_r: f64,
+    /// Bounds of the lanes `[K_S, K_D, F, _]` (F unbounded).
+    lo: [f64; 4],
+    hi: [f64; 4],
+    /// State-regressor origin (the reference is measured from it, eq 16).
+    origin: f64,
+    /// `reference_rate_limit` \[per s\] and `reference_offset_limit` (infinite when unset).
+    rate_limit: f64,
+    offset_limit: f64,
+}
+
+impl DofParams {
+    /// The accumulated reference offset after adding `d`, rate- and offset-limited (as
+    /// `Biomimetic::limit_reference`).
+    #[inline(always)]
+    fn limit(&self, acc: f64, d: f64, h: f64) -> f64 {
+        let lim = self.rate_limit * h;
+        let d = d.clamp(-lim, lim);
+        (acc + d).clamp(-self.offset_limit, self.offset_limit)
+    }
+}
+
+/// Every value finite, branch-free: `v * 0` is `0` for finite `v` and NaN otherwise.
+#[inline(always)]
+fn finite4(v: [f64; 4]) -> bool {
+    (v[0] * 0.0 + v[1] * 0.0) + (v[2] * 0.0 + v[3] * 0.0) == 0.0
+}
+
+/// [`finite4`] over a slice.
+#[inline(always)]
+fn finite_slice(v: &[f64]) -> bool {
+    sum4(v, |x| x * 0.0) == 0.0
+}
+
+/// Every input finite (the cheap test of the tick; `check_finite` names the DOF otherwise).
+#[inline(always)]
+fn inputs_finite(s: &Slices<'_>) -> bool {
+    let z = |v: &[f64]| sum4(v, |x| x * 0.0);
+    (z(s.x) + z(s.xd)) + (z(s.x_r) + z(s.xd_r)) + (z(s.f_d) + z(s.f_ext)) == 0.0
+}
+
+/// `[f(0), f(1), f(2), f(3)]` (fully unrolled by the compiler: the four lanes of a row).
+#[inline(always)]
+fn lanes(f: impl Fn(usize) -> f64) -> [f64; 4] {
+    [f(0), f(1), f(2), f(3)]
+}
+
+/// [`bound4`] on the stiffness and damping lanes only (the F lane's bounds are infinite, the
+/// fourth lane unused): the same result with half the vector operations.
+#[inline(always)]
+fn bound_k(v: [f64; 4], lo: [f64; 4], hi: [f64; 4]) -> [f64; 4] {
+    let b = |l: usize| {
+        let x = if lo[l] > v[l] { lo[l] } else { v[l] };
+        if hi[l] < x { hi[l] } else { x }
+    };
+    [b(0), b(1), v[2], v[3]]
+}
+
+/// Per-lane clamp to `[lo, hi]` as selects (`maxpd`/`minpd`; no `f64::clamp` assertion; NaN
+/// stays NaN as with `clamp`).
+#[inline(always)]
+fn bound4(v: [f64; 4], lo: [f64; 4], hi: [f64; 4]) -> [f64; 4] {
+    lanes(|l| {
+        let x = if lo[l] > v[l] { lo[l] } else { v[l] };
+        if hi[l] < x { hi[l] } else { x }
+    })
+}
+
+/// `sum_n f(g_n)` in four accumulators (independent dependency chains).
+#[inline(always)]
+fn sum4(g: &[f64], f: impl Fn(f64) -> f64) -> f64 {
+    let mut s = [0.0f64; 4];
+    let mut c = g.chunks_exact(4);
+    for x in &mut c {
+        for l in 0..4 {
+            s[l] += f(x[l]);
+        }
+    }
+    let tail: f64 = c.remainder().iter().map(|x| f(*x)).sum();
+    (s[0] + s[1]) + (s[2] + s[3]) + tail
+}
+
+/// The three `theta^T g` of a DOF's interleaved row at once (lanes `[K_S, K_D, F, _]`), even
+/// and odd `n` in separate accumulators (two independent chains per lane).
+#[inline(always)]
+fn dot4(th: &[[f64; 4]], g: &[f64]) -> [f64; 4] {
+    debug_assert_eq!(th.len(), g.len());
+    let (mut a, mut b) = ([0.0f64; 4], [0.0f64; 4]);
+    let (mut tc, mut gc) = (th.chunks_exact(2), g.chunks_exact(2));
+    for (t, g) in (&mut tc).zip(&mut gc) {
+        for l in 0..4 {
+            a[l] += t[0][l] * g[0];
+            b[l] += t[1][l] * g[1];
+        }
+    }
+    if let ([t], [g]) = (tc.remainder(), gc.remainder()) {
+        for l in 0..4 {
+            a[l] += t[l] * g;
+        }
+    }
+    lanes(|l| a[l] + b[l])
+}
+
+/// `theta_n <- f(theta_n, g_n)` over an interleaved row, returning the new `theta^T g` per lane,
+/// summed exactly as [`dot4`] sums it (same pairing and order), so that a tick without an
+/// update reads back the value this one returns, bit for bit.
+#[inline(always)]
+fn update4(th: &mut [[f64; 4]], g: &[f64], f: impl Fn([f64; 4], f64) -> [f64; 4]) -> [f64; 4] {
+    debug_assert_eq!(th.len(), g.len());
+    let (mut a, mut b) = ([0.0f64; 4], [0.0f64; 4]);
+    let (mut tc, mut gc) = (th.chunks_exact_mut(2), g.chunks_exact(2));
+    for (t, g) in (&mut tc).zip(&mut gc) {
+        let (v0, v1) = (f(t[0], g[0]), f(t[1], g[1]));
+        t[0] = v0;
+        t[1] = v1;
+        for l in 0..4 {
+            a[l] += v0[l] * g[0];
+            b[l] += v1[l] * g[1];
+        }
+    }
+    if let ([t], [g]) = (tc.into_remainder(), gc.remainder()) {
+        let v = f(*t, *g);
+        *t = v;
+        for l in 0..4 {
+            a[l] += v[l] * g;
+        }
+    }
+    lanes(|l| a[l] + b[l])
+}
+
+/// [`update4`] with a third per-basis input `r` (paper_exact's reciprocal denominators).
+#[inline(always)]
+fn update4_r(
+    th: &mut [[f64; 4]],
+    g: &[f64],
+    r: &[f64],
+    f: impl Fn([f64; 4], f64, f64) -> [f64; 4],
+) -> [f64; 4] {
+    debug_assert_eq!(th.len(), g.len());
+    debug_assert_eq!(r.len(), g.len());
+    let (mut a, mut b) = ([0.0f64; 4], [0.0f64; 4]);
+    let (mut tc, mut gc, mut rc) = (th.chunks_exact_mut(2), g.chunks_exact(2), r.chunks_exact(2));
+    for ((t, g), r) in (&mut tc).zip(&mut gc).zip(&mut rc) {
+        let (v0, v1) = (f(t[0], g[0], r[0]), f(t[1], g[1], r[1]));
+        t[0] = v0;
+        t[1] = v1;
+        for l in 0..4 {
+            a[l] += v0[l] * g[0];
+            b[l] += v1[l] * g[1];
+        }
+    }
+    if let ([t], [g], [r]) = (tc.into_remainder(), gc.remainder(), rc.remainder()) {
+        let v = f(*t, *g, *r);
+        *t = v;
+        for l in 0..4 {
+            a[l] += v[l] * g;
+        }
+    }
+    lanes(|l| a[l] + b[l])
+}
+
 /// The paper's biomimetic law. Build it with [`BiomimeticConfig::build_law`] (or through the
 /// typetag config `type = "biomimetic"`).
 ///
@@ -166,6 +379,7 @@ pub struct Biomimetic {
     k_d_min: Vec<f64>,
     k_d_max: Vec<f64>,
     regressor: ResolvedRegressor,
+    state_regressor: bool,
     origin: Vec<f64>,
     period: u32,
     guard: f64,
@@ -180,12 +394,17 @@ pub struct Biomimetic {
     k_s0: DVector<f64>,
     k_d0: DVector<f64>,
     f0: DVector<f64>,
+    // Per DOF the four lanes [K_S, K_D, F, unused] of the parametric rows: lower and upper
+    // bounds ([k_s_min, k_d_min, -inf, -inf], ...).
+    dof: Vec<DofParams>,
     // --- data (state and scratch) ---
-    // theta stored transposed (N x M): column m holds DOF m's weights contiguously.
-    theta_ks: DMatrix<f64>,
-    theta_kd: DMatrix<f64>,
-    theta_f: DMatrix<f64>,
+    // Parametric weights interleaved: theta[m * N + n] = [theta_KS, theta_KD, theta_F, 0] of
+    // DOF m and basis n, so one pass over g serves the three profiles of a DOF (4 lanes).
+    theta: Vec<[f64; 4]>,
     g: Vec<f64>,
+    // paper_exact: 1 / (1 - sum_{j!=n} g_j) per basis where that denominator >= exact_guard,
+    // else 0 (the weight is not updated).
+    rden: Vec<f64>,
     // Full form: K_S, K_D as matrices; diagonal forms: their diagonals.
     k_s: DMatrix<f64>,
     k_d: DMatrix<f64>,
@@ -316,6 +535,17 @@ impl Biomimetic {
             return Err(BuildError::invalid("basis", "the parametric form needs N >= 1"));
         }
         let nb = if c.form == Form::Parametric { n } else { 0 };
+        let dof: Vec<DofParams> = (0..m)
+            .map(|i| DofParams {
+                q: [q_s[i], q_d[i], q_f[i], 0.0],
+                q_r: q_r[i],
+                lo: [k_s_min[i], k_d_min[i], f64::NEG_INFINITY, f64::NEG_INFINITY],
+                hi: [k_s_max[i], k_d_max[i], f64::INFINITY, f64::INFINITY],
+                origin: origin[i],
+                rate_limit: rate_limit.as_ref().map_or(f64::INFINITY, |l| l[i]),
+                offset_limit: offset_limit.as_ref().map_or(f64::INFINITY, |l| l[i]),
+            })
+            .collect();
         let mut law = Self {
             m,
             form: c.form,
@@ -331,6 +561,7 @@ impl Biomimetic {
             k_s_max: k_s_max.as_slice().to_vec(),
             k_d_min: k_d_min.as_slice().to_vec(),
             k_d_max: k_d_max.as_slice().to_vec(),
+            state_regressor: matches!(regressor, ResolvedRegressor::State(_)),
             regressor,
             origin,
             period: c.update_period,
@@ -345,10 +576,10 @@ impl Biomimetic {
             k_s0,
             k_d0,
             f0,
-            theta_ks: DMatrix::zeros(nb, m),
-            theta_kd: DMatrix::zeros(nb, m),
-            theta_f: DMatrix::zeros(nb, m),
+            dof,
+            theta: vec![[0.0; 4]; nb * m],
             g: vec![0.0; nb],
+            rden: vec![0.0; nb],
             k_s: DMatrix::zeros(m, m),
             k_d: DMatrix::zeros(m, m),
             ks_d: vec![0.0; m],
@@ -386,20 +617,29 @@ impl Biomimetic {
         &self.xi
     }
 
-    /// `theta_KS` stored transposed (`N x M`: column `m` is DOF `m`), borrowed (no
-    /// allocation; for monitoring during a run). [`AdaptationLaw::learned`] gives `M x N`.
-    pub fn theta_ks(&self) -> &DMatrix<f64> {
-        &self.theta_ks
+    /// The `N` weights of `theta_KS` of DOF `dof`, borrowed (no allocation; for monitoring
+    /// during a run). [`AdaptationLaw::learned`] gives all profiles as `M x N` matrices.
+    ///
+    /// # Panics
+    /// If `dof >= M`.
+    pub fn theta_ks(&self, dof: usize) -> impl ExactSizeIterator<Item = f64> + '_ {
+        self.row(dof).iter().map(|w| w[0])
     }
 
-    /// `theta_KD`, transposed (`N x M`), borrowed.
-    pub fn theta_kd(&self) -> &DMatrix<f64> {
-        &self.theta_kd
+    /// The `N` weights of `theta_KD` of DOF `dof`, borrowed. Panics if `dof >= M`.
+    pub fn theta_kd(&self, dof: usize) -> impl ExactSizeIterator<Item = f64> + '_ {
+        self.row(dof).iter().map(|w| w[1])
     }
 
-    /// `theta_F`, transposed (`N x M`), borrowed.
-    pub fn theta_f(&self) -> &DMatrix<f64> {
-        &self.theta_f
+    /// The `N` weights of `theta_F` of DOF `dof`, borrowed. Panics if `dof >= M`.
+    pub fn theta_f(&self, dof: usize) -> impl ExactSizeIterator<Item = f64> + '_ {
+        self.row(dof).iter().map(|w| w[2])
+    }
+
+    fn row(&self, dof: usize) -> &[[f64; 4]] {
+        assert!(dof < self.m, "DOF {dof} of {}", self.m);
+        let n = self.g.len();
+        &self.theta[dof * n..(dof + 1) * n]
     }
 
     /// The eq 19 term inside the bracket of the force update (see [`Coupling`]).
@@ -424,144 +664,272 @@ impl Biomimetic {
         self.dx_r.as_mut_slice()[i] = acc;
     }
 
-    /// Diagonal path (parametric, or trajectory with diagonal matrices). Computes everything
-    /// per DOF; returns the first DOF whose result is not finite (nothing is committed for it).
-    fn step_diagonal(
+    /// Steps 2-4 of the tick for DOF `i` (see [`Biomimetic`]) from the current raw values
+    /// `y = [K_S, K_D, F, _]` (before bounds): the bounded current values, the targets
+    /// `Omega = [Omega_1, Omega_2, Omega_3, 0]` (eqs 11-13/19, 36/38/40) and the reference
+    /// terms. Initializes `xi_r` (eq 16) at the first update.
+    #[inline(always)]
+    fn dof_targets(&mut self, i: usize, s: &Slices<'_>, y: [f64; 4], h: f64) -> DofStep {
+        let ks = y[0].clamp(self.k_s_min[i], self.k_s_max[i]);
+        let kd = y[1].clamp(self.k_d_min[i], self.k_d_max[i]);
+        let f = y[2];
+        let xr = s.x_r[i] + self.dx_r.as_slice()[i];
+        let xdr = s.xd_r[i];
+        let eps = (s.xd[i] - xdr) + self.alpha * (s.x[i] - xr);
+        // = ResolvedRegressor::at (origin is the State regressor's origin).
+        let (xs, xds) = if self.state_regressor {
+            (s.x[i] - self.origin[i], s.xd[i])
+        } else {
+            (s.x[i] - xr, s.xd[i] - xdr)
+        };
+        let om1 = trajectory_step(ks, eps * xs, self.q_s[i], self.beta, h)
+            .clamp(self.k_s_min[i], self.k_s_max[i]);
+        let om2 = trajectory_step(kd, eps * xds, self.q_d[i], self.beta, h)
+            .clamp(self.k_d_min[i], self.k_d_max[i]);
+        let xro = xr - self.origin[i];
+        let mut xidot = 0.0;
+        if self.reference_on {
+            let xi = self.xi.as_mut_slice();
+            if !self.xi_ready {
+                xi[i] = ks * xro + kd * xdr; // eq 16 at the first tick
+            }
+            // eq 15 (rate): the model force F + xi_r, or (sensed) the measured f_ext.
+            let force = if self.sensed { s.f_ext[i] } else { f + xi[i] };
+            xidot = self.q_r[i] * (s.f_d[i] - force);
+        }
+        // eq 19 (coupling term per `coupling`).
+        let om3 = trajectory_step(f, eps + self.coupled(i, xidot, h), self.q_f[i], self.beta, h);
+        let finite = om1.is_finite() && om2.is_finite() && om3.is_finite() && xidot.is_finite();
+        DofStep { ks, kd, omega: [om1, om2, om3, 0.0], xidot, xro, xdr, finite }
+    }
+
+    /// Steps 6 (eq 18) and the commit of DOF `i` once the new values are known.
+    #[inline(always)]
+    fn dof_commit(&mut self, i: usize, st: &DofStep, new: [f64; 3], h: f64) {
+        let [ks_new, kd_new, f_new] = new;
+        if self.reference_on {
+            let dxi = h * st.xidot;
+            self.xi.as_mut_slice()[i] += dxi;
+            // eq 18; K_S(t+1) >= k_s_min > 0 (checked in build). Sensed: the passive
+            // slope d f_ext / d x_r = -K_S, no Delta K terms (docs/adaptation.md, 5b).
+            let d = if self.sensed {
+                -dxi / ks_new
+            } else {
+                (dxi - (ks_new - st.ks) * st.xro - (kd_new - st.kd) * st.xdr) / ks_new
+            };
+            if d.is_finite() {
+                self.limit_reference(i, d, h);
+            }
+        }
+        self.ks_d[i] = ks_new;
+        self.kd_d[i] = kd_new;
+        self.f.as_mut_slice()[i] = f_new;
+    }
+
+    /// Diagonal trajectory path (eqs 11-13, 19 per DOF). Returns the first DOF whose result is
+    /// not finite (nothing is committed for it).
+    fn step_trajectory(
         &mut self,
         input: &LawInput<'_>,
         update: bool,
         h: f64,
     ) -> Result<(), LawError> {
-        let parametric = self.form == Form::Parametric;
-        let (mut g_sum, mut g_sq) = (1.0, 1.0);
-        if parametric {
-            self.basis.eval(input.phase, &mut self.g);
-            g_sum = self.g.iter().sum();
-            // Projection: sum of g^2 over the active weights only (see `update_row`).
-            g_sq = match self.update {
-                Update::Projection => {
-                    self.g.iter().filter(|g| **g >= self.active).map(|g| g * g).sum()
-                }
-                _ => dot(&self.g, &self.g),
-            };
+        if !update {
+            return Ok(());
         }
-        // NOTE: slices, not `DVector[i]`: nalgebra's linear indexing converts `i` to (row, col)
-        // with an integer division, which cost more than the law's arithmetic at M = 3.
-        let (x, xd, x_r, xd_r, f_d, f_ext) = (
-            input.x.as_slice(),
-            input.xd.as_slice(),
-            input.x_r.as_slice(),
-            input.xd_r.as_slice(),
-            input.f_d.as_slice(),
-            input.f_ext.as_slice(),
-        );
-        let state_regressor = matches!(self.regressor, ResolvedRegressor::State(_));
+        let s = Slices::of(input);
         for i in 0..self.m {
-            // Raw theta^T g (the update's y) and the bounded values used by the law.
-            let (yks, ykd, f) = if parametric {
-                let g = &self.g;
-                (
-                    dot(self.theta_ks.column(i).as_slice(), g),
-                    dot(self.theta_kd.column(i).as_slice(), g),
-                    dot(self.theta_f.column(i).as_slice(), g),
-                )
-            } else {
-                (self.ks_d[i], self.kd_d[i], self.f.as_slice()[i])
-            };
-            let ks = yks.clamp(self.k_s_min[i], self.k_s_max[i]);
-            let kd = ykd.clamp(self.k_d_min[i], self.k_d_max[i]);
-            if !update {
-                self.ks_d[i] = ks;
-                self.kd_d[i] = kd;
-                self.f.as_mut_slice()[i] = f;
-                continue;
-            }
-            let xr = x_r[i] + self.dx_r.as_slice()[i];
-            let xdr = xd_r[i];
-            let eps = (xd[i] - xdr) + self.alpha * (x[i] - xr);
-            // = ResolvedRegressor::at (origin is the State regressor's origin).
-            let (xs, xds) = if state_regressor {
-                (x[i] - self.origin[i], xd[i])
-            } else {
-                (x[i] - xr, xd[i] - xdr)
-            };
-            let om1 = trajectory_step(ks, eps * xs, self.q_s[i], self.beta, h)
-                .clamp(self.k_s_min[i], self.k_s_max[i]);
-            let om2 = trajectory_step(kd, eps * xds, self.q_d[i], self.beta, h)
-                .clamp(self.k_d_min[i], self.k_d_max[i]);
-            let xro = xr - self.origin[i];
-            let mut xidot = 0.0;
-            if self.reference_on {
-                let xi = self.xi.as_mut_slice();
-                if !self.xi_ready {
-                    xi[i] = ks * xro + kd * xdr; // eq 16 at the first tick
-                }
-                // eq 15 (rate): the model force F + xi_r, or (sensed) the measured f_ext.
-                let force = if self.sensed { f_ext[i] } else { f + xi[i] };
-                xidot = self.q_r[i] * (f_d[i] - force);
-            }
-            // eq 19 (coupling term per `coupling`).
-            let om3 =
-                trajectory_step(f, eps + self.coupled(i, xidot, h), self.q_f[i], self.beta, h);
-            if !(om1.is_finite() && om2.is_finite() && om3.is_finite() && xidot.is_finite()) {
+            let y = [self.ks_d[i], self.kd_d[i], self.f.as_slice()[i], 0.0];
+            let st = self.dof_targets(i, &s, y, h);
+            if !st.finite {
                 return Err(LawError::NonFinite { dof: i });
             }
-            let (ks_new, kd_new, f_new) = if parametric {
-                let gd = if self.update == Update::Projection { self.active } else { self.guard };
-                let (up, g) = (self.update, &self.g);
-                let ks_new = update_row(
-                    up,
-                    self.theta_ks.column_mut(i).as_mut_slice(),
-                    g,
-                    om1,
-                    yks,
-                    (g_sum, g_sq, gd),
-                    (self.k_s_min[i], self.k_s_max[i]),
-                );
-                let kd_new = update_row(
-                    up,
-                    self.theta_kd.column_mut(i).as_mut_slice(),
-                    g,
-                    om2,
-                    ykd,
-                    (g_sum, g_sq, gd),
-                    (self.k_d_min[i], self.k_d_max[i]),
-                );
-                let f_new = update_row(
-                    up,
-                    self.theta_f.column_mut(i).as_mut_slice(),
-                    g,
-                    om3,
-                    f,
-                    (g_sum, g_sq, gd),
-                    (f64::NEG_INFINITY, f64::INFINITY),
-                );
-                (ks_new, kd_new, f_new)
-            } else {
-                (om1, om2, om3)
-            };
-            if !(ks_new.is_finite() && kd_new.is_finite() && f_new.is_finite()) {
-                return Err(LawError::NonFinite { dof: i });
-            }
-            if self.reference_on {
-                let dxi = h * xidot;
-                self.xi.as_mut_slice()[i] += dxi;
-                // eq 18; K_S(t+1) >= k_s_min > 0 (checked in build). Sensed: the passive
-                // slope d f_ext / d x_r = -K_S, no Delta K terms (docs/adaptation.md, 5b).
-                let d = if self.sensed {
-                    -dxi / ks_new
-                } else {
-                    (dxi - (ks_new - ks) * xro - (kd_new - kd) * xdr) / ks_new
-                };
-                if d.is_finite() {
-                    self.limit_reference(i, d, h);
-                }
-            }
-            self.ks_d[i] = ks_new;
-            self.kd_d[i] = kd_new;
-            self.f.as_mut_slice()[i] = f_new;
+            let [a, b, c, _] = st.omega;
+            self.dof_commit(i, &st, [a, b, c], h);
         }
-        if update && self.reference_on {
+        if self.reference_on {
+            self.xi_ready = true;
+        }
+        Ok(())
+    }
+
+    /// Parametric path (eqs 34-40) for the update variant `V` (one of the `V_*` constants:
+    /// matched once per tick, so each variant's weight loop is compiled without branches on
+    /// the variant), writing the outputs of the tick as it goes (step 7 included).
+    ///
+    /// Per tick: one pass over `g` for its sums and its non-zero range `[lo, hi)` (weights
+    /// outside it contribute exactly 0 to `theta^T g`; the kernel's `g` is exactly 0 beyond
+    /// `exp(-40)`); per DOF one pass for the three `theta^T g` (four lanes
+    /// `[K_S, K_D, F, _]`), the scalar law in the same four lanes, and one fused
+    /// update-clamp-dot pass. Arithmetic as in [`Biomimetic::dof_targets`] and
+    /// [`update_row`] (same expressions; sums in a different order, so equal to rounding).
+    fn step_parametric<const V: u8>(
+        &mut self,
+        input: &LawInput<'_>,
+        out: &mut Impedance,
+        update: bool,
+        h: f64,
+    ) -> Result<(), LawError> {
+        let (n, m) = (self.g.len(), self.m);
+        self.basis.eval(input.phase, &mut self.g);
+        let (mut lo, mut hi) = (0, n);
+        while lo < n && self.g[lo] == 0.0 {
+            lo += 1;
+        }
+        while hi > lo && self.g[hi - 1] == 0.0 {
+            hi -= 1;
+        }
+        let g_sq = match V {
+            // Projection: sum of g^2 over the active weights only (see `update_row`).
+            V_PROJECTION => {
+                let a = self.active;
+                sum4(&self.g[lo..hi], |g| if g >= a { g * g } else { 0.0 })
+            }
+            V_EXACT if update => {
+                let g_sum = sum4(&self.g, |g| g);
+                let guard = self.guard;
+                for (r, g) in self.rden.iter_mut().zip(&self.g) {
+                    let den = 1.0 - (g_sum - g);
+                    *r = if den >= guard { 1.0 / den } else { 0.0 };
+                }
+                0.0
+            }
+            _ => 0.0,
+        };
+        let inv_gsq = 1.0 / g_sq;
+        let active = self.active;
+        // Every variant changes weights with g > 0 only (projection: g >= active_threshold;
+        // exact: denominator >= guard > 0), except paper_practical, which also rewrites those
+        // outside [lo, hi) (in a separate loop, so that theta^T g is summed over [lo, hi) as in
+        // `dot4`).
+        let s = Slices::of(input);
+        let (alpha, beta) = (self.alpha, self.beta);
+        let (reference_on, sensed, state_regressor) =
+            (self.reference_on, self.sensed, self.state_regressor);
+        let (first, coupling) = (!self.xi_ready, self.coupling);
+        let Self { theta, g, rden, dof, xi, dx_r, ks_d, kd_d, f: f_state, .. } = self;
+        let (xi, dx_r, f_state) = (xi.as_mut_slice(), dx_r.as_mut_slice(), f_state.as_mut_slice());
+        let (ks_out, kd_out) = (out.k_s.as_mut_slice(), out.k_d.as_mut_slice());
+        ks_out.fill(0.0);
+        kd_out.fill(0.0);
+        let (f_out, xr_out, xdr_out, w_out) = (
+            out.f.as_mut_slice(),
+            out.x_r.as_mut_slice(),
+            out.xd_r.as_mut_slice(),
+            out.w.as_mut_slice(),
+        );
+        for i in 0..m {
+            let p = &dof[i];
+            let row = &mut theta[i * n..(i + 1) * n];
+            // Step 1: current values (eq 34), bounded (the F lane's bounds are infinite).
+            let y = dot4(&row[lo..hi], &g[lo..hi]);
+            let yb = bound4(y, p.lo, p.hi);
+            let new = if update {
+                // Steps 2-4 (as `dof_targets`).
+                let xr = s.x_r[i] + dx_r[i];
+                let xdr = s.xd_r[i];
+                let eps = (s.xd[i] - xdr) + alpha * (s.x[i] - xr);
+                let (xs, xds) = if state_regressor {
+                    (s.x[i] - p.origin, s.xd[i])
+                } else {
+                    (s.x[i] - xr, s.xd[i] - xdr)
+                };
+                let xro = xr - p.origin;
+                let mut xidot = 0.0;
+                if reference_on {
+                    if first {
+                        xi[i] = yb[0] * xro + yb[1] * xdr; // eq 16 at the first tick
+                    }
+                    let force = if sensed { s.f_ext[i] } else { yb[2] + xi[i] };
+                    xidot = p.q_r * (s.f_d[i] - force); // eq 15 (rate)
+                }
+                let coupled = match coupling {
+                    Coupling::Rate => p.q_r * xidot,
+                    Coupling::Increment => p.q_r * xidot * h,
+                    Coupling::Off => 0.0,
+                };
+                let drive = [eps * xs, eps * xds, eps + coupled, 0.0];
+                // = trajectory_step per lane, bounded: Omega_1..3 (eqs 36, 38, 40).
+                let om =
+                    bound4(lanes(|l| yb[l] + h * p.q[l] * (drive[l] - beta * yb[l])), p.lo, p.hi);
+                if !(finite4([om[0], om[1], om[2], xidot])) {
+                    return Err(LawError::NonFinite { dof: i });
+                }
+                // Step 5: the weights.
+                let (th, gu) = (&mut row[lo..hi], &g[lo..hi]);
+                let (blo, bhi) = (p.lo, p.hi);
+                let yn = match V {
+                    V_PROJECTION => {
+                        // Minimum-norm change over the active weights (g_n >= active); the
+                        // inactive ones are frozen, so theta^T g still becomes exactly Omega.
+                        let k = lanes(|l| (om[l] - y[l]) * inv_gsq);
+                        update4(th, gu, |t, g| {
+                            let v = bound_k(lanes(|l| t[l] + g * k[l]), blo, bhi);
+                            if g >= active { v } else { t }
+                        })
+                    }
+                    V_PRACTICAL => {
+                        // theta_n(t+1) = Omega - sum_{j != n} theta_j(t) g_j, all n (g_n = 0
+                        // outside [lo, hi): theta_n <- Omega - theta^T g there).
+                        let rule = |t: [f64; 4], g: f64| {
+                            bound_k(lanes(|l| om[l] - (y[l] - t[l] * g)), blo, bhi)
+                        };
+                        let yn = update4(th, gu, rule);
+                        let (head, rest) = row.split_at_mut(lo);
+                        for t in head.iter_mut().chain(rest[hi - lo..].iter_mut()) {
+                            *t = rule(*t, 0.0);
+                        }
+                        yn
+                    }
+                    _ => {
+                        // theta_n(t+1) = (Omega - sum_{j!=n} theta_j g_j) / (1 - sum_{j!=n} g_j).
+                        update4_r(th, gu, &rden[lo..hi], |t, g, r| {
+                            let v = bound_k(lanes(|l| (om[l] - (y[l] - t[l] * g)) * r), blo, bhi);
+                            if r > 0.0 { v } else { t }
+                        })
+                    }
+                };
+                // sum g = 1 only to rounding: bound the new theta^T g as well.
+                let yn = bound4(yn, blo, bhi);
+                if !finite4([yn[0], yn[1], yn[2], 0.0]) {
+                    return Err(LawError::NonFinite { dof: i });
+                }
+                // Step 6 (eq 18), as `dof_commit`.
+                if reference_on {
+                    let dxi = h * xidot;
+                    xi[i] += dxi;
+                    let d = if sensed {
+                        -dxi / yn[0]
+                    } else {
+                        (dxi - (yn[0] - yb[0]) * xro - (yn[1] - yb[1]) * xdr) / yn[0]
+                    };
+                    if d.is_finite() {
+                        dx_r[i] = p.limit(dx_r[i], d, h);
+                    }
+                }
+                yn
+            } else {
+                yb
+            };
+            ks_d[i] = new[0];
+            kd_d[i] = new[1];
+            f_state[i] = new[2];
+            // Step 7: outputs, eq 6 with the new values and the adapted reference.
+            let xr = s.x_r[i] + dx_r[i];
+            let xdr = s.xd_r[i];
+            let (xs, xds) = if state_regressor {
+                (s.x[i] - p.origin, s.xd[i])
+            } else {
+                (s.x[i] - xr, s.xd[i] - xdr)
+            };
+            f_out[i] = new[2];
+            xr_out[i] = xr;
+            xdr_out[i] = xdr;
+            w_out[i] = -new[2] - new[0] * xs - new[1] * xds;
+            ks_out[i * m + i] = new[0];
+            kd_out[i * m + i] = new[1];
+        }
+        if update && reference_on {
             self.xi_ready = true;
         }
         Ok(())
@@ -721,13 +1089,38 @@ impl AdaptationLaw for Biomimetic {
     fn step(&mut self, input: &LawInput<'_>, out: &mut Impedance) -> Result<(), LawError> {
         debug_assert_eq!(input.x.len(), self.m);
         debug_assert_eq!(out.f.len(), self.m);
-        check_finite(input)?;
-        let update = self.tick % self.period as u64 == 0;
+        if !inputs_finite(&Slices::of(input)) {
+            // Cold path: the shared check names the DOF.
+            check_finite(input)?;
+        }
+        let update = self.period == 1 || self.tick % self.period as u64 == 0;
         let h = input.dt * self.period as f64;
-        if self.full {
-            self.step_full(input, update, h)?;
-        } else {
-            self.step_diagonal(input, update, h)?;
+        let parametric = match (self.form, self.update) {
+            (Form::Trajectory, _) => None,
+            (Form::Parametric, Update::Projection) => {
+                Some(self.step_parametric::<V_PROJECTION>(input, out, update, h))
+            }
+            (Form::Parametric, Update::PaperPractical) => {
+                Some(self.step_parametric::<V_PRACTICAL>(input, out, update, h))
+            }
+            (Form::Parametric, Update::PaperExact) => {
+                Some(self.step_parametric::<V_EXACT>(input, out, update, h))
+            }
+        };
+        if let Some(r) = parametric {
+            r?;
+            self.tick += 1;
+            // The outputs are written; w may still overflow from finite values.
+            if !finite_slice(out.w.as_slice()) {
+                let dof = out.w.iter().position(|v| !v.is_finite()).unwrap_or(0);
+                return Err(LawError::NonFinite { dof });
+            }
+            return Ok(());
+        }
+        match (self.form, self.full, self.update) {
+            (Form::Trajectory, true, _) => self.step_full(input, update, h)?,
+            (Form::Trajectory, false, _) => self.step_trajectory(input, update, h)?,
+            (Form::Parametric, _, _) => unreachable!("handled above"),
         }
         self.tick += 1;
         let m = self.m;
@@ -783,11 +1176,8 @@ impl AdaptationLaw for Biomimetic {
             self.ks_d[i] = self.k_s0[i];
             self.kd_d[i] = self.k_d0[i];
             self.f[i] = self.f0[i];
-            for n in 0..self.g.len() {
-                self.theta_ks[(n, i)] = self.k_s0[i];
-                self.theta_kd[(n, i)] = self.k_d0[i];
-                self.theta_f[(n, i)] = self.f0[i];
-            }
+            let n = self.g.len();
+            self.theta[i * n..(i + 1) * n].fill([self.k_s0[i], self.k_d0[i], self.f0[i], 0.0]);
         }
         self.xi.fill(0.0);
         self.xi_ready = false;
@@ -796,10 +1186,12 @@ impl AdaptationLaw for Biomimetic {
     }
 
     fn learned(&self) -> Option<LearnedProfiles> {
+        let n = self.g.len();
+        let lane = |l: usize| DMatrix::from_fn(self.m, n, |i, j| self.theta[i * n + j][l]);
         (self.form == Form::Parametric).then(|| LearnedProfiles {
-            theta_ks: self.theta_ks.transpose(),
-            theta_kd: self.theta_kd.transpose(),
-            theta_f: self.theta_f.transpose(),
+            theta_ks: lane(0),
+            theta_kd: lane(1),
+            theta_f: lane(2),
         })
     }
 
@@ -823,9 +1215,12 @@ impl AdaptationLaw for Biomimetic {
         }
         for i in 0..er {
             for n in 0..ec {
-                self.theta_ks[(n, i)] = p.theta_ks[(i, n)].clamp(self.k_s_min[i], self.k_s_max[i]);
-                self.theta_kd[(n, i)] = p.theta_kd[(i, n)].clamp(self.k_d_min[i], self.k_d_max[i]);
-                self.theta_f[(n, i)] = p.theta_f[(i, n)];
+                self.theta[i * ec + n] = [
+                    p.theta_ks[(i, n)].clamp(self.k_s_min[i], self.k_s_max[i]),
+                    p.theta_kd[(i, n)].clamp(self.k_d_min[i], self.k_d_max[i]),
+                    p.theta_f[(i, n)],
+                    0.0,
+                ];
             }
         }
         Ok(())

@@ -232,3 +232,39 @@ fn update_period_skips_ticks_and_scales_the_step() {
         prev = now;
     }
 }
+
+/// Every variant: with `update_period = 3` at a fixed phase, the outputs of the skipped ticks
+/// are exactly (bit for bit) those of the last update: the update returns `theta^T g` summed as
+/// a tick without update sums it.
+#[test]
+fn skipped_ticks_read_back_the_updated_profiles_exactly() {
+    for update in [Update::Projection, Update::PaperPractical, Update::PaperExact] {
+        let cfg = BiomimeticConfig { update, update_period: 3, ..BiomimeticConfig::drawing() };
+        let mut l = law(&cfg, 2, 15);
+        let v = |a: f64, b: f64| DVector::from_vec(vec![a, b]);
+        let (x, xd, xr, xdr) = (v(0.05, -0.02), v(0.1, 0.3), v(0.0, 0.01), v(0.05, 0.2));
+        let (fd, fe) = (v(2.0, -1.0), v(1.5, -0.5));
+        let mut out = Impedance::zeros(2);
+        let mut last = out.clone();
+        for k in 0..9 {
+            let input = LawInput {
+                t: 0.0,
+                dt: 1e-3,
+                phase: 0.37,
+                x: &x,
+                xd: &xd,
+                x_r: &xr,
+                xd_r: &xdr,
+                f_d: &fd,
+                f_ext: &fe,
+            };
+            l.step(&input, &mut out).unwrap();
+            if k % 3 != 0 {
+                assert_eq!(out.k_s, last.k_s, "{update:?} tick {k}");
+                assert_eq!(out.k_d, last.k_d, "{update:?} tick {k}");
+                assert_eq!(out.f, last.f, "{update:?} tick {k}");
+            }
+            last = out.clone();
+        }
+    }
+}
