@@ -122,6 +122,13 @@ impl ControllerConfig {
     }
 }
 
+/// True when `a` and `b` hold the same bits (branch-free, so it vectorizes; a NaN equals
+/// itself here, which is harmless: factors are only cached after a successful factorization).
+fn same_bits(a: &[f64], b: &[f64]) -> bool {
+    a.len() == b.len()
+        && a.iter().zip(b).fold(0u64, |acc, (x, y)| acc | (x.to_bits() ^ y.to_bits())) == 0
+}
+
 /// The controller failed in a tick. Small and `Copy`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
 #[non_exhaustive]
@@ -308,7 +315,7 @@ impl Controller {
     fn task_factors(&mut self, model: &dyn ArmModel) -> Result<(), ControlError> {
         let n = self.n;
         let (mass, jac) = (model.mass_matrix().as_slice(), model.tool_jacobian().as_slice());
-        if self.cached && self.mass_key == mass && self.jac_key == jac {
+        if self.cached && same_bits(&self.mass_key, mass) && same_bits(&self.jac_key, jac) {
             return Ok(());
         }
         self.cached = false;
