@@ -212,3 +212,21 @@ fn liner_bounce_matches_the_kelvin_voigt_restitution() {
     let (h1, _) = heights[1];
     assert!(h1 < want / 3.0, "1 substep: rebound {h1} m");
 }
+
+/// With the liner the hold still shapes the bounce (the pad makes the impact last 10-20 ms,
+/// long enough for the arm to move): a stiff, lightly damped joint PD hold (3000 N m/rad,
+/// 10 N m s/rad) gives the pad a firm base and throws the 1 kg ball back about 3.5 cm; a soft,
+/// damped one (300, 60) yields under it and returns about 1.1 cm. Both rebound: the pad is
+/// elastic (restitution about 0.6 on a fixed base).
+#[test]
+fn liner_bounce_depends_on_the_hold() {
+    let height = |k, d| {
+        let r = run_catch(CatchBallConfig::default(), k, d, 1500);
+        assert_eq!(r["rebound"], Metric::Flag(true), "{r:?}");
+        assert_eq!(r["caught"], Metric::Flag(true), "{r:?}");
+        let Metric::Value(h) = r["rebound_height_m"] else { panic!() };
+        h
+    };
+    let (stiff, soft) = (height(3000.0, 10.0), height(300.0, 60.0));
+    assert!(stiff > 2.0 * soft, "stiff hold {stiff} m, soft hold {soft} m");
+}
