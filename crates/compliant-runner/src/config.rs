@@ -242,7 +242,7 @@ pub struct OutputsConfig {
     #[serde(default)]
     pub db: Option<PathBuf>,
     /// Which figures to draw (see `docs/experiments.md`): `position`, `impedance`, `force`,
-    /// `glyph`. Default: all that apply.
+    /// `glyph`, `profiles`. Default: `position`, `impedance`, `force`.
     #[serde(default)]
     pub plots: Option<Vec<String>>,
 }

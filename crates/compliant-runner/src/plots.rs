@@ -172,7 +172,7 @@ fn panel<DB: DrawingBackend>(
         for (i, (xs, ys)) in runs.iter().enumerate() {
             let pts = decimate(xs, ys, (1500 * xs.len()).div_ceil(total).max(2));
             let series = chart.draw_series(LineSeries::new(pts, style))?;
-            if i == 0 {
+            if i == 0 && !l.label.is_empty() {
                 series
                     .label(l.label.as_str())
                     .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], style));
@@ -242,7 +242,8 @@ pub fn moving_average(v: &[f64], w: usize) -> Vec<f64> {
 
 /// The standard figures of a run: tool position against the demonstration (Fig. 2 top, Fig. 7),
 /// stiffness and feedforward profiles (Fig. 2 bottom, Fig. 5), force against desired force,
-/// and, for a pen task, the written path against the demonstration (Fig. 8, 9).
+/// and, when listed in `plots`, the written path against the demonstration (`glyph`, Fig. 8)
+/// and per-condition position, stiffness and feedforward panels (`profiles`, Fig. 9).
 ///
 /// `trials` are `(condition, series, demonstration)` of one seed; the position figure draws the
 /// first trial's demonstration, the glyph figure each trial's own.
@@ -424,6 +425,67 @@ pub fn standard_figures(
             &dir.join("glyph"),
         )?;
         written.push("glyph".into());
+    }
+    if which.is_some_and(|w| w.iter().any(|x| x == "profiles")) {
+        // Fig. 9: per condition, the tool position against the reference the controller
+        // followed (the DMP rollout plus the eq 18 offset), then the stiffness and feedforward
+        // profiles, one line per DOF.
+        let task = dofs.iter().all(|d| ["x", "y", "z"].contains(&d.as_str()));
+        let units = if task { ["m", "N/m", "N"] } else { ["rad", "N m/rad", "N m"] };
+        let mut panels = Vec::new();
+        for (c, s, _) in trials {
+            let t = s.col("t");
+            let mut lines: Vec<Line> = dofs
+                .iter()
+                .enumerate()
+                .map(|(k, d)| Line {
+                    label: if k == 0 { "reference x_r".into() } else { String::new() },
+                    xs: t.clone(),
+                    ys: s.col(&format!("x_r_{d}")),
+                    reference: true,
+                })
+                .collect();
+            lines.extend(dofs.iter().map(|d| Line {
+                label: d.clone(),
+                xs: t.clone(),
+                ys: s.col(&format!("x_{d}")),
+                reference: false,
+            }));
+            panels.push(Panel {
+                title: format!("{c}: position"),
+                labels: ("t [s]".into(), units[0].into()),
+                lines,
+                equal: false,
+            });
+            for (prefix, what, unit) in
+                [("k_s", "stiffness K_S", units[1]), ("f", "feedforward F", units[2])]
+            {
+                let lines = dofs
+                    .iter()
+                    .map(|d| Line {
+                        label: d.clone(),
+                        xs: t.clone(),
+                        ys: s.col(&format!("{prefix}_{d}")),
+                        reference: false,
+                    })
+                    .collect();
+                panels.push(Panel {
+                    title: format!("{c}: {what}"),
+                    labels: ("t [s]".into(), unit.into()),
+                    lines,
+                    equal: false,
+                });
+            }
+        }
+        save(
+            &Figure {
+                title: format!("{experiment}: position, stiffness and feedforward per condition"),
+                cols: 3,
+                panels,
+            },
+            &dir.join("profiles"),
+        )?;
+        written.push("profiles".into());
     }
     Ok(written)
 }

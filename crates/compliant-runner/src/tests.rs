@@ -115,7 +115,7 @@ d = 40.0
 space = "task"
 
 [outputs]
-plots = ["position", "impedance", "force", "glyph"]
+plots = ["position", "impedance", "force", "glyph", "profiles"]
 
 [[conditions]]
 name = "soft"
@@ -220,6 +220,8 @@ fn a_run_tracks_the_demonstration_and_writes_its_outputs() {
         "figures/impedance.png",
         "figures/force.svg",
         "figures/glyph.png",
+        "figures/profiles.png",
+        "figures/profiles.svg",
     ] {
         assert!(out.join(f).exists(), "{f} missing");
     }
