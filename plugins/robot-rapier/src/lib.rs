@@ -6,7 +6,8 @@
 //!   `rapier3d-urdf` is f32-only and not used). After every step the backend runs
 //!   [`compliant_dynamics::compute_all_terms`] at the new state, so [`RobotBackend::model`](compliant_robot::RobotBackend::model)
 //!   returns `M`, `C qd + g`, `g`, `J`, `Jdot qd` of exactly the plant being simulated.
-//! - **Torque control.** Commanded torques are saturated at the URDF effort limits and applied
+//! - **Torque control.** Commanded torques are saturated at the URDF effort limits (times
+//!   `effort_limit_scale`, default 1) and applied
 //!   as equal and opposite couples about each joint axis on child and parent bodies; rapier's
 //!   persistent user forces are cleared first on every step.
 //! - **Sensing.** `q`, `qd` from the multibody; tool pose and twist from the model's kinematics;
@@ -16,8 +17,9 @@
 //! - **Determinism.** The world is rebuilt from the config on [`RobotBackend::reset`](compliant_robot::RobotBackend::reset); rapier is
 //!   run single-threaded; noise and tutor variation come from ChaCha8 seeded by the run seed:
 //!   same config and seed, bit-identical trajectories.
-//! - **Scenes** ([`SceneConfig`]): `catch_ball` ([`CatchBallConfig`]) and `whiteboard`
-//!   ([`WhiteboardConfig`]), documented with their physical parameters in `docs/scenes.md`.
+//! - **Scenes** ([`SceneConfig`]): `catch_ball` ([`CatchBallConfig`], a cup with a compliant
+//!   liner, [`CupLiner`]) and `whiteboard` ([`WhiteboardConfig`]), documented with their
+//!   physical parameters in `docs/scenes.md`.
 //!
 //! # Example
 //! ```

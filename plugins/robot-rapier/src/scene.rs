@@ -21,12 +21,14 @@ use crate::world::{ArmWorld, GROUP_SCENE, GROUP_TOOL, gpose, nv, unit};
 pub struct CatchBallConfig {
     /// Ball radius \[m\]. Default 0.05 (the MuJoCo peer scene's 5 cm ball).
     pub ball_radius: f64,
-    /// Ball mass \[kg\]. Default 1.0: heavy enough (against about 3 kg of arm inertia at the
-    /// cup) that the hold's impedance decides whether the cup throws the ball back up.
+    /// Ball mass \[kg\]. Default 1.0: a large impact against about 3 kg of arm inertia at the
+    /// cup (z-RMSEs of the paper's order). It saturates the Panda's joint 2 for about 0.15 s at
+    /// the impact (4.4 N s against 37 N m of torque left over gravity; `docs/scenes.md`).
     pub ball_mass: f64,
     /// Ball restitution (0 = no bounce, 1 = elastic); rapier combines it with the cup's 0 by
     /// taking the maximum. Default 0: rapier's restitution is a velocity-level impact law that
-    /// would make every hold rebound alike; with 0, a rebound is the arm's own spring-back.
+    /// would make every hold rebound alike; with 0, the catch's elasticity is the liner's
+    /// ([`CupLiner`]) and the arm's.
     pub ball_restitution: f64,
     /// Ball Coulomb friction coefficient (combined with the cup's by the average). Default 0.5.
     pub ball_friction: f64,
