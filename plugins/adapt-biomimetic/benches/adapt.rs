@@ -1,7 +1,7 @@
-//! `adapt/step`: one adaptation tick, M = 3, N = 15, per variant and the trajectory law;
-//! `control/tick`: one full control tick (reference, law, controller of eqs 2-6, point-mass
-//! plant step) through `compliant_control::ControlLoop`. The basis is the gaussian plugin's
-//! default rebuilt from the shared kernel (`support/kernel_basis.rs`).
+//! `adapt/step`: one adaptation tick, M = 3, N = 15, per variant and the trajectory law. The
+//! basis is the gaussian plugin's default rebuilt from the shared kernel
+//! (`support/kernel_basis.rs`). The full control tick (`control/tick`) is benchmarked with the
+//! real plugins in the workspace's `tests/benches/tick.rs`.
 
 #[path = "support/kernel_basis.rs"]
 mod kernel_basis;
@@ -10,10 +10,7 @@ use std::hint::black_box;
 
 use compliant_adapt::{AdaptationLaw, Impedance, LawContext, LawInput, PerDof};
 use compliant_adapt_biomimetic::{BiomimeticConfig, Form, Matrix, Update};
-use compliant_control::{ControlLoop, ControllerConfig, LoopParts};
 use compliant_core::ControlSpace;
-use compliant_robot::RobotBackend;
-use compliant_testkit::mock::{ConstantProfile, MockRobot, MockTrajectory};
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use kernel_basis::KernelBasis;
 use nalgebra::DVector;
@@ -108,40 +105,5 @@ fn step(c: &mut Criterion) {
     g.finish();
 }
 
-fn full_tick(c: &mut Criterion) {
-    let mut g = c.benchmark_group("control/tick");
-    for (name, space) in
-        [("point_mass_task", ControlSpace::Task), ("point_mass_joint", ControlSpace::Joint)]
-    {
-        let mut robot = MockRobot::point_mass(3, 2.0, 1e-3);
-        let ticks = 2000;
-        let make = || {
-            let traj = MockTrajectory::constant(vec![0.4, 0.1, 0.3], 2.0).with_wave(
-                vec![0.1, 0.1, 0.0],
-                std::f64::consts::PI,
-                0.0,
-            );
-            LoopParts {
-                encoder: Box::new(traj),
-                force: Some(Box::new(ConstantProfile(vec![0.0, 0.0, -5.0]))),
-                law: Box::new(BiomimeticConfig::drawing().build_law(&ctx(3, 15)).unwrap()),
-                controller: ControllerConfig { space, ..Default::default() },
-            }
-        };
-        let mut lp = ControlLoop::new(make(), robot.spec(), ticks).unwrap();
-        lp.begin_demonstrated().unwrap();
-        g.bench_function(BenchmarkId::new(name, "M3_N15"), |b| {
-            b.iter(|| {
-                if lp.ticks() as usize == ticks {
-                    lp.begin_demonstrated().unwrap();
-                    robot.reset();
-                }
-                lp.tick(black_box(&mut robot)).unwrap();
-            })
-        });
-    }
-    g.finish();
-}
-
-criterion_group!(benches, step, full_tick);
+criterion_group!(benches, step);
 criterion_main!(benches);

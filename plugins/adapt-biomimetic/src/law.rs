@@ -11,6 +11,9 @@ use compliant_core::BuildError;
 use nalgebra::{DMatrix, DVector};
 
 use crate::config::{BiomimeticConfig, Coupling, Form, Matrix, ReferenceForce, Update};
+use crate::lanes::{
+    self, Q3, Rule, V4, all_finite, bound, first_non_finite, lanes, load, q3, select, splat,
+};
 
 /// One explicit-Euler step of a trajectory-level update (eqs 11-13 per entry):
 /// `k + h q (drive - beta k)`, with `h` the step \[s\] and `q` the rate \[1/s\].
@@ -178,171 +181,97 @@ struct DofStep {
     finite: bool,
 }
 
-/// Per-DOF constants of the parametric path (one bounds check per DOF in the tick).
+/// Per-block constants of the parametric path (four DOF lanes; padding lanes have zero
+/// rates, `K_S` fixed at 1 and `K_D` at 0, and are never stored).
 #[derive(Debug, Clone, Copy)]
-struct DofParams {
-    /// Rates `[q_s, q_d, q_f, 0]` \[1/s\].
-    q: [f64; 4],
-    /// `q_r` \[1/s\].
-    q_r: f64,
-    /// Bounds of the lanes `[K_S, K_D, F, _]` (F unbounded).
-    lo: [f64; 4],
-    hi: [f64; 4],
+struct BlockParams {
+    /// DOFs in this block (1..=4).
+    len: usize,
+    /// Rates `q_s, q_d, q_f, q_r` \[1/s\].
+    q_s: V4,
+    q_d: V4,
+    q_f: V4,
+    q_r: V4,
+    /// Bounds of `K_S` and `K_D`.
+    ks_lo: V4,
+    ks_hi: V4,
+    kd_lo: V4,
+    kd_hi: V4,
     /// State-regressor origin (the reference is measured from it, eq 16).
-    origin: f64,
+    origin: V4,
     /// `reference_rate_limit` \[per s\] and `reference_offset_limit` (infinite when unset).
-    rate_limit: f64,
-    offset_limit: f64,
+    rate_limit: V4,
+    offset_limit: V4,
 }
 
-impl DofParams {
-    /// The accumulated reference offset after adding `d`, rate- and offset-limited (as
-    /// `Biomimetic::limit_reference`).
+/// [`bound`] of the `K_S` and `K_D` profiles of a block (F is not bounded).
+#[inline(always)]
+fn bound_q3(v: Q3, p: &BlockParams) -> Q3 {
+    [bound(v[0], p.ks_lo, p.ks_hi), bound(v[1], p.kd_lo, p.kd_hi), v[2]]
+}
+
+/// Projection: the minimum-norm change over the active weights (`g_n >= active`; the inactive
+/// ones are frozen, so `theta^T g` still becomes exactly `Omega`): `theta_n + g_n k`,
+/// `k = (Omega - theta^T g) / (g_a^T g_a)`, bounded.
+struct Projection<'a> {
+    k: Q3,
+    active: f64,
+    p: &'a BlockParams,
+}
+
+impl Rule for Projection<'_> {
     #[inline(always)]
-    fn limit(&self, acc: f64, d: f64, h: f64) -> f64 {
-        let lim = self.rate_limit * h;
-        let d = d.clamp(-lim, lim);
-        (acc + d).clamp(-self.offset_limit, self.offset_limit)
+    fn apply(&self, t: Q3, g: f64, _: f64) -> Q3 {
+        if g >= self.active {
+            bound_q3(q3(|q| lanes(|l| t[q][l] + g * self.k[q][l])), self.p)
+        } else {
+            t
+        }
     }
 }
 
-/// Every value finite, branch-free: `v * 0` is `0` for finite `v` and NaN otherwise.
-#[inline(always)]
-fn finite4(v: [f64; 4]) -> bool {
-    (v[0] * 0.0 + v[1] * 0.0) + (v[2] * 0.0 + v[3] * 0.0) == 0.0
+/// The Appendix's rule (paper_practical): `theta_n(t+1) = Omega - (theta(t)^T g - theta_n(t)
+/// g_n)` for every `n`, bounded.
+struct Practical<'a> {
+    om: Q3,
+    y: Q3,
+    p: &'a BlockParams,
 }
 
-/// [`finite4`] over a slice.
-#[inline(always)]
-fn finite_slice(v: &[f64]) -> bool {
-    sum4(v, |x| x * 0.0) == 0.0
+impl Rule for Practical<'_> {
+    #[inline(always)]
+    fn apply(&self, t: Q3, g: f64, _: f64) -> Q3 {
+        let (om, y) = (&self.om, &self.y);
+        bound_q3(q3(|q| lanes(|l| om[q][l] - (y[q][l] - t[q][l] * g))), self.p)
+    }
+}
+
+/// Eqs 35/37/39 (paper_exact): `theta_n(t+1) = (Omega - sum_{j!=n} theta_j g_j) r_n` with
+/// `r_n = 1 / (1 - sum_{j!=n} g_j)`; `r_n = 0` marks a denominator below `exact_guard` (the
+/// weight keeps its value).
+struct Exact<'a> {
+    om: Q3,
+    y: Q3,
+    p: &'a BlockParams,
+}
+
+impl Rule for Exact<'_> {
+    #[inline(always)]
+    fn apply(&self, t: Q3, g: f64, r: f64) -> Q3 {
+        if r > 0.0 {
+            let (om, y) = (&self.om, &self.y);
+            bound_q3(q3(|q| lanes(|l| (om[q][l] - (y[q][l] - t[q][l] * g)) * r)), self.p)
+        } else {
+            t
+        }
+    }
 }
 
 /// Every input finite (the cheap test of the tick; `check_finite` names the DOF otherwise).
 #[inline(always)]
 fn inputs_finite(s: &Slices<'_>) -> bool {
-    let z = |v: &[f64]| sum4(v, |x| x * 0.0);
+    let z = |v: &[f64]| lanes::sum(v, |x| x * 0.0);
     (z(s.x) + z(s.xd)) + (z(s.x_r) + z(s.xd_r)) + (z(s.f_d) + z(s.f_ext)) == 0.0
-}
-
-/// `[f(0), f(1), f(2), f(3)]` (fully unrolled by the compiler: the four lanes of a row).
-#[inline(always)]
-fn lanes(f: impl Fn(usize) -> f64) -> [f64; 4] {
-    [f(0), f(1), f(2), f(3)]
-}
-
-/// [`bound4`] on the stiffness and damping lanes only (the F lane's bounds are infinite, the
-/// fourth lane unused): the same result with half the vector operations.
-#[inline(always)]
-fn bound_k(v: [f64; 4], lo: [f64; 4], hi: [f64; 4]) -> [f64; 4] {
-    let b = |l: usize| {
-        let x = if lo[l] > v[l] { lo[l] } else { v[l] };
-        if hi[l] < x { hi[l] } else { x }
-    };
-    [b(0), b(1), v[2], v[3]]
-}
-
-/// Per-lane clamp to `[lo, hi]` as selects (`maxpd`/`minpd`; no `f64::clamp` assertion; NaN
-/// stays NaN as with `clamp`).
-#[inline(always)]
-fn bound4(v: [f64; 4], lo: [f64; 4], hi: [f64; 4]) -> [f64; 4] {
-    lanes(|l| {
-        let x = if lo[l] > v[l] { lo[l] } else { v[l] };
-        if hi[l] < x { hi[l] } else { x }
-    })
-}
-
-/// `sum_n f(g_n)` in four accumulators (independent dependency chains).
-#[inline(always)]
-fn sum4(g: &[f64], f: impl Fn(f64) -> f64) -> f64 {
-    let mut s = [0.0f64; 4];
-    let mut c = g.chunks_exact(4);
-    for x in &mut c {
-        for l in 0..4 {
-            s[l] += f(x[l]);
-        }
-    }
-    let tail: f64 = c.remainder().iter().map(|x| f(*x)).sum();
-    (s[0] + s[1]) + (s[2] + s[3]) + tail
-}
-
-/// The three `theta^T g` of a DOF's interleaved row at once (lanes `[K_S, K_D, F, _]`), even
-/// and odd `n` in separate accumulators (two independent chains per lane).
-#[inline(always)]
-fn dot4(th: &[[f64; 4]], g: &[f64]) -> [f64; 4] {
-    debug_assert_eq!(th.len(), g.len());
-    let (mut a, mut b) = ([0.0f64; 4], [0.0f64; 4]);
-    let (mut tc, mut gc) = (th.chunks_exact(2), g.chunks_exact(2));
-    for (t, g) in (&mut tc).zip(&mut gc) {
-        for l in 0..4 {
-            a[l] += t[0][l] * g[0];
-            b[l] += t[1][l] * g[1];
-        }
-    }
-    if let ([t], [g]) = (tc.remainder(), gc.remainder()) {
-        for l in 0..4 {
-            a[l] += t[l] * g;
-        }
-    }
-    lanes(|l| a[l] + b[l])
-}
-
-/// `theta_n <- f(theta_n, g_n)` over an interleaved row, returning the new `theta^T g` per lane,
-/// summed exactly as [`dot4`] sums it (same pairing and order), so that a tick without an
-/// update reads back the value this one returns, bit for bit.
-#[inline(always)]
-fn update4(th: &mut [[f64; 4]], g: &[f64], f: impl Fn([f64; 4], f64) -> [f64; 4]) -> [f64; 4] {
-    debug_assert_eq!(th.len(), g.len());
-    let (mut a, mut b) = ([0.0f64; 4], [0.0f64; 4]);
-    let (mut tc, mut gc) = (th.chunks_exact_mut(2), g.chunks_exact(2));
-    for (t, g) in (&mut tc).zip(&mut gc) {
-        let (v0, v1) = (f(t[0], g[0]), f(t[1], g[1]));
-        t[0] = v0;
-        t[1] = v1;
-        for l in 0..4 {
-            a[l] += v0[l] * g[0];
-            b[l] += v1[l] * g[1];
-        }
-    }
-    if let ([t], [g]) = (tc.into_remainder(), gc.remainder()) {
-        let v = f(*t, *g);
-        *t = v;
-        for l in 0..4 {
-            a[l] += v[l] * g;
-        }
-    }
-    lanes(|l| a[l] + b[l])
-}
-
-/// [`update4`] with a third per-basis input `r` (paper_exact's reciprocal denominators).
-#[inline(always)]
-fn update4_r(
-    th: &mut [[f64; 4]],
-    g: &[f64],
-    r: &[f64],
-    f: impl Fn([f64; 4], f64, f64) -> [f64; 4],
-) -> [f64; 4] {
-    debug_assert_eq!(th.len(), g.len());
-    debug_assert_eq!(r.len(), g.len());
-    let (mut a, mut b) = ([0.0f64; 4], [0.0f64; 4]);
-    let (mut tc, mut gc, mut rc) = (th.chunks_exact_mut(2), g.chunks_exact(2), r.chunks_exact(2));
-    for ((t, g), r) in (&mut tc).zip(&mut gc).zip(&mut rc) {
-        let (v0, v1) = (f(t[0], g[0], r[0]), f(t[1], g[1], r[1]));
-        t[0] = v0;
-        t[1] = v1;
-        for l in 0..4 {
-            a[l] += v0[l] * g[0];
-            b[l] += v1[l] * g[1];
-        }
-    }
-    if let ([t], [g], [r]) = (tc.into_remainder(), gc.remainder(), rc.remainder()) {
-        let v = f(*t, *g, *r);
-        *t = v;
-        for l in 0..4 {
-            a[l] += v[l] * g;
-        }
-    }
-    lanes(|l| a[l] + b[l])
 }
 
 /// The paper's biomimetic law. Build it with [`BiomimeticConfig::build_law`] (or through the
@@ -396,11 +325,12 @@ pub struct Biomimetic {
     f0: DVector<f64>,
     // Per DOF the four lanes [K_S, K_D, F, unused] of the parametric rows: lower and upper
     // bounds ([k_s_min, k_d_min, -inf, -inf], ...).
-    dof: Vec<DofParams>,
+    blocks: Vec<BlockParams>,
     // --- data (state and scratch) ---
-    // Parametric weights interleaved: theta[m * N + n] = [theta_KS, theta_KD, theta_F, 0] of
-    // DOF m and basis n, so one pass over g serves the three profiles of a DOF (4 lanes).
-    theta: Vec<[f64; 4]>,
+    // Parametric weights, DOFs in lanes: theta[b * N + n] = [theta_KS, theta_KD, theta_F] of
+    // basis n for the four DOFs 4b..4b+4 of block b (module `lanes`), so one pass over g serves
+    // the three profiles of four DOFs. Padding lanes hold [1, 0, 0].
+    theta: Vec<Q3>,
     g: Vec<f64>,
     // paper_exact: 1 / (1 - sum_{j!=n} g_j) per basis where that denominator >= exact_guard,
     // else 0 (the weight is not updated).
@@ -535,15 +465,25 @@ impl Biomimetic {
             return Err(BuildError::invalid("basis", "the parametric form needs N >= 1"));
         }
         let nb = if c.form == Form::Parametric { n } else { 0 };
-        let dof: Vec<DofParams> = (0..m)
-            .map(|i| DofParams {
-                q: [q_s[i], q_d[i], q_f[i], 0.0],
-                q_r: q_r[i],
-                lo: [k_s_min[i], k_d_min[i], f64::NEG_INFINITY, f64::NEG_INFINITY],
-                hi: [k_s_max[i], k_d_max[i], f64::INFINITY, f64::INFINITY],
-                origin: origin[i],
-                rate_limit: rate_limit.as_ref().map_or(f64::INFINITY, |l| l[i]),
-                offset_limit: offset_limit.as_ref().map_or(f64::INFINITY, |l| l[i]),
+        let lane = |v: &[f64], i: usize, pad: f64| v.get(i).copied().unwrap_or(pad);
+        let blocks: Vec<BlockParams> = (0..m.div_ceil(4))
+            .map(|b| {
+                let at = |v: &[f64], pad: f64| lanes(|l| lane(v, 4 * b + l, pad));
+                let inf = vec![f64::INFINITY; m];
+                BlockParams {
+                    len: (m - 4 * b).min(4),
+                    q_s: at(q_s.as_slice(), 0.0),
+                    q_d: at(q_d.as_slice(), 0.0),
+                    q_f: at(q_f.as_slice(), 0.0),
+                    q_r: at(q_r.as_slice(), 0.0),
+                    ks_lo: at(k_s_min.as_slice(), 1.0),
+                    ks_hi: at(k_s_max.as_slice(), 1.0),
+                    kd_lo: at(k_d_min.as_slice(), 0.0),
+                    kd_hi: at(k_d_max.as_slice(), 0.0),
+                    origin: at(&origin, 0.0),
+                    rate_limit: at(rate_limit.as_ref().map_or(&inf[..], |l| l.as_slice()), 0.0),
+                    offset_limit: at(offset_limit.as_ref().map_or(&inf[..], |l| l.as_slice()), 0.0),
+                }
             })
             .collect();
         let mut law = Self {
@@ -576,8 +516,8 @@ impl Biomimetic {
             k_s0,
             k_d0,
             f0,
-            dof,
-            theta: vec![[0.0; 4]; nb * m],
+            theta: vec![[[1.0; 4], [0.0; 4], [0.0; 4]]; nb * m.div_ceil(4)],
+            blocks,
             g: vec![0.0; nb],
             rden: vec![0.0; nb],
             k_s: DMatrix::zeros(m, m),
@@ -623,23 +563,25 @@ impl Biomimetic {
     /// # Panics
     /// If `dof >= M`.
     pub fn theta_ks(&self, dof: usize) -> impl ExactSizeIterator<Item = f64> + '_ {
-        self.row(dof).iter().map(|w| w[0])
+        self.weights(dof, 0)
     }
 
     /// The `N` weights of `theta_KD` of DOF `dof`, borrowed. Panics if `dof >= M`.
     pub fn theta_kd(&self, dof: usize) -> impl ExactSizeIterator<Item = f64> + '_ {
-        self.row(dof).iter().map(|w| w[1])
+        self.weights(dof, 1)
     }
 
     /// The `N` weights of `theta_F` of DOF `dof`, borrowed. Panics if `dof >= M`.
     pub fn theta_f(&self, dof: usize) -> impl ExactSizeIterator<Item = f64> + '_ {
-        self.row(dof).iter().map(|w| w[2])
+        self.weights(dof, 2)
     }
 
-    fn row(&self, dof: usize) -> &[[f64; 4]] {
+    /// Profile `q` (0: K_S, 1: K_D, 2: F) of DOF `dof`.
+    fn weights(&self, dof: usize, q: usize) -> impl ExactSizeIterator<Item = f64> + '_ {
         assert!(dof < self.m, "DOF {dof} of {}", self.m);
         let n = self.g.len();
-        &self.theta[dof * n..(dof + 1) * n]
+        let (b, l) = (dof / 4, dof % 4);
+        self.theta[b * n..(b + 1) * n].iter().map(move |w| w[q][l])
     }
 
     /// The eq 19 term inside the bracket of the force update (see [`Coupling`]).
@@ -757,12 +699,12 @@ impl Biomimetic {
     /// matched once per tick, so each variant's weight loop is compiled without branches on
     /// the variant), writing the outputs of the tick as it goes (step 7 included).
     ///
-    /// Per tick: one pass over `g` for its sums and its non-zero range `[lo, hi)` (weights
-    /// outside it contribute exactly 0 to `theta^T g`; the kernel's `g` is exactly 0 beyond
-    /// `exp(-40)`); per DOF one pass for the three `theta^T g` (four lanes
-    /// `[K_S, K_D, F, _]`), the scalar law in the same four lanes, and one fused
-    /// update-clamp-dot pass. Arithmetic as in [`Biomimetic::dof_targets`] and
-    /// [`update_row`] (same expressions; sums in a different order, so equal to rounding).
+    /// DOFs are processed in blocks of four lanes (module `lanes`). Per tick: the basis and
+    /// one pass over `g` for its sums and its non-zero range `[lo, hi)` (weights outside it
+    /// contribute exactly 0 to `theta^T g`; the kernel's `g` is exactly 0 beyond `exp(-40)`);
+    /// per block one pass for the twelve `theta^T g`, the scalar law of
+    /// [`Biomimetic::dof_targets`] in lanes (same expressions), and one fused
+    /// update-clamp-dot pass (the formulas of [`update_row`]).
     fn step_parametric<const V: u8>(
         &mut self,
         input: &LawInput<'_>,
@@ -779,14 +721,12 @@ impl Biomimetic {
         while hi > lo && self.g[hi - 1] == 0.0 {
             hi -= 1;
         }
+        let active = self.active;
         let g_sq = match V {
             // Projection: sum of g^2 over the active weights only (see `update_row`).
-            V_PROJECTION => {
-                let a = self.active;
-                sum4(&self.g[lo..hi], |g| if g >= a { g * g } else { 0.0 })
-            }
+            V_PROJECTION => lanes::sum(&self.g[lo..hi], |g| if g >= active { g * g } else { 0.0 }),
             V_EXACT if update => {
-                let g_sum = sum4(&self.g, |g| g);
+                let g_sum = lanes::sum(&self.g, |g| g);
                 let guard = self.guard;
                 for (r, g) in self.rden.iter_mut().zip(&self.g) {
                     let den = 1.0 - (g_sum - g);
@@ -797,17 +737,12 @@ impl Biomimetic {
             _ => 0.0,
         };
         let inv_gsq = 1.0 / g_sq;
-        let active = self.active;
-        // Every variant changes weights with g > 0 only (projection: g >= active_threshold;
-        // exact: denominator >= guard > 0), except paper_practical, which also rewrites those
-        // outside [lo, hi) (in a separate loop, so that theta^T g is summed over [lo, hi) as in
-        // `dot4`).
         let s = Slices::of(input);
         let (alpha, beta) = (self.alpha, self.beta);
         let (reference_on, sensed, state_regressor) =
             (self.reference_on, self.sensed, self.state_regressor);
         let (first, coupling) = (!self.xi_ready, self.coupling);
-        let Self { theta, g, rden, dof, xi, dx_r, ks_d, kd_d, f: f_state, .. } = self;
+        let Self { theta, g, rden, blocks, xi, dx_r, ks_d, kd_d, f: f_state, .. } = self;
         let (xi, dx_r, f_state) = (xi.as_mut_slice(), dx_r.as_mut_slice(), f_state.as_mut_slice());
         let (ks_out, kd_out) = (out.k_s.as_mut_slice(), out.k_d.as_mut_slice());
         ks_out.fill(0.0);
@@ -818,116 +753,128 @@ impl Biomimetic {
             out.xd_r.as_mut_slice(),
             out.w.as_mut_slice(),
         );
-        for i in 0..m {
-            let p = &dof[i];
-            let row = &mut theta[i * n..(i + 1) * n];
-            // Step 1: current values (eq 34), bounded (the F lane's bounds are infinite).
-            let y = dot4(&row[lo..hi], &g[lo..hi]);
-            let yb = bound4(y, p.lo, p.hi);
-            let new = if update {
-                // Steps 2-4 (as `dof_targets`).
-                let xr = s.x_r[i] + dx_r[i];
-                let xdr = s.xd_r[i];
-                let eps = (s.xd[i] - xdr) + alpha * (s.x[i] - xr);
+        for (b, p) in blocks.iter().enumerate() {
+            let th = &mut theta[b * n..(b + 1) * n];
+            // Step 1: current values (eq 34), bounded (F is not bounded).
+            let y = lanes::dot(&th[lo..hi], &g[lo..hi]);
+            let ks = bound(y[0], p.ks_lo, p.ks_hi);
+            let kd = bound(y[1], p.kd_lo, p.kd_hi);
+            let f = y[2];
+            let mut dx = load(dx_r, b);
+            let (x, xd, x_r, xd_r) = (load(s.x, b), load(s.xd, b), load(s.x_r, b), load(s.xd_r, b));
+            let new: Q3 = if update {
+                // Steps 2-4 (as `dof_targets`, per lane).
+                let xr = lanes(|l| x_r[l] + dx[l]);
+                let eps = lanes(|l| (xd[l] - xd_r[l]) + alpha * (x[l] - xr[l]));
                 let (xs, xds) = if state_regressor {
-                    (s.x[i] - p.origin, s.xd[i])
+                    (lanes(|l| x[l] - p.origin[l]), xd)
                 } else {
-                    (s.x[i] - xr, s.xd[i] - xdr)
+                    (lanes(|l| x[l] - xr[l]), lanes(|l| xd[l] - xd_r[l]))
                 };
-                let xro = xr - p.origin;
-                let mut xidot = 0.0;
+                let xro = lanes(|l| xr[l] - p.origin[l]);
+                let mut xiv = load(xi, b);
+                let mut xidot = splat(0.0);
                 if reference_on {
                     if first {
-                        xi[i] = yb[0] * xro + yb[1] * xdr; // eq 16 at the first tick
+                        xiv = lanes(|l| ks[l] * xro[l] + kd[l] * xd_r[l]); // eq 16, first tick
                     }
-                    let force = if sensed { s.f_ext[i] } else { yb[2] + xi[i] };
-                    xidot = p.q_r * (s.f_d[i] - force); // eq 15 (rate)
+                    // eq 15 (rate): the model force F + xi_r, or (sensed) the measured f_ext.
+                    let force = if sensed { load(s.f_ext, b) } else { lanes(|l| f[l] + xiv[l]) };
+                    let fd = load(s.f_d, b);
+                    xidot = lanes(|l| p.q_r[l] * (fd[l] - force[l]));
                 }
                 let coupled = match coupling {
-                    Coupling::Rate => p.q_r * xidot,
-                    Coupling::Increment => p.q_r * xidot * h,
-                    Coupling::Off => 0.0,
+                    Coupling::Rate => lanes(|l| p.q_r[l] * xidot[l]),
+                    Coupling::Increment => lanes(|l| p.q_r[l] * xidot[l] * h),
+                    Coupling::Off => splat(0.0),
                 };
-                let drive = [eps * xs, eps * xds, eps + coupled, 0.0];
-                // = trajectory_step per lane, bounded: Omega_1..3 (eqs 36, 38, 40).
-                let om =
-                    bound4(lanes(|l| yb[l] + h * p.q[l] * (drive[l] - beta * yb[l])), p.lo, p.hi);
-                if !(finite4([om[0], om[1], om[2], xidot])) {
-                    return Err(LawError::NonFinite { dof: i });
+                // = trajectory_step per lane: Omega_1..3 (eqs 36, 38, 40), bounded.
+                let om: Q3 = [
+                    bound(
+                        lanes(|l| ks[l] + h * p.q_s[l] * (eps[l] * xs[l] - beta * ks[l])),
+                        p.ks_lo,
+                        p.ks_hi,
+                    ),
+                    bound(
+                        lanes(|l| kd[l] + h * p.q_d[l] * (eps[l] * xds[l] - beta * kd[l])),
+                        p.kd_lo,
+                        p.kd_hi,
+                    ),
+                    lanes(|l| f[l] + h * p.q_f[l] * ((eps[l] + coupled[l]) - beta * f[l])),
+                ];
+                let targets = [om[0], om[1], om[2], xidot];
+                if !all_finite(targets) {
+                    return Err(LawError::NonFinite { dof: 4 * b + first_non_finite(targets) });
                 }
-                // Step 5: the weights.
-                let (th, gu) = (&mut row[lo..hi], &g[lo..hi]);
-                let (blo, bhi) = (p.lo, p.hi);
+                // Step 5: the weights; `rule(theta_n, g_n, r_n)` per variant.
+                let (thu, gu, ru) = (&mut th[lo..hi], &g[lo..hi], &rden[lo..hi]);
                 let yn = match V {
                     V_PROJECTION => {
-                        // Minimum-norm change over the active weights (g_n >= active); the
-                        // inactive ones are frozen, so theta^T g still becomes exactly Omega.
-                        let k = lanes(|l| (om[l] - y[l]) * inv_gsq);
-                        update4(th, gu, |t, g| {
-                            let v = bound_k(lanes(|l| t[l] + g * k[l]), blo, bhi);
-                            if g >= active { v } else { t }
-                        })
+                        let k = q3(|q| lanes(|l| (om[q][l] - y[q][l]) * inv_gsq));
+                        lanes::update(thu, gu, ru, &Projection { k, active, p })
                     }
                     V_PRACTICAL => {
-                        // theta_n(t+1) = Omega - sum_{j != n} theta_j(t) g_j, all n (g_n = 0
-                        // outside [lo, hi): theta_n <- Omega - theta^T g there).
-                        let rule = |t: [f64; 4], g: f64| {
-                            bound_k(lanes(|l| om[l] - (y[l] - t[l] * g)), blo, bhi)
-                        };
-                        let yn = update4(th, gu, rule);
-                        let (head, rest) = row.split_at_mut(lo);
+                        let rule = Practical { om, y, p };
+                        let yn = lanes::update(thu, gu, ru, &rule);
+                        // g_n = 0 outside [lo, hi): theta_n <- Omega - theta^T g there.
+                        let (head, rest) = th.split_at_mut(lo);
                         for t in head.iter_mut().chain(rest[hi - lo..].iter_mut()) {
-                            *t = rule(*t, 0.0);
+                            *t = rule.apply(*t, 0.0, 0.0);
                         }
                         yn
                     }
-                    _ => {
-                        // theta_n(t+1) = (Omega - sum_{j!=n} theta_j g_j) / (1 - sum_{j!=n} g_j).
-                        update4_r(th, gu, &rden[lo..hi], |t, g, r| {
-                            let v = bound_k(lanes(|l| (om[l] - (y[l] - t[l] * g)) * r), blo, bhi);
-                            if r > 0.0 { v } else { t }
-                        })
-                    }
+                    _ => lanes::update(thu, gu, ru, &Exact { om, y, p }),
                 };
                 // sum g = 1 only to rounding: bound the new theta^T g as well.
-                let yn = bound4(yn, blo, bhi);
-                if !finite4([yn[0], yn[1], yn[2], 0.0]) {
-                    return Err(LawError::NonFinite { dof: i });
+                let yn = bound_q3(yn, p);
+                if !all_finite(yn) {
+                    return Err(LawError::NonFinite { dof: 4 * b + first_non_finite(yn) });
                 }
-                // Step 6 (eq 18), as `dof_commit`.
+                // Step 6 (eq 18), as `dof_commit`, per lane.
                 if reference_on {
-                    let dxi = h * xidot;
-                    xi[i] += dxi;
+                    let dxi = lanes(|l| h * xidot[l]);
+                    xiv = lanes(|l| xiv[l] + dxi[l]);
                     let d = if sensed {
-                        -dxi / yn[0]
+                        lanes(|l| -dxi[l] / yn[0][l])
                     } else {
-                        (dxi - (yn[0] - yb[0]) * xro - (yn[1] - yb[1]) * xdr) / yn[0]
+                        lanes(|l| {
+                            (dxi[l] - (yn[0][l] - ks[l]) * xro[l] - (yn[1][l] - kd[l]) * xd_r[l])
+                                / yn[0][l]
+                        })
                     };
-                    if d.is_finite() {
-                        dx_r[i] = p.limit(dx_r[i], d, h);
+                    let lim = lanes(|l| p.rate_limit[l] * h);
+                    let d_lim = bound(d, lanes(|l| -lim[l]), lim);
+                    let neg_off = lanes(|l| -p.offset_limit[l]);
+                    let acc = bound(lanes(|l| dx[l] + d_lim[l]), neg_off, p.offset_limit);
+                    dx = select(lanes::finite(d), acc, dx);
+                    for l in 0..p.len {
+                        xi[4 * b + l] = xiv[l];
+                        dx_r[4 * b + l] = dx[l];
                     }
                 }
                 yn
             } else {
-                yb
+                [ks, kd, f]
             };
-            ks_d[i] = new[0];
-            kd_d[i] = new[1];
-            f_state[i] = new[2];
             // Step 7: outputs, eq 6 with the new values and the adapted reference.
-            let xr = s.x_r[i] + dx_r[i];
-            let xdr = s.xd_r[i];
-            let (xs, xds) = if state_regressor {
-                (s.x[i] - p.origin, s.xd[i])
-            } else {
-                (s.x[i] - xr, s.xd[i] - xdr)
-            };
-            f_out[i] = new[2];
-            xr_out[i] = xr;
-            xdr_out[i] = xdr;
-            w_out[i] = -new[2] - new[0] * xs - new[1] * xds;
-            ks_out[i * m + i] = new[0];
-            kd_out[i * m + i] = new[1];
+            for l in 0..p.len {
+                let i = 4 * b + l;
+                let xr = x_r[l] + dx[l];
+                let (xs, xds) = if state_regressor {
+                    (x[l] - p.origin[l], xd[l])
+                } else {
+                    (x[l] - xr, xd[l] - xd_r[l])
+                };
+                ks_d[i] = new[0][l];
+                kd_d[i] = new[1][l];
+                f_state[i] = new[2][l];
+                f_out[i] = new[2][l];
+                xr_out[i] = xr;
+                xdr_out[i] = xd_r[l];
+                w_out[i] = -new[2][l] - new[0][l] * xs - new[1][l] * xds;
+                ks_out[i * m + i] = new[0][l];
+                kd_out[i * m + i] = new[1][l];
+            }
         }
         if update && reference_on {
             self.xi_ready = true;
@@ -1111,7 +1058,7 @@ impl AdaptationLaw for Biomimetic {
             r?;
             self.tick += 1;
             // The outputs are written; w may still overflow from finite values.
-            if !finite_slice(out.w.as_slice()) {
+            if lanes::sum(out.w.as_slice(), |x| x * 0.0) != 0.0 {
                 let dof = out.w.iter().position(|v| !v.is_finite()).unwrap_or(0);
                 return Err(LawError::NonFinite { dof });
             }
@@ -1176,8 +1123,10 @@ impl AdaptationLaw for Biomimetic {
             self.ks_d[i] = self.k_s0[i];
             self.kd_d[i] = self.k_d0[i];
             self.f[i] = self.f0[i];
-            let n = self.g.len();
-            self.theta[i * n..(i + 1) * n].fill([self.k_s0[i], self.k_d0[i], self.f0[i], 0.0]);
+            let (n, b, l) = (self.g.len(), i / 4, i % 4);
+            for w in &mut self.theta[b * n..(b + 1) * n] {
+                (w[0][l], w[1][l], w[2][l]) = (self.k_s0[i], self.k_d0[i], self.f0[i]);
+            }
         }
         self.xi.fill(0.0);
         self.xi_ready = false;
@@ -1187,7 +1136,8 @@ impl AdaptationLaw for Biomimetic {
 
     fn learned(&self) -> Option<LearnedProfiles> {
         let n = self.g.len();
-        let lane = |l: usize| DMatrix::from_fn(self.m, n, |i, j| self.theta[i * n + j][l]);
+        let lane =
+            |q: usize| DMatrix::from_fn(self.m, n, |i, j| self.theta[(i / 4) * n + j][q][i % 4]);
         (self.form == Form::Parametric).then(|| LearnedProfiles {
             theta_ks: lane(0),
             theta_kd: lane(1),
@@ -1215,12 +1165,10 @@ impl AdaptationLaw for Biomimetic {
         }
         for i in 0..er {
             for n in 0..ec {
-                self.theta[i * ec + n] = [
-                    p.theta_ks[(i, n)].clamp(self.k_s_min[i], self.k_s_max[i]),
-                    p.theta_kd[(i, n)].clamp(self.k_d_min[i], self.k_d_max[i]),
-                    p.theta_f[(i, n)],
-                    0.0,
-                ];
+                let w = &mut self.theta[(i / 4) * ec + n];
+                w[0][i % 4] = p.theta_ks[(i, n)].clamp(self.k_s_min[i], self.k_s_max[i]);
+                w[1][i % 4] = p.theta_kd[(i, n)].clamp(self.k_d_min[i], self.k_d_max[i]);
+                w[2][i % 4] = p.theta_f[(i, n)];
             }
         }
         Ok(())

@@ -38,6 +38,7 @@
 #![warn(missing_docs)]
 
 mod config;
+mod lanes;
 mod law;
 
 pub use config::{BiomimeticConfig, Coupling, Form, Matrix, ReferenceForce, Update};

@@ -28,7 +28,14 @@ fn random_inputs(r: &mut SplitMix, m: usize) -> Inputs {
 /// rounding alone is ~15 ulp.
 #[test]
 fn projection_reproduces_trajectory_law_at_current_phase_and_keeps_inactive_weights() {
-    let (m, n, dt) = (3, 15, 1e-3);
+    // M = 3 (one block of four DOF lanes, one padding lane) and M = 6 (two blocks).
+    for m in [3, 6] {
+        projection_matches_trajectory_law(m);
+    }
+}
+
+fn projection_matches_trajectory_law(m: usize) {
+    let (n, dt) = (15, 1e-3);
     // Bounds far away, so no weight is clamped (at a bound the projection is clamped too).
     let cfg = BiomimeticConfig {
         q_r: PerDof::Scalar(0.5),
