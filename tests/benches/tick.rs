@@ -6,6 +6,8 @@
 //! Ids: `point_mass_{joint,task}/M3_N15` (biomimetic) and
 //! `point_mass_{joint,task}_fixed/M3_N15` (fixed impedance: everything but the law).
 //! The loop runs a 2 s movement and restarts (encoder, law, record, robot) every 2000 ticks.
+//! Before measuring, each configuration runs one whole rollout under a counting allocator and
+//! panics if a tick allocated (the real-plugin version of the crates' no-allocation tests).
 
 use std::hint::black_box;
 use std::sync::Arc;
@@ -24,8 +26,12 @@ use compliant_encoder_dmp::DmpConfig;
 use compliant_encoder_force::ForceProfileConfig;
 use compliant_robot::RobotBackend;
 use compliant_robot_pointmass::{EnvironmentSegment, PointMassConfig};
+use compliant_testkit::alloc::{CountingAlloc, allocations_in};
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use nalgebra::{DMatrix, DVector};
+
+#[global_allocator]
+static ALLOC: CountingAlloc = CountingAlloc;
 
 const M: usize = 3;
 const N: usize = 15;
@@ -119,6 +125,10 @@ fn full_tick(c: &mut Criterion) {
         let mut robot = robot();
         let mut lp = ControlLoop::new(parts, robot.spec(), TICKS).unwrap();
         lp.begin_demonstrated().unwrap();
+        let n = allocations_in(|| lp.run(robot.as_mut(), TICKS).unwrap());
+        assert_eq!(n, 0, "{name}: {n} allocations in {TICKS} ticks");
+        lp.begin_demonstrated().unwrap();
+        robot.reset();
         g.bench_function(BenchmarkId::new(name, format!("M{M}_N{N}")), |bch| {
             bch.iter(|| {
                 if lp.ticks() as usize == TICKS {
