@@ -46,6 +46,16 @@
 //! position = 0.0
 //! stiffness = 1e4
 //! ```
+//!
+//! Coupled DOFs: a full mass matrix and a full environment stiffness (rows):
+//! ```toml
+//! [robot]
+//! type = "point_mass"
+//! mass_matrix = [[2.0, 0.6, 0.6], [0.6, 2.0, 0.6], [0.6, 0.6, 2.0]]
+//! [[robot.environment]]
+//! stiffness = [[-100.0, 20.0, 0.0], [20.0, -100.0, 20.0], [0.0, 20.0, -100.0]]
+//! k_d = -2.0
+//! ```
 
 #![warn(missing_docs)]
 
@@ -335,8 +345,10 @@ impl PointMassConfig {
                 seg.d[i] = d[i];
                 seg.f0[i] = f[i] - (0..n).map(|j| kmat[i][j] * o[j]).sum::<f64>();
             }
-            propagator(&mut seg, &m_inv, n, self.dt)
-                .map_err(|_| BuildError::invalid(p("k_s"), "the exact propagator is not finite"))?;
+            let k_field = if s.stiffness.is_some() { "stiffness" } else { "k_s" };
+            propagator(&mut seg, &m_inv, n, self.dt).map_err(|_| {
+                BuildError::invalid(p(k_field), "the exact propagator is not finite")
+            })?;
             segments.push(seg);
         }
         for (k, w) in self.walls.iter().enumerate() {

@@ -266,3 +266,21 @@ fn wall_contact_falls_back_to_rk4_and_errors_name_stiffness() {
     let e = bad.build_backend().err().unwrap().to_string();
     assert!(e.contains("environment[0].stiffness[1]"), "{e}");
 }
+
+/// The crate docs' coupled-DOF TOML builds, and its stiffness reaches the sensed force:
+/// displacing x by 1 cm gives f = K_S* (0.01, 0, 0) = (-1, 0.2, 0) N.
+#[test]
+fn coupled_toml_example_builds_and_couples_the_force() {
+    let cfg: PointMassConfig = toml::from_str(
+        "mass_matrix = [[2.0, 0.6, 0.6], [0.6, 2.0, 0.6], [0.6, 0.6, 2.0]]\n\
+         initial_position = [0.01, 0.0, 0.0]\n\
+         [[environment]]\n\
+         stiffness = [[-100.0, 20.0, 0.0], [20.0, -100.0, 20.0], [0.0, 20.0, -100.0]]\n\
+         k_d = -2.0\n",
+    )
+    .unwrap();
+    let pm = cfg.build_backend().unwrap();
+    let w = pm.state().wrench;
+    // One product per entry: exact up to one rounding.
+    assert!((w[0] + 1.0).abs() < 1e-15 && (w[1] - 0.2).abs() < 1e-15 && w[2] == 0.0, "{w}");
+}
