@@ -184,6 +184,11 @@ pub struct ControlInput<'a> {
 ///   tool-position acceleration, so the position DOFs behave exactly as eq 1-6 predict.
 ///
 /// Then each `tau_i` is clamped to `+-effort_limit_i` if `saturate`.
+///
+/// Cost: in task space the factors that depend on the model only (Cholesky of `M`,
+/// `M^-1 Jv^T`, `Lambda`) are kept from the previous call when `M` and `J` are bit for bit
+/// unchanged (a constant model such as the point mass factors once), and the orientation term
+/// is not evaluated when the angular rows of `J` are zero (it contributes exactly zero).
 #[derive(Debug, Clone)]
 pub struct Controller {
     cfg: ControllerConfig,
