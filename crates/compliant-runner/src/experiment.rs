@@ -77,8 +77,10 @@ pub struct LearnedSkill {
     pub fit: FitReport,
     /// The demonstrations.
     pub demos: Vec<Demonstration>,
-    /// First demonstration as a series: `t`, `x_<dof>`, `f_ext_<dof>`, `tool_x/y/z`,
-    /// `pen_down` (1 while the tutor pressed).
+    /// The mean demonstration (each demonstration time-normalized to the first one's duration,
+    /// averaged, then stretched onto the skill's duration `motion.duration`) as a series: `t`
+    /// \[s\], `x_<dof>`, `f_ext_<dof>`, `tool_x/y/z`, `pen_down` (1 while the tutor pressed in the
+    /// majority of the demonstrations).
     pub demo_series: Series,
 }
 
@@ -473,12 +475,20 @@ pub fn learn_skill(exp: &Experiment, i: usize) -> anyhow::Result<LearnedSkill> {
             row
         })
         .collect();
-    let demo_series = Series { columns, rows };
+    let mut demo_series = Series { columns, rows };
 
     let (motion, force, fit) = match stored {
         Some(s) => s,
         None => fit_skill(c, &dofs, &demos)?,
     };
+    // The reproduction lasts the skill's duration (the mean of the demonstrations'): put the
+    // mean demonstration on that clock, so the demos CSV and the figures compare at the times
+    // the metrics do.
+    let last = demo_series.rows.last().map_or(1.0, |r| r[0]).max(1e-9);
+    let stretch = motion.duration / last;
+    for r in &mut demo_series.rows {
+        r[0] *= stretch;
+    }
     Ok(LearnedSkill {
         robot: backend.spec().name.clone(),
         source_hash: crate::outputs::fnv_hex(skill_key(exp, i)?.as_bytes()),
