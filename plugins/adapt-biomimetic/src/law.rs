@@ -552,7 +552,9 @@ impl Biomimetic {
         &self.dx_r
     }
 
-    /// The auxiliary variable `xi_r` of eqs 15-16.
+    /// The auxiliary variable `xi_r` of eqs 15-16 (eq 16 at the first update, then eq 15). With
+    /// `reference_force = "sensed"` it is eq 16's initial value plus the integral of
+    /// `q_r (F_d - f_ext)`; it does not feed back into the law then.
     pub fn xi_r(&self) -> &DVector<f64> {
         &self.xi
     }
