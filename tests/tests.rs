@@ -5,3 +5,5 @@ mod common;
 mod configs;
 mod experiments;
 mod sharding;
+mod shared_basis;
+mod tick_parts;

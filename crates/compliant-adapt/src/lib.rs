@@ -157,6 +157,29 @@ pub trait AdaptationLaw: Send {
 
     /// Short name of the implementation (e.g. `"biomimetic"`).
     fn name(&self) -> &'static str;
+
+    /// The basis `g(s)` the law's profiles are expressed in (eq 34), if the law accepts
+    /// precomputed values in [`AdaptationLaw::step_with`]. Default: none.
+    fn shared_basis(&self) -> Option<&Arc<dyn Basis>> {
+        None
+    }
+
+    /// [`AdaptationLaw::step`] with `g = g(input.phase)` of [`AdaptationLaw::shared_basis`]
+    /// already computed by the caller (the control tick evaluates the basis once per tick for
+    /// the encoder, the force profile and the law). The result must equal `step(input, out)`
+    /// bit for bit. The default ignores `g` and calls `step`.
+    ///
+    /// # Errors
+    /// As [`AdaptationLaw::step`].
+    fn step_with(
+        &mut self,
+        input: &LawInput<'_>,
+        g: &[f64],
+        out: &mut Impedance,
+    ) -> Result<(), LawError> {
+        let _ = g;
+        self.step(input, out)
+    }
 }
 
 /// What a law needs to be built.

@@ -1,6 +1,9 @@
 //! The control tick driver: encoder -> law -> controller -> backend, recorded.
 
+use std::sync::Arc;
+
 use compliant_adapt::{AdaptationLaw, Impedance, LawError, LawInput};
+use compliant_basis::Basis;
 use compliant_core::{BuildError, ControlSpace};
 use compliant_encoder::{EncoderError, ProfileEncoder, Reference, TrajectoryEncoder};
 use compliant_robot::{BackendError, RobotBackend, RobotSpec, RobotState};
@@ -59,6 +62,13 @@ pub enum TickError {
 ///    reference at `t = 0`) to get `x_r, xd_r, xdd_r` and the phase `s`;
 /// 3. evaluate `F_d(s)` (zeros without a force profile);
 /// 4. run the law ([`AdaptationLaw::step`]) -> `K_S, K_D, F`, adapted `x_r`, `w` (eq 6);
+///
+/// The basis `g(s)` is evaluated once per tick when the components share it: if the encoder
+/// offers its values ([`TrajectoryEncoder::basis_values`]) and the force profile and/or the
+/// law report the *same basis object* ([`TrajectoryEncoder::shared_basis`], `Arc` identity,
+/// checked in [`ControlLoop::new`]), steps 3 and 4 use [`ProfileEncoder::eval_with`] and
+/// [`AdaptationLaw::step_with`] with those values (bit-identical to evaluating it again; the
+/// runner builds one basis per skill, so the shipped experiments always share).
 /// 5. run the controller (eqs 2-5) -> `tau`, saturated at the effort limits;
 /// 6. append the record row, then [`RobotBackend::step`] with `tau`.
 ///
@@ -95,6 +105,16 @@ pub struct ControlLoop {
     k_d: DVector<f64>,
     record: Record,
     ticks: u64,
+    share_force: bool,
+    share_law: bool,
+}
+
+/// Whether two components use the same basis object (data pointer identity of the `Arc`).
+fn same_basis(a: Option<&Arc<dyn Basis>>, b: Option<&Arc<dyn Basis>>) -> bool {
+    match (a, b) {
+        (Some(a), Some(b)) => std::ptr::addr_eq(Arc::as_ptr(a), Arc::as_ptr(b)),
+        _ => false,
+    }
 }
 
 impl ControlLoop {
@@ -118,6 +138,10 @@ impl ControlLoop {
             BuildError::check_len("force profile (DOFs)", m, f.dofs())?;
         }
         BuildError::check_positive("robot.dt", spec.dt)?;
+        let shared = parts.encoder.shared_basis();
+        let share_force =
+            parts.force.as_ref().is_some_and(|f| same_basis(shared, f.shared_basis()));
+        let share_law = same_basis(shared, parts.law.shared_basis());
         Ok(Self {
             space: parts.controller.space,
             dt: spec.dt,
@@ -138,6 +162,8 @@ impl ControlLoop {
             k_d: DVector::zeros(m),
             record: Record::new(m, n, record_capacity),
             ticks: 0,
+            share_force,
+            share_law,
         })
     }
 
@@ -200,9 +226,13 @@ impl ControlLoop {
         }
         let step = if self.ticks == 0 { 0.0 } else { self.dt };
         self.encoder.step(step, &mut self.reference);
-        match &mut self.force {
-            Some(f) => f.eval(self.reference.phase, self.f_d.as_mut_slice()),
-            None => self.f_d.fill(0.0),
+        // g(s) of this tick's phase, evaluated once by the encoder (see the type docs).
+        let g = if self.share_force || self.share_law { self.encoder.basis_values() } else { None };
+        let s = self.reference.phase;
+        match (&mut self.force, g) {
+            (Some(f), Some(g)) if self.share_force => f.eval_with(s, g, self.f_d.as_mut_slice()),
+            (Some(f), _) => f.eval(s, self.f_d.as_mut_slice()),
+            (None, _) => self.f_d.fill(0.0),
         }
         let t = robot.state().t;
         let input = LawInput {
@@ -216,7 +246,10 @@ impl ControlLoop {
             f_d: &self.f_d,
             f_ext: &self.f_ext,
         };
-        self.law.step(&input, &mut self.imp)?;
+        match g {
+            Some(g) if self.share_law => self.law.step_with(&input, g, &mut self.imp)?,
+            _ => self.law.step(&input, &mut self.imp)?,
+        }
         let cin = ControlInput { x: &self.x, xd: &self.xd, xdd_r: &self.reference.xdd };
         self.controller.compute(robot.model(), robot.state(), &cin, &self.imp, &mut self.tau)?;
         {
@@ -258,6 +291,12 @@ impl ControlLoop {
             self.tick(robot)?;
         }
         Ok(())
+    }
+
+    /// Whether the force profile and the law receive this tick's `g(s)` from the encoder
+    /// (`(force, law)`; see the type docs) instead of evaluating the basis themselves.
+    pub fn shares_basis(&self) -> (bool, bool) {
+        (self.share_force, self.share_law)
     }
 
     /// Ticks done since the last `begin`.

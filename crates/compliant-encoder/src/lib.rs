@@ -177,6 +177,22 @@ pub trait TrajectoryEncoder: Send {
 
     /// Short name of the implementation (e.g. `"dmp"`).
     fn name(&self) -> &'static str;
+
+    /// The basis this encoder evaluates in [`TrajectoryEncoder::step`], if it offers its values
+    /// to the other components of the tick (see [`TrajectoryEncoder::basis_values`]). Default:
+    /// none.
+    fn shared_basis(&self) -> Option<&Arc<dyn Basis>> {
+        None
+    }
+
+    /// The normalized values `g(s)` (eq 32) of [`TrajectoryEncoder::shared_basis`] at the phase
+    /// of the last [`Reference`] written by `step` (`Reference::phase`), or `None` (not
+    /// offered, or no step yet). The control tick evaluates the basis once and hands these
+    /// values to the force profile ([`ProfileEncoder::eval_with`]) and the law
+    /// (`AdaptationLaw::step_with` in `compliant-adapt`) when they use the same basis object.
+    fn basis_values(&self) -> Option<&[f64]> {
+        None
+    }
 }
 
 /// What a trajectory encoder needs to be built.
@@ -228,6 +244,21 @@ pub trait ProfileEncoder: Send {
 
     /// Profile value at phase `s` into `out` (length `M`).
     fn eval(&mut self, s: f64, out: &mut [f64]);
+
+    /// The basis `g(s)` this profile is expressed in, if it accepts precomputed values in
+    /// [`ProfileEncoder::eval_with`]. Default: none.
+    fn shared_basis(&self) -> Option<&Arc<dyn Basis>> {
+        None
+    }
+
+    /// [`ProfileEncoder::eval`] with the values `g = g(s)` of
+    /// [`ProfileEncoder::shared_basis`] already computed by the caller (the control tick shares
+    /// one evaluation per tick). The result must equal `eval(s, out)` bit for bit. The default
+    /// ignores `g` and calls `eval`.
+    fn eval_with(&mut self, s: f64, g: &[f64], out: &mut [f64]) {
+        let _ = g;
+        self.eval(s, out);
+    }
 
     /// Current weights (allocates).
     fn params(&self) -> ProfileParams;

@@ -198,6 +198,8 @@ pub struct Dmp {
     decay_dt: f64,
     decay: f64,
     g: Vec<f64>,
+    // `g` holds g(s) of the last step's phase (offered through `basis_values`).
+    g_valid: bool,
 }
 
 impl Dmp {
@@ -221,6 +223,7 @@ impl Dmp {
             decay_dt: f64::NAN,
             decay: 1.0,
             g: vec![0.0; n],
+            g_valid: false,
         }
     }
 
@@ -644,6 +647,7 @@ impl TrajectoryEncoder for Dmp {
         self.tau = duration;
         self.s = 1.0;
         self.decay_dt = f64::NAN;
+        self.g_valid = false;
         Ok(())
     }
 
@@ -668,6 +672,7 @@ impl TrajectoryEncoder for Dmp {
         self.s *= self.decay;
         let s = self.s;
         self.basis.eval(s, &mut self.g);
+        self.g_valid = true;
         let inv_tau = 1.0 / tau;
         let n = self.g.len();
         // Slices, not `DVector[j]` (nalgebra's linear index costs an integer division).
@@ -692,6 +697,14 @@ impl TrajectoryEncoder for Dmp {
 
     fn name(&self) -> &'static str {
         "dmp"
+    }
+
+    fn shared_basis(&self) -> Option<&Arc<dyn Basis>> {
+        Some(&self.basis)
+    }
+
+    fn basis_values(&self) -> Option<&[f64]> {
+        self.g_valid.then_some(self.g.as_slice())
     }
 }
 

@@ -93,6 +93,22 @@ pub struct ForceProfile {
     pg: DVector<f64>,
 }
 
+/// `out = theta g`: `out[d] = sum_i theta[(d, i)] g[i]` (eq 31), summed in the order of `i`
+/// (the same order as before sharing, so `eval` and `eval_with` agree bit for bit). `theta` is
+/// `M x N` column-major, so column `i` is the contiguous slice `[i M, (i + 1) M)`.
+#[inline]
+fn weighted_sum(theta: &DMatrix<f64>, g: &[f64], out: &mut [f64]) {
+    let m = out.len();
+    debug_assert_eq!(theta.nrows(), m);
+    debug_assert_eq!(theta.ncols(), g.len());
+    out.fill(0.0);
+    for (col, gi) in theta.as_slice().chunks_exact(m).zip(g) {
+        for (o, t) in out.iter_mut().zip(col) {
+            *o += t * gi;
+        }
+    }
+}
+
 impl ForceProfile {
     /// A zero profile (`theta = 0`, `P = I / rho`) over `basis` for `m` DOFs.
     pub fn new(cfg: ForceProfileConfig, basis: Arc<dyn Basis>, m: usize) -> Self {
@@ -235,16 +251,16 @@ impl ProfileEncoder for ForceProfile {
     }
 
     fn eval(&mut self, s: f64, out: &mut [f64]) {
-        debug_assert_eq!(out.len(), self.m);
         self.basis.eval(s, self.g.as_mut_slice());
-        let n = self.basis.len();
-        for (d, o) in out.iter_mut().enumerate() {
-            let mut v = 0.0;
-            for i in 0..n {
-                v += self.weights[(d, i)] * self.g[i];
-            }
-            *o = v;
-        }
+        weighted_sum(&self.weights, self.g.as_slice(), out);
+    }
+
+    fn shared_basis(&self) -> Option<&Arc<dyn Basis>> {
+        Some(&self.basis)
+    }
+
+    fn eval_with(&mut self, _s: f64, g: &[f64], out: &mut [f64]) {
+        weighted_sum(&self.weights, g, out);
     }
 
     fn params(&self) -> ProfileParams {
