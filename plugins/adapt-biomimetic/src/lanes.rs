@@ -79,11 +79,12 @@ pub(crate) fn first_non_finite<const K: usize>(v: [V4; K]) -> usize {
 /// Lanes `4 b ..` of `v` (zeros beyond its end).
 #[inline(always)]
 pub(crate) fn load(v: &[f64], b: usize) -> V4 {
-    let s = &v[4 * b..];
-    if s.len() >= 4 {
-        [s[0], s[1], s[2], s[3]]
-    } else {
-        lanes(|l| s.get(l).copied().unwrap_or(0.0))
+    match &v[4 * b..] {
+        [a, b, c, d, ..] => [*a, *b, *c, *d],
+        [a, b, c] => [*a, *b, *c, 0.0],
+        [a, b] => [*a, *b, 0.0, 0.0],
+        [a] => [*a, 0.0, 0.0, 0.0],
+        [] => [0.0; 4],
     }
 }
 
