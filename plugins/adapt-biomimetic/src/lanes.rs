@@ -88,6 +88,18 @@ pub(crate) fn load(v: &[f64], b: usize) -> V4 {
     }
 }
 
+/// Lanes `4 b ..` of `x` into `v` (as many as `v` holds from there).
+#[inline(always)]
+pub(crate) fn store(v: &mut [f64], b: usize, x: V4) {
+    match &mut v[4 * b..] {
+        [a, b, c, d, ..] => (*a, *b, *c, *d) = (x[0], x[1], x[2], x[3]),
+        [a, b, c] => (*a, *b, *c) = (x[0], x[1], x[2]),
+        [a, b] => (*a, *b) = (x[0], x[1]),
+        [a] => *a = x[0],
+        [] => {}
+    }
+}
+
 /// `sum_n f(g_n)` in four accumulators (independent dependency chains).
 #[inline(always)]
 pub(crate) fn sum(g: &[f64], f: impl Fn(f64) -> f64) -> f64 {

@@ -12,7 +12,7 @@ use nalgebra::{DMatrix, DVector};
 
 use crate::config::{BiomimeticConfig, Coupling, Form, Matrix, ReferenceForce, Update};
 use crate::lanes::{
-    self, Q3, Rule, V4, all_finite, bound, first_non_finite, lanes, load, q3, select, splat,
+    self, Q3, Rule, V4, all_finite, bound, first_non_finite, lanes, load, q3, select, splat, store,
 };
 
 /// One explicit-Euler step of a trajectory-level update (eqs 11-13 per entry):
@@ -849,31 +849,30 @@ impl Biomimetic {
                     let neg_off = lanes(|l| -p.offset_limit[l]);
                     let acc = bound(lanes(|l| dx[l] + d_lim[l]), neg_off, p.offset_limit);
                     dx = select(lanes::finite(d), acc, dx);
-                    for l in 0..p.len {
-                        xi[4 * b + l] = xiv[l];
-                        dx_r[4 * b + l] = dx[l];
-                    }
+                    store(xi, b, xiv);
+                    store(dx_r, b, dx);
                 }
                 yn
             } else {
                 [ks, kd, f]
             };
             // Step 7: outputs, eq 6 with the new values and the adapted reference.
+            let xr = lanes(|l| x_r[l] + dx[l]);
+            let (xs, xds) = if state_regressor {
+                (lanes(|l| x[l] - p.origin[l]), xd)
+            } else {
+                (lanes(|l| x[l] - xr[l]), lanes(|l| xd[l] - xd_r[l]))
+            };
+            let w = lanes(|l| -new[2][l] - new[0][l] * xs[l] - new[1][l] * xds[l]);
+            store(ks_d, b, new[0]);
+            store(kd_d, b, new[1]);
+            store(f_state, b, new[2]);
+            store(f_out, b, new[2]);
+            store(xr_out, b, xr);
+            store(xdr_out, b, xd_r);
+            store(w_out, b, w);
             for l in 0..p.len {
                 let i = 4 * b + l;
-                let xr = x_r[l] + dx[l];
-                let (xs, xds) = if state_regressor {
-                    (x[l] - p.origin[l], xd[l])
-                } else {
-                    (x[l] - xr, xd[l] - xd_r[l])
-                };
-                ks_d[i] = new[0][l];
-                kd_d[i] = new[1][l];
-                f_state[i] = new[2][l];
-                f_out[i] = new[2][l];
-                xr_out[i] = xr;
-                xdr_out[i] = xd_r[l];
-                w_out[i] = -new[2][l] - new[0][l] * xs - new[1][l] * xds;
                 ks_out[i * m + i] = new[0][l];
                 kd_out[i * m + i] = new[1][l];
             }
