@@ -144,6 +144,14 @@ pub(crate) fn dot(th: &[Q3], g: &[f64]) -> Q3 {
 pub(crate) trait Rule {
     /// The new weights of one basis function.
     fn apply(&self, t: Q3, g: f64, r: f64) -> Q3;
+    /// Whether the weights of a basis function change at all (`false`: `apply` returns `t`).
+    fn changes(&self, _g: f64, _r: f64) -> bool {
+        true
+    }
+    /// `apply` for a basis function known to change (without the test of [`Rule::changes`]).
+    fn changed(&self, t: Q3, g: f64, r: f64) -> Q3 {
+        self.apply(t, g, r)
+    }
 }
 
 /// `theta_n <- f(theta_n, g_n, r_n)` over a block's weights, returning the new `theta^T g`
@@ -174,6 +182,37 @@ pub(crate) fn update<R: Rule>(th: &mut [Q3], g: &[f64], r: &[f64], f: &R) -> Q3 
                 a[q][l] += v[q][l] * g;
             }
         }
+    }
+    q3(|q| lanes(|l| a[q][l] + b[q][l]))
+}
+
+/// [`update`] returning the change of `theta^T g`, `sum_n (theta_n(t+1) - theta_n(t)) g_n`,
+/// accumulated over the changing weights only (the others are skipped entirely). Equal to the
+/// re-summed value minus the old one up to rounding, not bit for bit: for ticks whose value is
+/// not read back by a later tick without update.
+#[inline(always)]
+pub(crate) fn update_delta<R: Rule>(th: &mut [Q3], g: &[f64], r: &[f64], f: &R) -> Q3 {
+    debug_assert_eq!(th.len(), g.len());
+    debug_assert_eq!(r.len(), g.len());
+    let (mut a, mut b) = ([[0.0f64; 4]; 3], [[0.0f64; 4]; 3]);
+    let step = |t: &mut Q3, g: f64, r: f64, acc: &mut Q3| {
+        if f.changes(g, r) {
+            let v = f.changed(*t, g, r);
+            for q in 0..3 {
+                for l in 0..4 {
+                    acc[q][l] += (v[q][l] - t[q][l]) * g;
+                }
+            }
+            *t = v;
+        }
+    };
+    let (mut tc, mut gc, mut rc) = (th.chunks_exact_mut(2), g.chunks_exact(2), r.chunks_exact(2));
+    for ((t, g), r) in (&mut tc).zip(&mut gc).zip(&mut rc) {
+        step(&mut t[0], g[0], r[0], &mut a);
+        step(&mut t[1], g[1], r[1], &mut b);
+    }
+    if let ([t], [g], [r]) = (tc.into_remainder(), gc.remainder(), rc.remainder()) {
+        step(t, *g, *r, &mut a);
     }
     q3(|q| lanes(|l| a[q][l] + b[q][l]))
 }

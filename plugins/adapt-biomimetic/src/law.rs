@@ -221,12 +221,16 @@ struct Projection<'a> {
 
 impl Rule for Projection<'_> {
     #[inline(always)]
-    fn apply(&self, t: Q3, g: f64, _: f64) -> Q3 {
-        if g >= self.active {
-            bound_q3(q3(|q| lanes(|l| t[q][l] + g * self.k[q][l])), self.p)
-        } else {
-            t
-        }
+    fn apply(&self, t: Q3, g: f64, r: f64) -> Q3 {
+        if self.changes(g, r) { self.changed(t, g, r) } else { t }
+    }
+    #[inline(always)]
+    fn changes(&self, g: f64, _: f64) -> bool {
+        g >= self.active
+    }
+    #[inline(always)]
+    fn changed(&self, t: Q3, g: f64, _: f64) -> Q3 {
+        bound_q3(q3(|q| lanes(|l| t[q][l] + g * self.k[q][l])), self.p)
     }
 }
 
@@ -258,12 +262,16 @@ struct Exact<'a> {
 impl Rule for Exact<'_> {
     #[inline(always)]
     fn apply(&self, t: Q3, g: f64, r: f64) -> Q3 {
-        if r > 0.0 {
-            let (om, y) = (&self.om, &self.y);
-            bound_q3(q3(|q| lanes(|l| (om[q][l] - (y[q][l] - t[q][l] * g)) * r)), self.p)
-        } else {
-            t
-        }
+        if self.changes(g, r) { self.changed(t, g, r) } else { t }
+    }
+    #[inline(always)]
+    fn changes(&self, _: f64, r: f64) -> bool {
+        r > 0.0
+    }
+    #[inline(always)]
+    fn changed(&self, t: Q3, g: f64, r: f64) -> Q3 {
+        let (om, y) = (&self.om, &self.y);
+        bound_q3(q3(|q| lanes(|l| (om[q][l] - (y[q][l] - t[q][l] * g)) * r)), self.p)
     }
 }
 
@@ -744,6 +752,10 @@ impl Biomimetic {
         let (reference_on, sensed, state_regressor) =
             (self.reference_on, self.sensed, self.state_regressor);
         let (first, coupling) = (!self.xi_ready, self.coupling);
+        // With an update every tick no later tick reads the updated theta^T g back without
+        // recomputing it, so the new value is the old one plus the change of the changing
+        // weights (equal to rounding); otherwise it is re-summed as `lanes::dot` sums it.
+        let every_tick = self.period == 1;
         let Self { theta, g, rden, blocks, xi, dx_r, ks_d, kd_d, f: f_state, .. } = self;
         let (xi, dx_r, f_state) = (xi.as_mut_slice(), dx_r.as_mut_slice(), f_state.as_mut_slice());
         let (ks_out, kd_out) = (out.k_s.as_mut_slice(), out.k_d.as_mut_slice());
@@ -813,7 +825,13 @@ impl Biomimetic {
                 let yn = match V {
                     V_PROJECTION => {
                         let k = q3(|q| lanes(|l| (om[q][l] - y[q][l]) * inv_gsq));
-                        lanes::update(thu, gu, ru, &Projection { k, active, p })
+                        let rule = Projection { k, active, p };
+                        if every_tick {
+                            let d = lanes::update_delta(thu, gu, ru, &rule);
+                            q3(|q| lanes(|l| y[q][l] + d[q][l]))
+                        } else {
+                            lanes::update(thu, gu, ru, &rule)
+                        }
                     }
                     V_PRACTICAL => {
                         let rule = Practical { om, y, p };
@@ -825,7 +843,15 @@ impl Biomimetic {
                         }
                         yn
                     }
-                    _ => lanes::update(thu, gu, ru, &Exact { om, y, p }),
+                    _ => {
+                        let rule = Exact { om, y, p };
+                        if every_tick {
+                            let d = lanes::update_delta(thu, gu, ru, &rule);
+                            q3(|q| lanes(|l| y[q][l] + d[q][l]))
+                        } else {
+                            lanes::update(thu, gu, ru, &rule)
+                        }
+                    }
                 };
                 // sum g = 1 only to rounding: bound the new theta^T g as well.
                 let yn = bound_q3(yn, p);
