@@ -21,6 +21,14 @@
 //! `K_S^-1` is always defined. Derivations, the forgetting bias and the variants compared:
 //! `docs/adaptation.md`.
 //!
+//! Implementation of the parametric tick (docs/benchmarks.md, "Adaptation and controller"): DOFs
+//! are computed in blocks of four lanes (`[f64; 4]` arithmetic that compiles to SSE2 vector
+//! instructions, no `unsafe`), the weights stored per basis function as `[K_S, K_D, F]` x four
+//! DOF lanes, so one pass over the basis gives the twelve `theta^T g` of a block and one fused
+//! pass updates, clamps and re-sums them; only basis functions with `g != 0` are visited. Every
+//! lane operation is the scalar formula's, in the same order, so results are those of the
+//! per-DOF formulas up to the order of the sums over the basis.
+//!
 //! # Example
 //! ```toml
 //! [law]
