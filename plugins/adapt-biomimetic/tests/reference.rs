@@ -268,3 +268,50 @@ fn one_sensed_tick_moves_the_reference_by_the_force_error_over_the_stiffness() {
         }
     }
 }
+
+/// Task-like case, 3 DOFs (joint-space point mass, identity Jacobian): a wall along the third
+/// DOF only (5000 N/m, reference 1 cm inside, F_d = 10 N), free space on the other two (F_d = 0,
+/// no environment force). `sensed` with q_r = 1 on every DOF, parametric form: the wall DOF's
+/// sensed force converges as in the 1-DOF test (within 5 % from 1 s to 10 s), and the free DOFs'
+/// references never move (offset exactly 0), although their stiffness adapts.
+#[test]
+fn sensed_reference_moves_only_the_dof_in_contact() {
+    use compliant_control::{ControllerConfig, LoopParts};
+    use compliant_core::ControlSpace;
+    use compliant_robot::RobotBackend;
+    use compliant_testkit::mock::{ConstantProfile, MockRobot, MockTrajectory};
+
+    let cfg = BiomimeticConfig { form: Form::Parametric, ..wall_cfg(ReferenceForce::Sensed) };
+    let mut robot = MockRobot::point_mass(3, 1.0, 1e-3);
+    robot.env.f.fill(0.0);
+    robot.env.k = nalgebra::Vector3::new(0.0, 0.0, -5000.0);
+    robot.env.d = nalgebra::Vector3::new(0.0, 0.0, -5.0);
+    let (seconds, ticks) = (10.0, 10_000);
+    let mut c = ctx(3, 15);
+    c.space = ControlSpace::Joint;
+    let parts = LoopParts {
+        encoder: Box::new(MockTrajectory::constant(vec![0.1, -0.05, -0.01], seconds)),
+        force: Some(Box::new(ConstantProfile(vec![0.0, 0.0, 10.0]))),
+        law: Box::new(cfg.build_law(&c).unwrap()),
+        controller: ControllerConfig {
+            space: ControlSpace::Joint,
+            alpha_track: cfg.alpha_track,
+            gamma: PerDof::Scalar(10.0),
+            ..Default::default()
+        },
+    };
+    let mut lp = ControlLoop::new(parts, robot.spec(), ticks).unwrap();
+    lp.begin_demonstrated().unwrap();
+    lp.run(&mut robot, ticks).unwrap();
+    let mut checked = 0;
+    for r in lp.record().rows() {
+        assert_eq!((r.x_r[0], r.x_r[1]), (0.1, -0.05), "t = {}: a free DOF's reference moved", r.t);
+        if r.t >= 1.0 {
+            assert!((r.f_ext[2] - 10.0).abs() <= 0.5, "t = {:.3}: sensed {}", r.t, r.f_ext[2]);
+            checked += 1;
+        }
+    }
+    assert!(checked > 8000);
+    let last = lp.record().row(lp.record().len() - 1).unwrap();
+    assert!((last.k_s[0] - 300.0).abs() > 1e-6, "the free DOFs' stiffness did not adapt");
+}
