@@ -195,26 +195,29 @@ pub(crate) fn update_delta<R: Rule>(th: &mut [Q3], g: &[f64], r: &[f64], f: &R) 
     debug_assert_eq!(th.len(), g.len());
     debug_assert_eq!(r.len(), g.len());
     let (mut a, mut b) = ([[0.0f64; 4]; 3], [[0.0f64; 4]; 3]);
-    let step = |t: &mut Q3, g: f64, r: f64, acc: &mut Q3| {
-        if f.changes(g, r) {
-            let v = f.changed(*t, g, r);
-            for q in 0..3 {
-                for l in 0..4 {
-                    acc[q][l] += (v[q][l] - t[q][l]) * g;
-                }
-            }
-            *t = v;
-        }
-    };
     let (mut tc, mut gc, mut rc) = (th.chunks_exact_mut(2), g.chunks_exact(2), r.chunks_exact(2));
     for ((t, g), r) in (&mut tc).zip(&mut gc).zip(&mut rc) {
-        step(&mut t[0], g[0], r[0], &mut a);
-        step(&mut t[1], g[1], r[1], &mut b);
+        delta_step(f, &mut t[0], g[0], r[0], &mut a);
+        delta_step(f, &mut t[1], g[1], r[1], &mut b);
     }
     if let ([t], [g], [r]) = (tc.into_remainder(), gc.remainder(), rc.remainder()) {
-        step(t, *g, *r, &mut a);
+        delta_step(f, t, *g, *r, &mut a);
     }
     q3(|q| lanes(|l| a[q][l] + b[q][l]))
+}
+
+/// One weight of [`update_delta`] (a function, not a closure, so that it is inlined).
+#[inline(always)]
+fn delta_step<R: Rule>(f: &R, t: &mut Q3, g: f64, r: f64, acc: &mut Q3) {
+    if f.changes(g, r) {
+        let v = f.changed(*t, g, r);
+        for q in 0..3 {
+            for l in 0..4 {
+                acc[q][l] += (v[q][l] - t[q][l]) * g;
+            }
+        }
+        *t = v;
+    }
 }
 
 #[cfg(test)]
