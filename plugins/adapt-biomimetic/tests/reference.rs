@@ -1,7 +1,7 @@
 //! Reference adaptation (eqs 14-19) on a stiff wall: the paper's model-force loop and the
 //! sensed-force extension (`reference_force = "sensed"`, docs/adaptation.md, section 5b).
 
-use compliant_adapt::{AdaptationLaw, Impedance, LawInput, PerDof};
+use compliant_adapt::{AdaptationLaw, Impedance, LawInput, PerDof, Regressor};
 use compliant_adapt_biomimetic::{
     BiomimeticConfig, Coupling, Form, Matrix, ReferenceForce, Update,
 };
@@ -85,12 +85,31 @@ fn model_reference_force_lets_the_sensed_force_drift_on_a_passive_wall() {
 /// 20 s (measured: last exit from the band at 0.49 s trajectory, 0.56 s parametric; 10.07 N
 /// and 10.19 N at 20 s, no drift). Predicted (docs/adaptation.md 5b): fast rate
 /// `(k_w / D)(q_r Gamma alpha / K_S + q_f q_r^2) = 4.4 1/s`.
+///
+/// Also with the error regressor (`K_S (x - x_r)`, as draw_line uses it): the slope of the
+/// sensed force in the reference is then `-k_w (Gamma alpha + K_S) / D`, the same sign, so the
+/// loop is as stable (measured: last exit from the band at 0.33 s).
 #[test]
 fn sensed_contact_force_converges_to_desired_force_on_stiff_wall() {
-    for form in [Form::Trajectory, Form::Parametric] {
-        let cfg = BiomimeticConfig { form, ..wall_cfg(ReferenceForce::Sensed) };
+    for (form, regressor) in [
+        (Form::Trajectory, Regressor::State),
+        (Form::Parametric, Regressor::State),
+        (Form::Trajectory, Regressor::Error),
+    ] {
+        let cfg = BiomimeticConfig {
+            form,
+            regressor: regressor.clone(),
+            ..wall_cfg(ReferenceForce::Sensed)
+        };
         let lp = wall_run(&cfg, 5000.0, -0.01, 10.0, 10.0, 20.0);
         assert_sensed_within(&lp, 1.0, 20.0, |_| 10.0, 0.05);
+        let last_out = lp
+            .record()
+            .rows()
+            .filter(|r| (r.f_ext[0] - 10.0).abs() > 0.5)
+            .map(|r| r.t)
+            .fold(0.0, f64::max);
+        println!("{form:?} {regressor:?}: last exit from the 5 % band at {last_out:.3} s");
     }
 }
 
