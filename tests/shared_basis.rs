@@ -34,8 +34,9 @@ fn sharing_the_basis_evaluation_changes_nothing_bit_for_bit() {
     for space in [ControlSpace::Joint, ControlSpace::Task] {
         let (a, sa) = run(space, true);
         let (b, sb) = run(space, false);
-        // The DMP offers g(s) and the force profile takes it whenever the object is the same.
-        assert!(sa.0, "{space:?}: the force profile does not share the encoder's basis");
+        // The DMP offers g(s); the force profile and the parametric law take it whenever the
+        // object is the same.
+        assert_eq!(sa, (true, true), "{space:?}: the basis is not shared");
         assert_eq!(sb, (false, false), "{space:?}: distinct basis objects must not be shared");
         let (ra, rb) = (a.record(), b.record());
         assert_eq!(ra.len(), TICKS);

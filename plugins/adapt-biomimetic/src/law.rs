@@ -718,12 +718,18 @@ impl Biomimetic {
     fn step_parametric<const V: u8>(
         &mut self,
         input: &LawInput<'_>,
+        shared_g: Option<&[f64]>,
         out: &mut Impedance,
         update: bool,
         h: f64,
     ) -> Result<(), LawError> {
         let (n, m) = (self.g.len(), self.m);
-        self.basis.eval(input.phase, &mut self.g);
+        match shared_g {
+            // g(input.phase) of this law's own basis object, evaluated once by the control
+            // tick (`AdaptationLaw::step_with`): the same values, bit for bit.
+            Some(g) => self.g.copy_from_slice(g),
+            None => self.basis.eval(input.phase, &mut self.g),
+        }
         let (mut lo, mut hi) = (0, n);
         while lo < n && self.g[lo] == 0.0 {
             lo += 1;
@@ -1055,12 +1061,14 @@ fn solve_in_place(a: &mut DMatrix<f64>, b: &mut DVector<f64>) -> bool {
     true
 }
 
-impl AdaptationLaw for Biomimetic {
-    fn dofs(&self) -> usize {
-        self.m
-    }
-
-    fn step(&mut self, input: &LawInput<'_>, out: &mut Impedance) -> Result<(), LawError> {
+impl Biomimetic {
+    /// [`AdaptationLaw::step`], with `g(input.phase)` given (`step_with`) or evaluated here.
+    fn step_impl(
+        &mut self,
+        input: &LawInput<'_>,
+        shared_g: Option<&[f64]>,
+        out: &mut Impedance,
+    ) -> Result<(), LawError> {
         debug_assert_eq!(input.x.len(), self.m);
         debug_assert_eq!(out.f.len(), self.m);
         if !inputs_finite(&Slices::of(input)) {
@@ -1072,13 +1080,13 @@ impl AdaptationLaw for Biomimetic {
         let parametric = match (self.form, self.update) {
             (Form::Trajectory, _) => None,
             (Form::Parametric, Update::Projection) => {
-                Some(self.step_parametric::<V_PROJECTION>(input, out, update, h))
+                Some(self.step_parametric::<V_PROJECTION>(input, shared_g, out, update, h))
             }
             (Form::Parametric, Update::PaperPractical) => {
-                Some(self.step_parametric::<V_PRACTICAL>(input, out, update, h))
+                Some(self.step_parametric::<V_PRACTICAL>(input, shared_g, out, update, h))
             }
             (Form::Parametric, Update::PaperExact) => {
-                Some(self.step_parametric::<V_EXACT>(input, out, update, h))
+                Some(self.step_parametric::<V_EXACT>(input, shared_g, out, update, h))
             }
         };
         if let Some(r) = parametric {
@@ -1139,6 +1147,31 @@ impl AdaptationLaw for Biomimetic {
             return Err(LawError::NonFinite { dof });
         }
         Ok(())
+    }
+}
+
+impl AdaptationLaw for Biomimetic {
+    fn dofs(&self) -> usize {
+        self.m
+    }
+
+    fn step(&mut self, input: &LawInput<'_>, out: &mut Impedance) -> Result<(), LawError> {
+        self.step_impl(input, None, out)
+    }
+
+    fn shared_basis(&self) -> Option<&Arc<dyn Basis>> {
+        // Only the parametric form evaluates g(s).
+        (self.form == Form::Parametric).then_some(&self.basis)
+    }
+
+    fn step_with(
+        &mut self,
+        input: &LawInput<'_>,
+        g: &[f64],
+        out: &mut Impedance,
+    ) -> Result<(), LawError> {
+        debug_assert_eq!(g.len(), self.g.len());
+        self.step_impl(input, Some(g), out)
     }
 
     fn reset(&mut self) {
