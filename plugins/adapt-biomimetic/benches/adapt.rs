@@ -9,6 +9,7 @@ mod kernel_basis;
 use std::hint::black_box;
 
 use compliant_adapt::{AdaptationLaw, Impedance, LawContext, LawInput, PerDof};
+use compliant_basis::Basis;
 use compliant_adapt_biomimetic::{BiomimeticConfig, Form, Matrix, Update};
 use compliant_core::ControlSpace;
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
@@ -72,6 +73,50 @@ fn step(c: &mut Criterion) {
                     f_ext: black_box(&fe),
                 };
                 law.step(&input, &mut out).unwrap();
+                black_box(&out);
+            })
+        });
+    }
+    // The parametric variants as the control tick runs them: `step_with` the tick's g(s),
+    // evaluated once per tick by the trajectory encoder (the basis cost is then not the law's).
+    let basis = KernelBasis::shared(n, 4.0);
+    let table: Vec<Vec<f64>> = phases
+        .iter()
+        .map(|s| {
+            let mut v = vec![0.0; n];
+            basis.eval(*s, &mut v);
+            v
+        })
+        .collect();
+    for (name, update) in [
+        ("projection_shared_g", Update::Projection),
+        ("paper_practical_shared_g", Update::PaperPractical),
+        ("paper_exact_shared_g", Update::PaperExact),
+    ] {
+        let cfg = BiomimeticConfig { update, ..BiomimeticConfig::drawing() };
+        let mut ctx = ctx(m, n);
+        ctx.basis = basis.clone();
+        let mut law = cfg.build_law(&ctx).unwrap();
+        let mut out = Impedance::zeros(m);
+        let mut k = 0usize;
+        g.bench_function(BenchmarkId::new(name, "M3_N15"), |b| {
+            b.iter(|| {
+                k = (k + 1) % phases.len();
+                if k == 0 {
+                    law.reset();
+                }
+                let input = LawInput {
+                    t: k as f64 * 1e-3,
+                    dt: 1e-3,
+                    phase: black_box(phases[k]),
+                    x: black_box(&x),
+                    xd: black_box(&xd),
+                    x_r: black_box(&xr),
+                    xd_r: black_box(&xdr),
+                    f_d: black_box(&fd),
+                    f_ext: black_box(&fe),
+                };
+                law.step_with(&input, black_box(&table[k]), &mut out).unwrap();
                 black_box(&out);
             })
         });
