@@ -96,17 +96,51 @@ pub struct ForceProfile {
 /// `out = theta g`: `out[d] = sum_i theta[(d, i)] g[i]` (eq 31), summed in the order of `i`
 /// (the same order as before sharing, so `eval` and `eval_with` agree bit for bit). `theta` is
 /// `M x N` column-major, so column `i` is the contiguous slice `[i M, (i + 1) M)`.
+///
+/// Basis functions with `g[i] == 0` are skipped: their terms `theta * 0` are zeros, and adding a
+/// zero leaves a sum unchanged (the weights are finite: `load_params` and the fit check them), so
+/// the result is the same; the Gaussian basis is local (about 10 of 15 functions are non-zero at
+/// any phase). The common DOF counts run a fixed-size accumulator (no inner-loop bounds).
 #[inline]
 fn weighted_sum(theta: &DMatrix<f64>, g: &[f64], out: &mut [f64]) {
     let m = out.len();
     debug_assert_eq!(theta.nrows(), m);
     debug_assert_eq!(theta.ncols(), g.len());
-    out.fill(0.0);
-    for (col, gi) in theta.as_slice().chunks_exact(m).zip(g) {
-        for (o, t) in out.iter_mut().zip(col) {
-            *o += t * gi;
+    let t = theta.as_slice();
+    match m {
+        1 => weighted_sum_fixed::<1>(t, g, out),
+        2 => weighted_sum_fixed::<2>(t, g, out),
+        3 => weighted_sum_fixed::<3>(t, g, out),
+        4 => weighted_sum_fixed::<4>(t, g, out),
+        6 => weighted_sum_fixed::<6>(t, g, out),
+        7 => weighted_sum_fixed::<7>(t, g, out),
+        _ => {
+            out.fill(0.0);
+            for (col, &gi) in t.chunks_exact(m).zip(g) {
+                if gi == 0.0 {
+                    continue;
+                }
+                for (o, t) in out.iter_mut().zip(col) {
+                    *o += t * gi;
+                }
+            }
         }
     }
+}
+
+/// [`weighted_sum`] for `M` DOFs known at compile time (same operations, same order).
+#[inline(always)]
+fn weighted_sum_fixed<const M: usize>(theta: &[f64], g: &[f64], out: &mut [f64]) {
+    let mut acc = [0.0f64; M];
+    for (col, &gi) in theta.chunks_exact(M).zip(g) {
+        if gi == 0.0 {
+            continue;
+        }
+        for (a, t) in acc.iter_mut().zip(col) {
+            *a += t * gi;
+        }
+    }
+    out.copy_from_slice(&acc);
 }
 
 impl ForceProfile {
