@@ -170,13 +170,63 @@ impl Record {
         let row = &mut self.data[self.rows * w..(self.rows + 1) * w];
         row[0] = t;
         row[1] = phase;
-        let mut k = 2;
-        for p in parts {
-            row[k..k + p.len()].copy_from_slice(p);
-            k += p.len();
+        let (head, tail) = row.split_at_mut(2 + 8 * self.m);
+        // The eight `M`-long segments as fixed-size copies for the common `M` (no per-segment
+        // length dispatch), `tau` (`n`) after them.
+        match self.m {
+            1 => push_segments::<1>(head, &parts),
+            2 => push_segments::<2>(head, &parts),
+            3 => push_segments::<3>(head, &parts),
+            6 => push_segments::<6>(head, &parts),
+            7 => push_segments::<7>(head, &parts),
+            _ => {
+                let mut k = 2;
+                for p in &parts[..8] {
+                    copy_short(&mut head[k..k + p.len()], p);
+                    k += p.len();
+                }
+                debug_assert_eq!(k, head.len());
+            }
         }
-        debug_assert_eq!(k, w);
+        copy_short(tail, parts[8]);
         self.rows += 1;
         true
+    }
+}
+
+/// The first eight segments of `parts` (each `M` long) into `head[2..]` (`2 + 8 M` long).
+#[inline(always)]
+fn push_segments<const M: usize>(head: &mut [f64], parts: &[&[f64]; 9]) {
+    debug_assert_eq!(head.len(), 2 + 8 * M);
+    for (d, p) in head[2..].chunks_exact_mut(M).zip(&parts[..8]) {
+        debug_assert_eq!(p.len(), M);
+        if let (Ok(d), Ok(p)) = (<&mut [f64; M]>::try_from(d), <&[f64; M]>::try_from(*p)) {
+            *d = *p;
+        }
+    }
+}
+
+/// `dst.copy_from_slice(src)` (same length) for the short segments of a row: lengths up to 7
+/// are copied as fixed-size arrays (a few moves), longer ones by `copy_from_slice`; a call to
+/// `memcpy` per segment cost about 20 instructions each, nine per tick.
+#[inline(always)]
+pub(crate) fn copy_short(dst: &mut [f64], src: &[f64]) {
+    #[inline(always)]
+    fn fixed<const L: usize>(dst: &mut [f64], src: &[f64]) {
+        if let (Ok(d), Ok(s)) = (<&mut [f64; L]>::try_from(dst), <&[f64; L]>::try_from(src)) {
+            *d = *s;
+        }
+    }
+    debug_assert_eq!(dst.len(), src.len());
+    match src.len() {
+        0 => {}
+        1 => fixed::<1>(dst, src),
+        2 => fixed::<2>(dst, src),
+        3 => fixed::<3>(dst, src),
+        4 => fixed::<4>(dst, src),
+        5 => fixed::<5>(dst, src),
+        6 => fixed::<6>(dst, src),
+        7 => fixed::<7>(dst, src),
+        _ => dst.copy_from_slice(src),
     }
 }

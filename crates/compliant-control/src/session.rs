@@ -383,8 +383,8 @@ pub fn map_state(
             }
         }
         ControlSpace::Joint => {
-            x.as_mut_slice().copy_from_slice(state.q.as_slice());
-            xd.as_mut_slice().copy_from_slice(state.qd.as_slice());
+            crate::record::copy_short(x.as_mut_slice(), state.q.as_slice());
+            crate::record::copy_short(xd.as_mut_slice(), state.qd.as_slice());
             // f_ext = J^T wrench, computed without allocation (jac is column-major 6 x n).
             let w = &state.wrench;
             for (f, col) in f_ext.as_mut_slice().iter_mut().zip(jac.as_slice().chunks_exact(6)) {
