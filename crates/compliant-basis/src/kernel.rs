@@ -106,15 +106,32 @@ pub fn normalized_gaussians(s: f64, centers: &[f64], half_widths: &[f64], g: &mu
             o.fill(0.0);
             continue;
         }
-        for l in 0..4 {
-            let e = exp_neg(o[l] - a_min);
-            o[l] = e;
-            sums[l] += e;
+        // Two pairs of lanes; a pair whose terms are both beyond the threshold is zeroed
+        // without the polynomial (`exp_neg` would return 0 for both, and adding 0 to a sum
+        // changes nothing, so the values are the same as evaluating it).
+        for h in [0, 2] {
+            let x = [o[h] - a_min, o[h + 1] - a_min];
+            if (x[0] > SKIP_EXPONENT) & (x[1] > SKIP_EXPONENT) {
+                o[h] = 0.0;
+                o[h + 1] = 0.0;
+                continue;
+            }
+            for l in 0..2 {
+                let e = exp_neg(x[l]);
+                o[h + l] = e;
+                sums[h + l] += e;
+            }
         }
     }
     let mut sum = (sums[0] + sums[1]) + (sums[2] + sums[3]);
     for o in go.into_remainder() {
-        let e = exp_neg(*o - a_min);
+        let x = *o - a_min;
+        if x > SKIP_EXPONENT {
+            // exp_neg(x) = 0 (see above).
+            *o = 0.0;
+            continue;
+        }
+        let e = exp_neg(x);
         *o = e;
         sum += e;
     }

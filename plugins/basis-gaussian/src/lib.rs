@@ -335,6 +335,72 @@ mod tests {
         assert_eq!(exp_neg(f64::INFINITY), 0.0);
     }
 
+    /// The kernel as it was before the pair and remainder skips (every term of a chunk that is
+    /// not entirely beyond the threshold, and every remainder term, through `exp_neg`), kept
+    /// here as the reference the skipping kernel must reproduce bit for bit.
+    fn kernel_without_skips(s: f64, centers: &[f64], half_widths: &[f64], g: &mut [f64]) {
+        let n = g.len();
+        let mut a_min = f64::INFINITY;
+        let mut lanes = [f64::INFINITY; 4];
+        for i in 0..n {
+            let d = s - centers[i];
+            g[i] = half_widths[i] * d * d;
+            if i < n / 4 * 4 {
+                lanes[i % 4] = if g[i] < lanes[i % 4] { g[i] } else { lanes[i % 4] };
+            }
+        }
+        let mut m = lanes[0].min(lanes[1]).min(lanes[2].min(lanes[3]));
+        for v in &g[n / 4 * 4..] {
+            m = if *v < m { *v } else { m };
+        }
+        a_min = a_min.min(m);
+        let mut sums = [0.0f64; 4];
+        for c in g[..n / 4 * 4].chunks_exact_mut(4) {
+            let far = a_min + compliant_basis::kernel::SKIP_EXPONENT;
+            if c.iter().all(|v| *v > far) {
+                c.fill(0.0);
+                continue;
+            }
+            for l in 0..4 {
+                c[l] = exp_neg(c[l] - a_min);
+                sums[l] += c[l];
+            }
+        }
+        let mut sum = (sums[0] + sums[1]) + (sums[2] + sums[3]);
+        for v in &mut g[n / 4 * 4..] {
+            *v = exp_neg(*v - a_min);
+            sum += *v;
+        }
+        let inv = 1.0 / sum;
+        for v in g.iter_mut() {
+            *v *= inv;
+        }
+    }
+
+    #[test]
+    fn skipping_terms_is_bit_identical_to_evaluating_them() {
+        // Default bases of several sizes (remainders 0-3) plus narrow explicit widths (most
+        // pairs skipped), over phases inside and outside the centres.
+        let mut bases: Vec<GaussianBasis> = [1, 2, 3, 5, 7, 8, 15, 16, 33, 200]
+            .iter()
+            .map(|&n| GaussianConfig::with_n(n).build_gaussian(&ctx()).unwrap())
+            .collect();
+        let c: Vec<f64> = (0..15).map(|i| 1.0 - i as f64 / 15.0).collect();
+        bases.push(GaussianBasis::new(c, vec![2.0e4; 15]));
+        for b in &bases {
+            let n = b.len();
+            let (mut g, mut r) = (vec![0.0; n], vec![0.0; n]);
+            for k in 0..=2000 {
+                let s = 1.2 - 1.3 * k as f64 / 2000.0;
+                b.eval(s, &mut g);
+                kernel_without_skips(s, &b.centers, &b.half_widths, &mut r);
+                for i in 0..n {
+                    assert_eq!(g[i].to_bits(), r[i].to_bits(), "n = {n}, s = {s}, i = {i}");
+                }
+            }
+        }
+    }
+
     #[test]
     fn single_function_is_constant_one() {
         let b = GaussianConfig::with_n(1).build_gaussian(&ctx()).unwrap();
