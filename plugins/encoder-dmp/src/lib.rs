@@ -676,16 +676,27 @@ impl TrajectoryEncoder for Dmp {
         let inv_tau = 1.0 / tau;
         let n = self.g.len();
         // Slices, not `DVector[j]` (nalgebra's linear index costs an integer division).
-        let (ox, oxd, oxdd) = (out.x.as_mut_slice(), out.xd.as_mut_slice(), out.xdd.as_mut_slice());
-        for j in 0..m {
-            let w = &f.rows[j * n..(j + 1) * n];
-            let force = self.amplitude[j] * s * dot(&self.g, w);
-            let zd = (az * (bz * (self.goal[j] - self.x[j]) - self.z[j]) + force) * inv_tau;
-            self.z[j] += dt * zd;
-            self.x[j] += dt * self.z[j] * inv_tau;
-            ox[j] = self.x[j];
-            oxd[j] = self.z[j] * inv_tau;
-            oxdd[j] = zd * inv_tau;
+        // Everything cut to `m` first and walked by iterators: no per-DOF bounds checks.
+        let (ox, oxd, oxdd) = (
+            &mut out.x.as_mut_slice()[..m],
+            &mut out.xd.as_mut_slice()[..m],
+            &mut out.xdd.as_mut_slice()[..m],
+        );
+        let (amp, goal, xs, zs) =
+            (&self.amplitude[..m], &self.goal[..m], &mut self.x[..m], &mut self.z[..m]);
+        let g = &self.g[..n];
+        let per_dof = ox.iter_mut().zip(oxd.iter_mut()).zip(oxdd.iter_mut());
+        let state = xs.iter_mut().zip(zs.iter_mut()).zip(amp.iter().zip(goal));
+        for ((((ox, oxd), oxdd), ((x, z), (amp, goal))), w) in
+            per_dof.zip(state).zip(f.rows[..m * n].chunks_exact(n))
+        {
+            let force = amp * s * dot(g, w);
+            let zd = (az * (bz * (goal - *x) - *z) + force) * inv_tau;
+            *z += dt * zd;
+            *x += dt * *z * inv_tau;
+            *ox = *x;
+            *oxd = *z * inv_tau;
+            *oxdd = zd * inv_tau;
         }
         out.phase = s;
         out.t = self.t;
