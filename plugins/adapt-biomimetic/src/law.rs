@@ -724,27 +724,31 @@ impl Biomimetic {
         h: f64,
     ) -> Result<(), LawError> {
         let (n, m) = (self.g.len(), self.m);
-        match shared_g {
+        let g: &[f64] = match shared_g {
             // g(input.phase) of this law's own basis object, evaluated once by the control
-            // tick (`AdaptationLaw::step_with`): the same values, bit for bit.
-            Some(g) => self.g.copy_from_slice(g),
-            None => self.basis.eval(input.phase, &mut self.g),
-        }
+            // tick (`AdaptationLaw::step_with`): the same values, bit for bit, read in place
+            // (`self.g` is only this tick's scratch).
+            Some(g) => &g[..n],
+            None => {
+                self.basis.eval(input.phase, &mut self.g);
+                &self.g
+            }
+        };
         let (mut lo, mut hi) = (0, n);
-        while lo < n && self.g[lo] == 0.0 {
+        while lo < n && g[lo] == 0.0 {
             lo += 1;
         }
-        while hi > lo && self.g[hi - 1] == 0.0 {
+        while hi > lo && g[hi - 1] == 0.0 {
             hi -= 1;
         }
         let active = self.active;
         let g_sq = match V {
             // Projection: sum of g^2 over the active weights only (see `update_row`).
-            V_PROJECTION => lanes::sum(&self.g[lo..hi], |g| if g >= active { g * g } else { 0.0 }),
+            V_PROJECTION => lanes::sum(&g[lo..hi], |g| if g >= active { g * g } else { 0.0 }),
             V_EXACT if update => {
-                let g_sum = lanes::sum(&self.g, |g| g);
+                let g_sum = lanes::sum(g, |g| g);
                 let guard = self.guard;
-                for (r, g) in self.rden.iter_mut().zip(&self.g) {
+                for (r, g) in self.rden.iter_mut().zip(g) {
                     let den = 1.0 - (g_sum - g);
                     *r = if den >= guard { 1.0 / den } else { 0.0 };
                 }
@@ -762,7 +766,7 @@ impl Biomimetic {
         // recomputing it, so the new value is the old one plus the change of the changing
         // weights (equal to rounding); otherwise it is re-summed as `lanes::dot` sums it.
         let every_tick = self.period == 1;
-        let Self { theta, g, rden, blocks, xi, dx_r, ks_d, kd_d, f: f_state, .. } = self;
+        let Self { theta, rden, blocks, xi, dx_r, ks_d, kd_d, f: f_state, .. } = self;
         let (xi, dx_r, f_state) = (xi.as_mut_slice(), dx_r.as_mut_slice(), f_state.as_mut_slice());
         let (ks_out, kd_out) = (out.k_s.as_mut_slice(), out.k_d.as_mut_slice());
         ks_out.fill(0.0);
