@@ -192,17 +192,41 @@ impl Default for PointMassConfig {
 type V3 = [f64; 3];
 type M3 = [[f64; 3]; 3];
 
+/// The first `src.len()` (1 to 3) entries of `out` from `src`, by slice patterns: a few moves
+/// instead of a call to `memcpy` (as `copy_from_slice` with a run-time length compiles to).
+#[inline(always)]
+fn load_v3(src: &[f64], out: &mut V3) {
+    match *src {
+        [a] => out[0] = a,
+        [a, b] => (out[0], out[1]) = (a, b),
+        [a, b, c] => *out = [a, b, c],
+        _ => debug_assert!(false, "1 to 3 DOFs"),
+    }
+}
+
+/// `dst` (1 to 3 entries) from the first `dst.len()` entries of `v` (see [`load_v3`]).
+#[inline(always)]
+fn store_v3(v: &V3, dst: &mut [f64]) {
+    match dst {
+        [a] => *a = v[0],
+        [a, b] => (*a, *b) = (v[0], v[1]),
+        [a, b, c] => (*a, *b, *c) = (v[0], v[1], v[2]),
+        _ => debug_assert!(false, "1 to 3 DOFs"),
+    }
+}
+
 /// One eq 7 segment, as used in a step: `f_ext = f0 + K x + d .* xd` (with `f0 = F* - K o`),
 /// and its exact one-period propagator `z1 = phi z0 + psi c` over `z = (x_0..2, xd_0..2)`
-/// (slots of DOFs beyond `n` are zero).
+/// (slots of DOFs beyond `n` are zero). Both are stored by columns (`phi_t[j][i] = Phi_ij`), so
+/// the step's products run over contiguous columns (vectorized, same sums in the same order).
 #[derive(Debug, Clone)]
 struct Segment {
     start: f64,
     f0: V3,
     k: M3,
     d: V3,
-    phi: [[f64; 6]; 6],
-    psi: [[f64; 3]; 6],
+    phi_t: [[f64; 6]; 6],
+    psi_t: [[f64; 6]; 3],
 }
 
 /// The linear segment of the free space (no environment, or before the first segment).
@@ -212,8 +236,8 @@ fn free_segment() -> Segment {
         f0: [0.0; 3],
         k: [[0.0; 3]; 3],
         d: [0.0; 3],
-        phi: [[0.0; 6]; 6],
-        psi: [[0.0; 3]; 6],
+        phi_t: [[0.0; 6]; 6],
+        psi_t: [[0.0; 6]; 3],
     }
 }
 
@@ -243,10 +267,10 @@ fn propagator(seg: &mut Segment, m_inv: &M3, n: usize, dt: f64) -> Result<(), Bu
     let slot = |i: usize| if i < n { i } else { 3 + i - n };
     for i in 0..2 * n {
         for j in 0..2 * n {
-            seg.phi[slot(i)][slot(j)] = e[(i, j)];
+            seg.phi_t[slot(j)][slot(i)] = e[(i, j)];
         }
         for j in 0..n {
-            seg.psi[slot(i)][j] = e[(i, 2 * n + j)];
+            seg.psi_t[j][slot(i)] = e[(i, 2 * n + j)];
         }
     }
     Ok(())
@@ -576,14 +600,21 @@ impl PointMass {
         }
         self.pushes_at(t, &mut c);
         let z0 = [x[0], x[1], x[2], v[0], v[1], v[2]];
+        // z1_i = ((Psi_i0 c_0 + Psi_i1 c_1) + Psi_i2 c_2) + Phi_i0 z0_0 + ... + Phi_i5 z0_5, summed
+        // in this order for every i, a column at a time.
         let mut z1 = [0.0; 6];
         for i in 0..6 {
-            let (row, prow) = (&s.phi[i], &s.psi[i]);
-            let mut acc = prow[0] * c[0] + prow[1] * c[1] + prow[2] * c[2];
-            for j in 0..6 {
-                acc += row[j] * z0[j];
+            z1[i] = s.psi_t[0][i] * c[0];
+        }
+        for (col, cj) in s.psi_t[1..].iter().zip(&c[1..]) {
+            for i in 0..6 {
+                z1[i] += col[i] * cj;
             }
-            z1[i] = acc;
+        }
+        for (col, zj) in s.phi_t.iter().zip(&z0) {
+            for i in 0..6 {
+                z1[i] += col[i] * zj;
+            }
         }
         let x1 = [z1[0], z1[1], z1[2]];
         if self.in_contact(&x1) {
@@ -639,16 +670,16 @@ impl RobotBackend for PointMass {
             u[i] = t - self.gravity[i];
         }
         let (mut x, mut v) = ([0.0; 3], [0.0; 3]);
-        x[..n].copy_from_slice(self.state.q.as_slice());
-        v[..n].copy_from_slice(self.state.qd.as_slice());
+        load_v3(self.state.q.as_slice(), &mut x);
+        load_v3(self.state.qd.as_slice(), &mut v);
         let t = self.state.t;
         if self.exact && self.exact_step(t, &mut x, &mut v, &u) {
             self.exact_steps += 1;
         } else {
             self.rk4(t, &mut x, &mut v, &u);
         }
-        self.state.q.as_mut_slice().copy_from_slice(&x[..n]);
-        self.state.qd.as_mut_slice().copy_from_slice(&v[..n]);
+        store_v3(&x, self.state.q.as_mut_slice());
+        store_v3(&v, self.state.qd.as_mut_slice());
         self.steps += 1;
         self.state.t = self.steps as f64 * self.dt;
         if x.iter().chain(v.iter()).any(|v| !v.is_finite()) {
