@@ -200,6 +200,8 @@ pub struct Dmp {
     g: Vec<f64>,
     // `g` holds g(s) of the last step's phase (offered through `basis_values`).
     g_valid: bool,
+    // Per-DOF `g^T theta_m` of the current step (scratch, length `M`).
+    dots: Vec<f64>,
 }
 
 impl Dmp {
@@ -224,6 +226,7 @@ impl Dmp {
             decay: 1.0,
             g: vec![0.0; n],
             g_valid: false,
+            dots: vec![0.0; m],
         }
     }
 
@@ -541,6 +544,35 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
     (s[0] + s[1]) + (s[2] + s[3]) + tail
 }
 
+/// `out[j] = dot(g, rows[j N..(j + 1) N])` for `M` DOFs at once (one pass over `g`, loaded
+/// once per chunk for all DOFs): per DOF the same four lane sums and the same tail as [`dot`],
+/// so the same values bit for bit.
+#[inline(always)]
+fn dots_fixed<const M: usize>(g: &[f64], rows: &[f64], out: &mut [f64]) {
+    let n = g.len();
+    debug_assert_eq!(rows.len(), M * n);
+    debug_assert_eq!(out.len(), M);
+    let rows: [&[f64]; M] = std::array::from_fn(|j| &rows[j * n..(j + 1) * n]);
+    let full = n / 4 * 4;
+    let mut s = [[0.0f64; 4]; M];
+    for (c, gc) in g[..full].chunks_exact(4).enumerate() {
+        for (sj, r) in s.iter_mut().zip(&rows) {
+            let w = &r[4 * c..4 * c + 4];
+            for l in 0..4 {
+                sj[l] += w[l] * gc[l];
+            }
+        }
+    }
+    for ((o, sj), r) in out.iter_mut().zip(&s).zip(&rows) {
+        // As `Iterator::sum` in `dot`: from -0.0, in order.
+        let mut tail = -0.0f64;
+        for (w, gi) in r[full..].iter().zip(&g[full..]) {
+            tail += w * gi;
+        }
+        *o = (sj[0] + sj[1]) + (sj[2] + sj[3]) + tail;
+    }
+}
+
 impl TrajectoryEncoder for Dmp {
     fn dofs(&self) -> usize {
         self.dofs.len()
@@ -684,13 +716,25 @@ impl TrajectoryEncoder for Dmp {
         );
         let (amp, goal, xs, zs) =
             (&self.amplitude[..m], &self.goal[..m], &mut self.x[..m], &mut self.z[..m]);
-        let g = &self.g[..n];
+        let (g, rows, dots) = (&self.g[..n], &f.rows[..m * n], &mut self.dots[..m]);
+        match m {
+            1 => dots_fixed::<1>(g, rows, dots),
+            2 => dots_fixed::<2>(g, rows, dots),
+            3 => dots_fixed::<3>(g, rows, dots),
+            4 => dots_fixed::<4>(g, rows, dots),
+            6 => dots_fixed::<6>(g, rows, dots),
+            7 => dots_fixed::<7>(g, rows, dots),
+            _ => {
+                for (d, w) in dots.iter_mut().zip(rows.chunks_exact(n)) {
+                    *d = dot(g, w);
+                }
+            }
+        }
         let per_dof = ox.iter_mut().zip(oxd.iter_mut()).zip(oxdd.iter_mut());
         let state = xs.iter_mut().zip(zs.iter_mut()).zip(amp.iter().zip(goal));
-        for ((((ox, oxd), oxdd), ((x, z), (amp, goal))), w) in
-            per_dof.zip(state).zip(f.rows[..m * n].chunks_exact(n))
+        for ((((ox, oxd), oxdd), ((x, z), (amp, goal))), gw) in per_dof.zip(state).zip(dots.iter())
         {
-            let force = amp * s * dot(g, w);
+            let force = amp * s * gw;
             let zd = (az * (bz * (goal - *x) - *z) + force) * inv_tau;
             *z += dt * zd;
             *x += dt * *z * inv_tau;
@@ -732,6 +776,33 @@ mod tests {
         for k in 0..5 {
             assert!((xd[k] - (6.0 * t[k] - 1.0)).abs() < 1e-12, "xd[{k}] = {}", xd[k]);
             assert!((xdd[k] - 6.0).abs() < 1e-10, "xdd[{k}] = {}", xdd[k]);
+        }
+    }
+
+    #[test]
+    fn fused_dots_equal_dot_bit_for_bit() {
+        // Every M the step dispatches to, N with each remainder mod 4, values of mixed sign
+        // and magnitude, zeros in g (the basis is local).
+        fn check<const M: usize>(n: usize) {
+            let g: Vec<f64> = (0..n)
+                .map(|i| if i % 5 == 3 { 0.0 } else { ((i as f64 * 0.7).sin() + 1.1) / 3.0 })
+                .collect();
+            let rows: Vec<f64> =
+                (0..M * n).map(|k| (k as f64 * 1.3).cos() * 10f64.powi(k as i32 % 7 - 3)).collect();
+            let mut out = vec![0.0; M];
+            dots_fixed::<M>(&g, &rows, &mut out);
+            for j in 0..M {
+                let d = dot(&g, &rows[j * n..(j + 1) * n]);
+                assert_eq!(out[j].to_bits(), d.to_bits(), "M = {M}, N = {n}, DOF {j}");
+            }
+        }
+        for n in [1, 2, 3, 4, 5, 7, 8, 13, 15, 16, 50] {
+            check::<1>(n);
+            check::<2>(n);
+            check::<3>(n);
+            check::<4>(n);
+            check::<6>(n);
+            check::<7>(n);
         }
     }
 
