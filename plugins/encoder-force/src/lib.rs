@@ -331,3 +331,30 @@ impl ProfileEncoder for ForceProfile {
         "force_profile"
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn weighted_sum_skipping_zero_g_equals_the_full_sum_bit_for_bit() {
+        // Every dispatched M and the generic path (M = 5), zeros in g, weights of both signs.
+        for m in 1..=8 {
+            for n in [1, 3, 15, 40] {
+                let theta =
+                    DMatrix::from_fn(m, n, |i, j| ((i * 31 + j * 7) as f64 * 0.37).sin() * 5.0);
+                let g: Vec<f64> =
+                    (0..n).map(|j| if j % 3 == 1 { 0.0 } else { 1.0 / (1.0 + j as f64) }).collect();
+                let mut out = vec![f64::NAN; m];
+                weighted_sum(&theta, &g, &mut out);
+                for (d, o) in out.iter().enumerate() {
+                    let mut r = 0.0;
+                    for (j, gj) in g.iter().enumerate() {
+                        r += theta[(d, j)] * gj;
+                    }
+                    assert_eq!(o.to_bits(), r.to_bits(), "m = {m}, n = {n}, dof {d}");
+                }
+            }
+        }
+    }
+}
