@@ -212,18 +212,17 @@ impl ControlLoop {
             return Err(TickError::RecordFull { capacity: self.record.capacity() });
         }
         let (m, n) = (self.m, self.n);
-        {
-            let state = robot.state();
-            map_state(
-                self.space,
-                state,
-                robot.model().tool_jacobian(),
-                &mut self.x,
-                &mut self.xd,
-                &mut self.f_ext,
-            );
-            debug_assert_eq!(state.q.len(), n);
-        }
+        // The robot's state and model, read once (two virtual calls) until `robot.step`.
+        let (state, model) = (robot.state(), robot.model());
+        map_state(
+            self.space,
+            state,
+            model.tool_jacobian(),
+            &mut self.x,
+            &mut self.xd,
+            &mut self.f_ext,
+        );
+        debug_assert_eq!(state.q.len(), n);
         let step = if self.ticks == 0 { 0.0 } else { self.dt };
         self.encoder.step(step, &mut self.reference);
         // g(s) of this tick's phase, evaluated once by the encoder (see the type docs).
@@ -234,7 +233,7 @@ impl ControlLoop {
             (Some(f), _) => f.eval(s, self.f_d.as_mut_slice()),
             (None, _) => self.f_d.fill(0.0),
         }
-        let t = robot.state().t;
+        let t = state.t;
         let input = LawInput {
             t,
             dt: self.dt,
@@ -251,7 +250,7 @@ impl ControlLoop {
             _ => self.law.step(&input, &mut self.imp)?,
         }
         let cin = ControlInput { x: &self.x, xd: &self.xd, xdd_r: &self.reference.xdd };
-        self.controller.compute(robot.model(), robot.state(), &cin, &self.imp, &mut self.tau)?;
+        self.controller.compute(model, state, &cin, &self.imp, &mut self.tau)?;
         {
             let (ks, kd) = (self.imp.k_s.as_slice(), self.imp.k_d.as_slice());
             let (rks, rkd) = (self.k_s.as_mut_slice(), self.k_d.as_mut_slice());
