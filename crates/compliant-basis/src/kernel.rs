@@ -124,16 +124,26 @@ pub fn normalized_gaussians(s: f64, centers: &[f64], half_widths: &[f64], g: &mu
         }
     }
     let mut sum = (sums[0] + sums[1]) + (sums[2] + sums[3]);
-    for o in go.into_remainder() {
-        let x = *o - a_min;
-        if x > SKIP_EXPONENT {
-            // exp_neg(x) = 0 (see above).
-            *o = 0.0;
-            continue;
+    // The remainder (up to 3 terms) summed in order after the lanes; the polynomial of two
+    // terms evaluated together (the same operations per term, in two lanes).
+    let mut rest = go.into_remainder();
+    while let [o0, o1, tail @ ..] = rest {
+        let x = [*o0 - a_min, *o1 - a_min];
+        if (x[0] > SKIP_EXPONENT) & (x[1] > SKIP_EXPONENT) {
+            // exp_neg = 0 for both (see above).
+            (*o0, *o1) = (0.0, 0.0);
+        } else {
+            let e = [exp_neg(x[0]), exp_neg(x[1])];
+            (*o0, *o1) = (e[0], e[1]);
+            sum += e[0];
+            sum += e[1];
         }
-        let e = exp_neg(x);
-        *o = e;
-        sum += e;
+        rest = tail;
+    }
+    if let [o] = rest {
+        let x = *o - a_min;
+        *o = if x > SKIP_EXPONENT { 0.0 } else { exp_neg(x) };
+        sum += *o;
     }
     // sum >= 1 (the minimising term is exp(0) = 1).
     let inv = 1.0 / sum;
