@@ -9,7 +9,6 @@ mod kernel_basis;
 use std::hint::black_box;
 
 use compliant_adapt::{AdaptationLaw, Impedance, LawContext, LawInput, PerDof};
-use compliant_basis::Basis;
 use compliant_adapt_biomimetic::{BiomimeticConfig, Form, Matrix, Update};
 use compliant_core::ControlSpace;
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
