@@ -33,6 +33,18 @@ fn unknown_plugin_type_is_named_with_its_line() {
 }
 
 #[test]
+fn unknown_option_value_is_named_with_its_key_and_line() {
+    let e = error_of("unknown_option_value.toml");
+    assert!(
+        e.starts_with(
+            "unknown_option_value.toml:5: `law.reference_force`: unknown variant `sensd`, \
+             expected `model` or `sensed`"
+        ),
+        "{e}"
+    );
+}
+
+#[test]
 fn misspelt_key_is_named_with_its_line() {
     let e = error_of("misspelt_key.toml");
     assert!(e.starts_with("misspelt_key.toml:5: `law.q_ss`: unknown field `q_ss`"), "{e}");

@@ -481,6 +481,14 @@ impl ExperimentFile {
         {
             path = path.key(&rest[..end]);
         }
+        // An unknown enum value inside a typetag table (`reference_force = "sensd"`) is also
+        // reported on the table: point at the key that holds that string.
+        if let Some(rest) = message.strip_prefix("unknown variant `")
+            && let Some(end) = rest.find('`')
+            && let Some(key) = key_holding(&self.table(i), &path, &rest[..end])
+        {
+            path = path.key(&key);
+        }
         let cond = &self.conditions[i];
         let message = &if self.conditions.len() > 1 || !cond.overrides.is_empty() {
             format!("{message} (condition `{}`)", cond.name)
@@ -536,6 +544,19 @@ impl ExperimentFile {
     pub fn base_dir(&self) -> PathBuf {
         self.docs[0].path.parent().map(Path::to_path_buf).unwrap_or_default()
     }
+}
+
+/// The key of the table at `path` in `table` whose value is the string `value` (the first in
+/// key order), if `path` leads to a table and one key holds it.
+fn key_holding(table: &Table, path: &KeyPath, value: &str) -> Option<String> {
+    let mut cur = table;
+    for seg in &path.0 {
+        cur = match seg {
+            Seg::Key(k) => cur.get(k)?.as_table()?,
+            Seg::Index(_) => return None,
+        };
+    }
+    cur.iter().find(|(_, v)| v.as_str() == Some(value)).map(|(k, _)| k.clone())
 }
 
 fn err_at(d: &Document, path: &KeyPath, message: &str) -> ConfigError {
