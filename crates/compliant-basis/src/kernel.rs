@@ -3,6 +3,38 @@
 //! Lives in the trait crate so that a plugin (the `gaussian` basis) and code that may not depend
 //! on that plugin (another plugin's benches) evaluate the same arithmetic.
 
+/// Centres evenly spaced in time for the phase `s = exp(-alpha_s t / tau)` (eq 26):
+/// `c_n = exp(-alpha_s n / (N - 1))`, `n = 0..N`; a single function sits at `c = 1`.
+pub fn time_spaced_centers(n: usize, alpha_s: f64) -> Vec<f64> {
+    if n == 1 {
+        return vec![1.0];
+    }
+    (0..n).map(|i| (-alpha_s * i as f64 / (n - 1) as f64).exp()).collect()
+}
+
+/// Widths `h_n = -2 ln(overlap) / (c_{n+1} - c_n)^2` (eq 29), so that neighbouring functions
+/// cross at `overlap` of their peak; the last width repeats the last spacing, and a single
+/// function gets `h = -2 ln(overlap)` (unit spacing).
+///
+/// # Errors
+/// The index `i` of a centre that coincides with its neighbour (spacing below `1e-12`).
+pub fn overlap_widths(centers: &[f64], overlap: f64) -> Result<Vec<f64>, usize> {
+    let k = -2.0 * overlap.ln();
+    let n = centers.len();
+    if n == 1 {
+        return Ok(vec![k]);
+    }
+    let mut w = Vec::with_capacity(n);
+    for i in 0..n {
+        let d = if i + 1 < n { centers[i + 1] - centers[i] } else { centers[i] - centers[i - 1] };
+        if d.abs() < 1e-12 {
+            return Err(i);
+        }
+        w.push(k / (d * d));
+    }
+    Ok(w)
+}
+
 /// Terms whose exponent is this much below the largest one are skipped (exp(-40) = 4.2e-18).
 pub const SKIP_EXPONENT: f64 = 40.0;
 

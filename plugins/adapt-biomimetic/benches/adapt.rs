@@ -11,7 +11,8 @@ use std::hint::black_box;
 use compliant_adapt::{AdaptationLaw, Impedance, LawContext, LawInput, PerDof};
 use compliant_adapt_biomimetic::{BiomimeticConfig, Form, Matrix, Update};
 use compliant_core::ControlSpace;
-use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
+use criterion::measurement::WallTime;
+use criterion::{BenchmarkGroup, BenchmarkId, Criterion, criterion_group, criterion_main};
 use kernel_basis::KernelBasis;
 use nalgebra::DVector;
 
@@ -40,50 +41,78 @@ fn variants() -> Vec<(&'static str, BiomimeticConfig)> {
     ]
 }
 
+/// The inputs of one tick (fixed state, the phase moving over 2000 ticks).
+struct Inputs {
+    x: DVector<f64>,
+    xd: DVector<f64>,
+    xr: DVector<f64>,
+    xdr: DVector<f64>,
+    fd: DVector<f64>,
+    fe: DVector<f64>,
+    phases: Vec<f64>,
+}
+
+/// Bench `law` (concrete or `dyn`) tick by tick, resetting it every 2000 ticks; with `table`,
+/// through `step_with` and the precomputed `g(s)` of each tick, as the control tick runs it.
+fn bench_law<L: AdaptationLaw + ?Sized>(
+    g: &mut BenchmarkGroup<'_, WallTime>,
+    name: &str,
+    law: &mut L,
+    inp: &Inputs,
+    table: Option<&[Vec<f64>]>,
+) {
+    let mut out = Impedance::zeros(inp.x.len());
+    let mut k = 0usize;
+    g.bench_function(BenchmarkId::new(name, "M3_N15"), |b| {
+        b.iter(|| {
+            k = (k + 1) % inp.phases.len();
+            if k == 0 {
+                law.reset();
+            }
+            let input = LawInput {
+                t: k as f64 * 1e-3,
+                dt: 1e-3,
+                phase: black_box(inp.phases[k]),
+                x: black_box(&inp.x),
+                xd: black_box(&inp.xd),
+                x_r: black_box(&inp.xr),
+                xd_r: black_box(&inp.xdr),
+                f_d: black_box(&inp.fd),
+                f_ext: black_box(&inp.fe),
+            };
+            match table {
+                Some(t) => law.step_with(&input, black_box(&t[k]), &mut out).unwrap(),
+                None => law.step(&input, &mut out).unwrap(),
+            }
+            black_box(&out);
+        })
+    });
+}
+
 fn step(c: &mut Criterion) {
     let (m, n) = (3, 15);
     let mut g = c.benchmark_group("adapt/step");
-    let x = DVector::from_vec(vec![0.41, 0.09, 0.30]);
-    let xd = DVector::from_vec(vec![0.3, -0.1, 0.0]);
-    let xr = DVector::from_vec(vec![0.40, 0.10, 0.30]);
-    let xdr = DVector::from_vec(vec![0.31, -0.12, 0.0]);
-    let fd = DVector::from_vec(vec![0.0, 0.0, -5.0]);
-    let fe = DVector::from_vec(vec![0.0, 0.0, -4.0]);
-    let phases: Vec<f64> = (0..2000).map(|k| (-4.0 * k as f64 / 2000.0).exp()).collect();
+    let inp = Inputs {
+        x: DVector::from_vec(vec![0.41, 0.09, 0.30]),
+        xd: DVector::from_vec(vec![0.3, -0.1, 0.0]),
+        xr: DVector::from_vec(vec![0.40, 0.10, 0.30]),
+        xdr: DVector::from_vec(vec![0.31, -0.12, 0.0]),
+        fd: DVector::from_vec(vec![0.0, 0.0, -5.0]),
+        fe: DVector::from_vec(vec![0.0, 0.0, -4.0]),
+        phases: (0..2000).map(|k| (-4.0 * k as f64 / 2000.0).exp()).collect(),
+    };
+    let ctx = ctx(m, n);
     for (name, cfg) in variants() {
-        let mut law = cfg.build_law(&ctx(m, n)).unwrap();
-        let mut out = Impedance::zeros(m);
-        let mut k = 0usize;
-        g.bench_function(BenchmarkId::new(name, "M3_N15"), |b| {
-            b.iter(|| {
-                k = (k + 1) % phases.len();
-                if k == 0 {
-                    law.reset();
-                }
-                let input = LawInput {
-                    t: k as f64 * 1e-3,
-                    dt: 1e-3,
-                    phase: black_box(phases[k]),
-                    x: black_box(&x),
-                    xd: black_box(&xd),
-                    x_r: black_box(&xr),
-                    xd_r: black_box(&xdr),
-                    f_d: black_box(&fd),
-                    f_ext: black_box(&fe),
-                };
-                law.step(&input, &mut out).unwrap();
-                black_box(&out);
-            })
-        });
+        bench_law(&mut g, name, &mut cfg.build_law(&ctx).unwrap(), &inp, None);
     }
     // The parametric variants as the control tick runs them: `step_with` the tick's g(s),
     // evaluated once per tick by the trajectory encoder (the basis cost is then not the law's).
-    let basis = KernelBasis::shared(n, 4.0);
-    let table: Vec<Vec<f64>> = phases
+    let table: Vec<Vec<f64>> = inp
+        .phases
         .iter()
         .map(|s| {
             let mut v = vec![0.0; n];
-            basis.eval(*s, &mut v);
+            ctx.basis.eval(*s, &mut v);
             v
         })
         .collect();
@@ -92,60 +121,14 @@ fn step(c: &mut Criterion) {
         ("paper_practical_shared_g", Update::PaperPractical),
         ("paper_exact_shared_g", Update::PaperExact),
     ] {
-        let cfg = BiomimeticConfig { update, ..BiomimeticConfig::drawing() };
-        let mut ctx = ctx(m, n);
-        ctx.basis = basis.clone();
-        let mut law = cfg.build_law(&ctx).unwrap();
-        let mut out = Impedance::zeros(m);
-        let mut k = 0usize;
-        g.bench_function(BenchmarkId::new(name, "M3_N15"), |b| {
-            b.iter(|| {
-                k = (k + 1) % phases.len();
-                if k == 0 {
-                    law.reset();
-                }
-                let input = LawInput {
-                    t: k as f64 * 1e-3,
-                    dt: 1e-3,
-                    phase: black_box(phases[k]),
-                    x: black_box(&x),
-                    xd: black_box(&xd),
-                    x_r: black_box(&xr),
-                    xd_r: black_box(&xdr),
-                    f_d: black_box(&fd),
-                    f_ext: black_box(&fe),
-                };
-                law.step_with(&input, black_box(&table[k]), &mut out).unwrap();
-                black_box(&out);
-            })
-        });
+        let mut law =
+            BiomimeticConfig { update, ..BiomimeticConfig::drawing() }.build_law(&ctx).unwrap();
+        bench_law(&mut g, name, &mut law, &inp, Some(&table));
     }
     // The same through the trait object the runner uses.
     let mut boxed: Box<dyn AdaptationLaw> =
-        Box::new(BiomimeticConfig::drawing().build_law(&ctx(m, n)).unwrap());
-    let mut out = Impedance::zeros(m);
-    let mut k = 0usize;
-    g.bench_function(BenchmarkId::new("projection_dyn", "M3_N15"), |b| {
-        b.iter(|| {
-            k = (k + 1) % phases.len();
-            if k == 0 {
-                boxed.reset();
-            }
-            let input = LawInput {
-                t: k as f64 * 1e-3,
-                dt: 1e-3,
-                phase: black_box(phases[k]),
-                x: &x,
-                xd: &xd,
-                x_r: &xr,
-                xd_r: &xdr,
-                f_d: &fd,
-                f_ext: &fe,
-            };
-            boxed.step(&input, &mut out).unwrap();
-            black_box(&out);
-        })
-    });
+        Box::new(BiomimeticConfig::drawing().build_law(&ctx).unwrap());
+    bench_law(&mut g, "projection_dyn", boxed.as_mut(), &inp, None);
     g.finish();
 }
 

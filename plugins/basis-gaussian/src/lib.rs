@@ -30,7 +30,7 @@
 
 use std::sync::Arc;
 
-use compliant_basis::kernel::normalized_gaussians;
+use compliant_basis::kernel::{normalized_gaussians, overlap_widths, time_spaced_centers};
 use compliant_basis::{Basis, BasisConfig, BasisContext};
 use compliant_core::BuildError;
 use serde::{Deserialize, Serialize};
@@ -88,10 +88,7 @@ impl GaussianConfig {
                 }
                 c.clone()
             }
-            None if n == 1 => vec![1.0],
-            None => {
-                (0..n).map(|i| (-ctx.phase.alpha_s * i as f64 / (n - 1) as f64).exp()).collect()
-            }
+            None => time_spaced_centers(n, ctx.phase.alpha_s),
         };
         let widths = match &self.widths {
             Some(w) => {
@@ -108,34 +105,19 @@ impl GaussianConfig {
                         format!("must be in (0, 1), got {}", self.overlap),
                     ));
                 }
-                default_widths(&centers, self.overlap)
-                    .map_err(|r| BuildError::invalid("centers", r))?
+                overlap_widths(&centers, self.overlap).map_err(|i| {
+                    BuildError::invalid(
+                        "centers",
+                        format!(
+                            "centres {i} and {} coincide: give `widths` explicitly",
+                            (i + 1).min(n - 1)
+                        ),
+                    )
+                })?
             }
         };
         Ok(GaussianBasis::new(centers, widths))
     }
-}
-
-/// `h_n = -2 ln(overlap) / (c_{n+1} - c_n)^2`, the last width repeating the last spacing; a
-/// single function gets `h = -2 ln(overlap)` (unit spacing).
-fn default_widths(centers: &[f64], overlap: f64) -> Result<Vec<f64>, String> {
-    let k = -2.0 * overlap.ln();
-    let n = centers.len();
-    if n == 1 {
-        return Ok(vec![k]);
-    }
-    let mut w = Vec::with_capacity(n);
-    for i in 0..n {
-        let d = if i + 1 < n { centers[i + 1] - centers[i] } else { centers[i] - centers[i - 1] };
-        if d.abs() < 1e-12 {
-            return Err(format!(
-                "centres {i} and {} coincide: give `widths` explicitly",
-                (i + 1).min(n - 1)
-            ));
-        }
-        w.push(k / (d * d));
-    }
-    Ok(w)
 }
 
 #[typetag::serde(name = "gaussian")]

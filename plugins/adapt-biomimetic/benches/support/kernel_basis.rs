@@ -5,11 +5,10 @@
 use std::sync::Arc;
 
 use compliant_basis::Basis;
-use compliant_basis::kernel::normalized_gaussians;
+use compliant_basis::kernel::{normalized_gaussians, overlap_widths, time_spaced_centers};
 
-/// `N` normalized Gaussians with the gaussian plugin's defaults: centres evenly spaced in time,
-/// `c_n = exp(-alpha_s n / (N - 1))`, widths `h_n = -2 ln(0.2) / (c_{n+1} - c_n)^2` (overlap
-/// 0.2, the last width repeating the last spacing).
+/// `N` normalized Gaussians with the gaussian plugin's defaults (the kernel's
+/// `time_spaced_centers` and `overlap_widths` with overlap 0.2).
 #[derive(Debug)]
 pub struct KernelBasis {
     centers: Vec<f64>,
@@ -19,19 +18,9 @@ pub struct KernelBasis {
 impl KernelBasis {
     /// The default basis for `n >= 2` functions and phase decay `alpha_s`.
     pub fn new(n: usize, alpha_s: f64) -> Self {
-        let centers: Vec<f64> =
-            (0..n).map(|i| (-alpha_s * i as f64 / (n - 1) as f64).exp()).collect();
-        let k = -2.0 * 0.2f64.ln();
-        let half_widths = (0..n)
-            .map(|i| {
-                let d = if i + 1 < n {
-                    centers[i + 1] - centers[i]
-                } else {
-                    centers[i] - centers[i - 1]
-                };
-                0.5 * k / (d * d)
-            })
-            .collect();
+        let centers = time_spaced_centers(n, alpha_s);
+        let widths = overlap_widths(&centers, 0.2).expect("time-spaced centres are distinct");
+        let half_widths = widths.iter().map(|h| 0.5 * h).collect();
         Self { centers, half_widths }
     }
 
