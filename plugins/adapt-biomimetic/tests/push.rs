@@ -13,7 +13,12 @@ use crate::common::*;
 /// over the last second with and without a 30 N push along y from t = 1 s (paper condition
 /// V-B (E), the larger push).
 fn run(push: bool) -> (Vec<f64>, Vec<f64>) {
-    let mut robot = MockRobot::point_mass(3, 2.0, 1e-3);
+    let (k, f, _) = run_on(MockRobot::point_mass(3, 2.0, 1e-3), push);
+    (k, f)
+}
+
+/// [`run`] on `robot`; also returns the mean y position over the last second.
+fn run_on(mut robot: MockRobot, push: bool) -> (Vec<f64>, Vec<f64>, f64) {
     if push {
         robot.pushes.push(Push { start: 1.0, duration: 10.0, force: [0.0, 30.0, 0.0] });
     }
@@ -39,14 +44,15 @@ fn run(push: bool) -> (Vec<f64>, Vec<f64>) {
     let mut lp = ControlLoop::new(parts, robot.spec(), ticks).unwrap();
     lp.begin_demonstrated().unwrap();
     lp.run(&mut robot, ticks).unwrap();
-    let (mut k, mut f) = (vec![0.0; 3], vec![0.0; 3]);
+    let (mut k, mut f, mut y) = (vec![0.0; 3], vec![0.0; 3], 0.0);
     for r in lp.record().rows().skip(ticks - 1000) {
         for i in 0..3 {
             k[i] += r.k_s[i] / 1000.0;
             f[i] += r.f[i] / 1000.0;
         }
+        y += r.x[1] / 1000.0;
     }
-    (k, f)
+    (k, f, y)
 }
 
 #[test]
@@ -93,44 +99,12 @@ fn coupled_mass_push_rises_along_the_pushed_axis_only() {
     use compliant_testkit::mock::MockArm;
     use nalgebra::{DMatrix, DVector, Matrix3};
 
-    let run = |push: bool, env_coupling: f64| -> (Vec<f64>, Vec<f64>, f64) {
+    let run = |push: bool, c: f64| {
         let mut arm = MockArm::point_mass(3, 2.0);
         arm.mass = DMatrix::from_row_slice(3, 3, &[2.0, 0.6, 0.6, 0.6, 2.0, 0.6, 0.6, 0.6, 2.0]);
         let mut robot = MockRobot::new(arm, DVector::zeros(3), 1e-3, 1e6);
-        let c = env_coupling;
         robot.env.k_cross = Matrix3::new(0.0, c, 0.0, c, 0.0, c, 0.0, c, 0.0);
-        if push {
-            robot.pushes.push(Push { start: 1.0, duration: 10.0, force: [0.0, 30.0, 0.0] });
-        }
-        let cfg = BiomimeticConfig {
-            q_r: PerDof::Scalar(0.0),
-            k_s_min: PerDof::Scalar(0.0),
-            ..BiomimeticConfig::drawing()
-        };
-        let traj = MockTrajectory::constant(vec![0.05, 0.1, 0.02], 5.0).with_wave(
-            vec![-0.05, -0.1, -0.02],
-            1.0,
-            std::f64::consts::FRAC_PI_2,
-        );
-        let parts = LoopParts {
-            encoder: Box::new(traj),
-            force: Some(Box::new(ConstantProfile(vec![0.0; 3]))),
-            law: Box::new(cfg.build_law(&ctx(3, 15)).unwrap()),
-            controller: ControllerConfig::default(),
-        };
-        let ticks = 8000;
-        let mut lp = ControlLoop::new(parts, robot.spec(), ticks).unwrap();
-        lp.begin_demonstrated().unwrap();
-        lp.run(&mut robot, ticks).unwrap();
-        let (mut k, mut f, mut y) = (vec![0.0; 3], vec![0.0; 3], 0.0);
-        for r in lp.record().rows().skip(ticks - 1000) {
-            for i in 0..3 {
-                k[i] += r.k_s[i] / 1000.0;
-                f[i] += r.f[i] / 1000.0;
-            }
-            y += r.x[1] / 1000.0;
-        }
-        (k, f, y)
+        run_on(robot, push)
     };
     for env_coupling in [0.0, 20.0] {
         let (k0, f0, y0) = run(false, env_coupling);
