@@ -42,11 +42,15 @@ pub const SKIP_EXPONENT: f64 = 40.0;
 /// checks the exponents first). Branch-free, so the loops in `eval` vectorize (SSE2: two
 /// lanes; no `target-cpu` flag needed), unlike a call to libm's `exp`.
 ///
-/// Method: Cody-Waite range reduction `-a = k ln2 + r`, `|r| <= ln2 / 2`, with `k` rounded by
-/// the `1.5 * 2^52` shifter (whose low mantissa bits then hold `k`, giving `2^k` by an integer
-/// add and shift), and `e^r` by its degree-13 Taylor polynomial (truncation
-/// `(ln2/2)^14 / 14! < 5e-18` relative), evaluated by Estrin's scheme. Measured relative error against
-/// `f64::exp` over `[0, 40]`: below `4.5e-16` (2 ulp), see the test `fast_exp_matches_std`.
+/// Method (fdlibm's `exp`, without its branches): Cody-Waite range reduction
+/// `-a = k ln2 + r`, `|r| <= ln2 / 2`, with `k` rounded by the `1.5 * 2^52` shifter (whose low
+/// mantissa bits then hold `k`, giving `2^k` by an integer add and shift), and
+/// `e^r = 1 + 2r / (2 - c(r))` with `c(r) = r - r^2 P(r^2)`, `P` fdlibm's degree-5 minimax
+/// polynomial (approximation error below `2^-59`). One division replaces the degree-13 Taylor
+/// polynomial used before (about 25 fewer instructions per pair of lanes, measured by
+/// callgrind). Measured relative error against `f64::exp` over `[0, 40]` (8e7 points): at
+/// most 1 ulp, `2.3e-16` (the polynomial gave 2 ulp, `4.4e-16`); the test
+/// `fast_exp_matches_std` keeps its bound of `4.5e-16`.
 #[inline(always)]
 pub fn exp_neg(a: f64) -> f64 {
     const SHIFT: f64 = 6_755_399_441_055_744.0; // 1.5 * 2^52
@@ -54,40 +58,30 @@ pub fn exp_neg(a: f64) -> f64 {
     // fdlibm's split of ln 2: LN2_HI has 32 trailing zero bits, so k * LN2_HI is exact.
     const LN2_HI: f64 = f64::from_bits(0x3fe6_2e42_fee0_0000); // 6.93147180369123816490e-1
     const LN2_LO: f64 = f64::from_bits(0x3dea_39ef_3579_3c76); // 1.90821492927058770002e-10
-    // a_n = 1/n!, n = 0..13.
-    const A: [f64; 14] = [
-        1.0,
-        1.0,
-        1.0 / 2.0,
-        1.0 / 6.0,
-        1.0 / 24.0,
-        1.0 / 120.0,
-        1.0 / 720.0,
-        1.0 / 5_040.0,
-        1.0 / 40_320.0,
-        1.0 / 362_880.0,
-        1.0 / 3_628_800.0,
-        1.0 / 39_916_800.0,
-        1.0 / 479_001_600.0,
-        1.0 / 6_227_020_800.0,
-    ];
-    let x = -a.min(SKIP_EXPONENT);
+    // fdlibm e_exp.c P1..P5.
+    const P1: f64 = f64::from_bits(0x3fc5_5555_5555_553e); // 1.66666666666666019037e-1
+    const P2: f64 = f64::from_bits(0xbf66_c16c_16be_bd93); // -2.77777777770155933842e-3
+    const P3: f64 = f64::from_bits(0x3f11_566a_af25_de2c); // 6.61375632143793436117e-5
+    const P4: f64 = f64::from_bits(0xbebb_bd41_c5d2_6bf1); // -1.65339022054652515390e-6
+    const P5: f64 = f64::from_bits(0x3e66_3769_72be_a4d0); // 4.13813679705723846039e-8
+    // No clamp of `a` to the threshold: a result for `a > SKIP_EXPONENT` (garbage: `k` out of
+    // range) is replaced by 0 by the final select.
+    let x = -a;
     let t = x * LOG2E + SHIFT;
     let k = t - SHIFT;
-    let r = (x - k * LN2_HI) - k * LN2_LO;
-    // Estrin's scheme: dependency depth 6 instead of Horner's 26 (the loop is latency-bound
-    // otherwise: only 2 vectors are in flight per chunk of 4).
-    let (r2, r4) = (r * r, r * r * (r * r));
-    let r8 = r4 * r4;
-    let q = |i: usize| A[i] + A[i + 1] * r;
-    let s0 = q(0) + q(2) * r2;
-    let s1 = q(4) + q(6) * r2;
-    let s2 = q(8) + q(10) * r2;
-    let s3 = q(12);
-    let p = (s0 + s1 * r4) + (s2 + s3 * r4) * r8;
+    // r = hi - lo, kept split for the final sum as fdlibm does (it halves the rounding error).
+    let hi = x - k * LN2_HI;
+    let lo = k * LN2_LO;
+    let r = hi - lo;
+    let z = r * r;
+    // Estrin's scheme for P: dependency depth 3 multiplies instead of Horner's 5.
+    let z2 = z * z;
+    let p = (P1 + z * P2) + z2 * ((P3 + z * P4) + z2 * P5);
+    let c = r - z * p;
+    let y = 1.0 - ((lo - (r * c) / (2.0 - c)) - hi);
     // k in [-58, 0]: 2^k is a normal number; (k + 1023) sits in the low 12 bits of t's bits.
     let scale = f64::from_bits(t.to_bits().wrapping_add(1023) << 52);
-    let e = p * scale;
+    let e = y * scale;
     if a > SKIP_EXPONENT { 0.0 } else { e }
 }
 
@@ -116,7 +110,10 @@ pub fn normalized_gaussians(s: f64, centers: &[f64], half_widths: &[f64], g: &mu
             lanes[l] = if a < lanes[l] { a } else { lanes[l] };
         }
     }
-    let mut a_min = lanes[0].min(lanes[1]).min(lanes[2].min(lanes[3]));
+    // Selects, not `f64::min` (whose NaN handling costs three more instructions per step):
+    // the lanes never hold NaN (`a < lane` is false for NaN `a`).
+    let min = |a: f64, b: f64| if a < b { a } else { b };
+    let mut a_min = min(min(lanes[0], lanes[1]), min(lanes[2], lanes[3]));
     for ((o, c), h) in go.into_remainder().iter_mut().zip(co.remainder()).zip(ho.remainder()) {
         let d = s - c;
         let a = h * d * d;
@@ -131,16 +128,11 @@ pub fn normalized_gaussians(s: f64, centers: &[f64], half_widths: &[f64], g: &mu
     let mut sums = [0.0f64; 4];
     let mut go = g.chunks_exact_mut(4);
     for o in &mut go {
-        // A chunk entirely below the skip threshold (most of them for large N: the basis
-        // is local) is zeroed without evaluating the polynomial.
-        let far = a_min + SKIP_EXPONENT;
-        if (o[0] > far) & (o[1] > far) & (o[2] > far) & (o[3] > far) {
-            o.fill(0.0);
-            continue;
-        }
-        // Two pairs of lanes; a pair whose terms are both beyond the threshold is zeroed
-        // without the polynomial (`exp_neg` would return 0 for both, and adding 0 to a sum
-        // changes nothing, so the values are the same as evaluating it).
+        // Two pairs of lanes; a pair whose terms are both beyond the threshold (most of them
+        // for large N: the basis is local) is zeroed without the polynomial: `exp_neg` would
+        // return 0 for both, and adding 0 to a sum changes nothing, so the values are the same
+        // as evaluating it. (A test of the whole chunk first cost more than it saved at
+        // N = 15, where few chunks are skipped.)
         for h in [0, 2] {
             let x = [o[h] - a_min, o[h + 1] - a_min];
             if (x[0] > SKIP_EXPONENT) & (x[1] > SKIP_EXPONENT) {
