@@ -6,6 +6,7 @@ use compliant_robot::{ArmModel, RobotSpec, RobotState};
 use nalgebra::{DVector, UnitQuaternion};
 use serde::{Deserialize, Serialize};
 
+use crate::fixed::{fixed_len, len};
 use crate::linalg::{cholesky_in_place, cholesky_solve_in_place, inverse3};
 
 /// Configuration of the controller of eqs 2-6 (plain serde, not a plugin).
@@ -256,30 +257,30 @@ impl Controller {
         imp: &Impedance,
         tau: &mut DVector<f64>,
     ) -> Result<(), ControlError> {
-        let (n, m) = (self.n, self.m);
-        debug_assert_eq!(model.dofs(), n);
-        debug_assert_eq!(tau.len(), n);
-        debug_assert_eq!(input.x.len(), m);
-        debug_assert_eq!(imp.w.len(), m);
-        let alpha = self.cfg.alpha_track;
-        // NOTE: slices cut to their length up front, not `DVector[i]` (nalgebra's linear index
-        // divides by the row count): the loops below then carry no bounds checks.
-        {
-            let (x, xd, xdd_r) =
-                (&input.x.as_slice()[..m], &input.xd.as_slice()[..m], &input.xdd_r.as_slice()[..m]);
-            let (x_r, xd_r) = (&imp.x_r.as_slice()[..m], &imp.xd_r.as_slice()[..m]);
-            let (eps, a) = (&mut self.eps.as_mut_slice()[..m], &mut self.a.as_mut_slice()[..m]);
-            // eqs 4-5: eps = ed + alpha e; a = xdd_e = xdd_r - alpha ed.
-            for i in 0..m {
-                let e = x[i] - x_r[i];
-                let ed = xd[i] - xd_r[i];
-                eps[i] = ed + alpha * e;
-                a[i] = xdd_r[i] - alpha * ed;
-            }
-        }
+        debug_assert_eq!(model.dofs(), self.n);
+        debug_assert_eq!(tau.len(), self.n);
+        debug_assert_eq!(input.x.len(), self.m);
+        debug_assert_eq!(imp.w.len(), self.m);
+        fixed_len!(self.n, Self::compute_n(self, model, state, input, imp, tau))
+    }
+
+    /// [`Controller::compute`] with the joint count `n` fixed at compile time for the common
+    /// sizes (`N = n`, or `N = 0` and the run-time `n`; see `crate::fixed`): one body, the
+    /// same operations in the same order, with constant loop bounds when `N > 0`.
+    fn compute_n<const N: usize>(
+        &mut self,
+        model: &dyn ArmModel,
+        state: &RobotState,
+        input: &ControlInput<'_>,
+        imp: &Impedance,
+        tau: &mut DVector<f64>,
+    ) -> Result<(), ControlError> {
+        let n = len::<N>(self.n);
         match self.cfg.space {
             ControlSpace::Joint => {
-                // eq 3: tau = M xdd_e + (C qd + G) - Gamma eps + w (m = n).
+                // M = n.
+                self.sliding::<N>(n, input, imp);
+                // eq 3: tau = M xdd_e + (C qd + G) - Gamma eps + w.
                 let mass = &model.mass_matrix().as_slice()[..n * n]; // column-major n x n
                 let bias = &model.bias().as_slice()[..n];
                 let (gamma, eps, a, w) = (
@@ -298,7 +299,10 @@ impl Controller {
                     }
                 }
             }
-            ControlSpace::Task => self.task_space(model, state, imp, tau)?,
+            ControlSpace::Task => {
+                self.sliding::<3>(3, input, imp);
+                self.task_space::<N>(model, state, imp, tau)?;
+            }
         }
         let (t, effort) = (&mut tau.as_mut_slice()[..n], &self.effort.as_slice()[..n]);
         if let Some(joint) = t.iter().position(|v| !v.is_finite()) {
@@ -310,6 +314,26 @@ impl Controller {
             }
         }
         Ok(())
+    }
+
+    /// eqs 4-5 for the `m` control-space DOFs (`M = m`, or `M = 0` and the run-time `m`):
+    /// `eps = ed + alpha e` and `a = xdd_e = xdd_r - alpha ed`.
+    #[inline(always)]
+    fn sliding<const M: usize>(&mut self, m: usize, input: &ControlInput<'_>, imp: &Impedance) {
+        let m = len::<M>(m);
+        let alpha = self.cfg.alpha_track;
+        // NOTE: slices cut to their length up front, not `DVector[i]` (nalgebra's linear index
+        // divides by the row count): the loop then carries no bounds checks.
+        let (x, xd, xdd_r) =
+            (&input.x.as_slice()[..m], &input.xd.as_slice()[..m], &input.xdd_r.as_slice()[..m]);
+        let (x_r, xd_r) = (&imp.x_r.as_slice()[..m], &imp.xd_r.as_slice()[..m]);
+        let (eps, a) = (&mut self.eps.as_mut_slice()[..m], &mut self.a.as_mut_slice()[..m]);
+        for i in 0..m {
+            let e = x[i] - x_r[i];
+            let ed = xd[i] - xd_r[i];
+            eps[i] = ed + alpha * e;
+            a[i] = xdd_r[i] - alpha * ed;
+        }
     }
 
     /// Recompute the factors that depend on `M` and `J` only (Cholesky of `M`,
@@ -353,14 +377,16 @@ impl Controller {
         Ok(())
     }
 
-    fn task_space(
+    /// The task-space torque (see the type docs) with `n` as in [`Controller::compute_n`].
+    #[inline(always)]
+    fn task_space<const N: usize>(
         &mut self,
         model: &dyn ArmModel,
         state: &RobotState,
         imp: &Impedance,
         tau: &mut DVector<f64>,
     ) -> Result<(), ControlError> {
-        let n = self.n;
+        let n = len::<N>(self.n);
         self.task_factors(model)?;
         let jac = &model.tool_jacobian().as_slice()[..6 * n]; // column-major 6 x n
         let bias = &model.bias().as_slice()[..n];
@@ -431,5 +457,59 @@ impl Controller {
             *ti = t0 + col[0] * g[0] + col[1] * g[1] + col[2] * g[2];
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use compliant_robot::RobotBackend;
+    use compliant_testkit::mock::{MockRobot, SplitMix, random_arm};
+    use nalgebra::Vector3;
+
+    /// The fixed-length instantiations `compute_n::<N>` (N = n, the ones `compute` dispatches
+    /// to) give the run-time-length body `compute_n::<0>` bit for bit: joint space for every
+    /// dispatched and undispatched `n`, task space for `n >= 3` (redundant arms included),
+    /// with saturation active on some joints, over several ticks (the task factor cache) and
+    /// a held orientation/posture.
+    #[test]
+    fn fixed_length_bodies_equal_the_run_time_length_body_bit_for_bit() {
+        let mut r = SplitMix(5);
+        for n in 1..=9 {
+            for space in [ControlSpace::Joint, ControlSpace::Task] {
+                if space == ControlSpace::Task && n < 3 {
+                    continue;
+                }
+                let mut arm = random_arm(n, 40 + n as u64);
+                let spec = MockRobot::new(arm.clone(), DVector::zeros(n), 1e-3, 3.0).spec().clone();
+                let cfg = ControllerConfig { space, ..Default::default() };
+                let (mut fixed, mut general) =
+                    (cfg.build(&spec).unwrap(), cfg.build(&spec).unwrap());
+                let m = fixed.dofs();
+                let mut state = RobotState::zeros(n);
+                state.tool_angular_velocity = Vector3::new(0.3, 0.1, -0.2);
+                for tick in 0..4 {
+                    let mut v = |k: usize, s: f64| DVector::from_fn(k, |_, _| s * r.next_f64());
+                    let (x, xd, xdd_r) = (v(m, 0.5), v(m, 0.5), v(m, 5.0));
+                    let mut imp = Impedance::zeros(m);
+                    (imp.x_r, imp.xd_r, imp.w) = (v(m, 0.5), v(m, 0.5), v(m, 10.0));
+                    state.q = v(n, 1.0);
+                    state.qd = v(n, 1.0);
+                    if tick == 2 {
+                        arm.mass[(0, 0)] += 0.25; // a model change: factors recomputed
+                    }
+                    let input = ControlInput { x: &x, xd: &xd, xdd_r: &xdd_r };
+                    let (mut t_fixed, mut t_general) = (DVector::zeros(n), DVector::zeros(n));
+                    let a = fixed.compute(&arm, &state, &input, &imp, &mut t_fixed);
+                    let b = general.compute_n::<0>(&arm, &state, &input, &imp, &mut t_general);
+                    assert_eq!(a, b);
+                    let bits = |t: &DVector<f64>| t.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+                    assert_eq!(bits(&t_fixed), bits(&t_general), "n {n} {space:?} tick {tick}");
+                    assert_eq!(bits(&fixed.eps), bits(&general.eps));
+                    // The effort limit (3) is reached on some joints: saturation is exercised.
+                    assert!(n < 3 || t_fixed.iter().any(|t| t.abs() == 3.0), "n {n}");
+                }
+            }
+        }
     }
 }

@@ -40,6 +40,7 @@
 #![warn(missing_docs)]
 
 mod controller;
+mod fixed;
 mod linalg;
 mod record;
 mod session;

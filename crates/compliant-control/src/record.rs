@@ -2,6 +2,8 @@
 
 use std::io::Write;
 
+use crate::fixed::{fixed_len, len};
+
 /// One row per tick, written without allocation into a buffer sized at build time.
 ///
 /// Row layout (`M` control-space DOFs, `n` joints), all in the control space's units:
@@ -161,49 +163,71 @@ impl Record {
     }
 
     /// Append a row into the presized buffer (never allocates). Returns `false` when full.
-    /// `parts` are `8` segments of `M` values and `tau` (`n`), in the row layout's order.
-    pub(crate) fn push_parts(&mut self, t: f64, phase: f64, parts: [&[f64]; 9]) -> bool {
+    pub(crate) fn push(&mut self, t: f64, phase: f64, parts: &RowParts<'_>) -> bool {
         if self.is_full() {
             return false;
         }
-        let w = self.width();
-        let row = &mut self.data[self.rows * w..(self.rows + 1) * w];
-        row[0] = t;
-        row[1] = phase;
-        let (head, tail) = row.split_at_mut(2 + 8 * self.m);
-        // The eight `M`-long segments as fixed-size copies for the common `M` (no per-segment
-        // length dispatch), `tau` (`n`) after them.
-        match self.m {
-            1 => push_segments::<1>(head, &parts),
-            2 => push_segments::<2>(head, &parts),
-            3 => push_segments::<3>(head, &parts),
-            6 => push_segments::<6>(head, &parts),
-            7 => push_segments::<7>(head, &parts),
-            _ => {
-                let mut k = 2;
-                for p in &parts[..8] {
-                    copy_short(&mut head[k..k + p.len()], p);
-                    k += p.len();
-                }
-                debug_assert_eq!(k, head.len());
-            }
-        }
-        copy_short(tail, parts[8]);
-        self.rows += 1;
+        fixed_len!(self.m, Self::push_n(self, t, phase, parts));
         true
+    }
+
+    /// [`Record::push`] with `M` fixed at compile time for the common sizes (see
+    /// `crate::fixed`): the segments are then fixed-size moves, no `memcpy` calls (about 20
+    /// instructions each, nine per row).
+    fn push_n<const M: usize>(&mut self, t: f64, phase: f64, p: &RowParts<'_>) {
+        let (m, n) = (len::<M>(self.m), self.n);
+        let w = 2 + 8 * m + n;
+        let row = &mut self.data[self.rows * w..(self.rows + 1) * w];
+        let (head, rest) = row.split_at_mut(2);
+        head[0] = t;
+        head[1] = phase;
+        let (segs, tau) = rest.split_at_mut(8 * m);
+        let mut segs = segs.chunks_exact_mut(m);
+        let mut put = |src: &[f64]| {
+            if let Some(dst) = segs.next() {
+                dst.copy_from_slice(&src[..m]);
+            }
+        };
+        put(p.x);
+        put(p.x_r);
+        put(p.xd);
+        put(p.f_ext);
+        put(p.f_d);
+        // The diagonals of K_S, K_D (column-major M x M: entry (i, i) at i (M + 1)), read in
+        // place instead of through a copy.
+        let mut diag = |k: &[f64]| {
+            if let Some(dst) = segs.next() {
+                for (i, d) in dst.iter_mut().enumerate() {
+                    *d = k[i * (m + 1)];
+                }
+            }
+        };
+        diag(&p.k_s[..m * m]);
+        diag(&p.k_d[..m * m]);
+        if let Some(dst) = segs.next() {
+            dst.copy_from_slice(&p.f[..m]);
+        }
+        copy_short(tau, &p.tau[..n]);
+        self.rows += 1;
     }
 }
 
-/// The first eight segments of `parts` (each `M` long) into `head[2..]` (`2 + 8 M` long).
-#[inline(always)]
-fn push_segments<const M: usize>(head: &mut [f64], parts: &[&[f64]; 9]) {
-    debug_assert_eq!(head.len(), 2 + 8 * M);
-    for (d, p) in head[2..].chunks_exact_mut(M).zip(&parts[..8]) {
-        debug_assert_eq!(p.len(), M);
-        if let (Ok(d), Ok(p)) = (<&mut [f64; M]>::try_from(d), <&[f64; M]>::try_from(*p)) {
-            *d = *p;
-        }
-    }
+/// The values of one [`Record`] row, as the tick holds them (see the row layout there).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct RowParts<'a> {
+    /// `x`, `x_r`, `xd`, `f_ext`, `f_d` (`M` each).
+    pub x: &'a [f64],
+    pub x_r: &'a [f64],
+    pub xd: &'a [f64],
+    pub f_ext: &'a [f64],
+    pub f_d: &'a [f64],
+    /// `K_S`, `K_D`, column-major `M x M`: the row stores their diagonals.
+    pub k_s: &'a [f64],
+    pub k_d: &'a [f64],
+    /// `F` (`M`).
+    pub f: &'a [f64],
+    /// `tau` (`n`).
+    pub tau: &'a [f64],
 }
 
 /// `dst.copy_from_slice(src)` (same length) for the short segments of a row: lengths up to 7
@@ -228,5 +252,50 @@ pub(crate) fn copy_short(dst: &mut [f64], src: &[f64]) {
         6 => fixed::<6>(dst, src),
         7 => fixed::<7>(dst, src),
         _ => dst.copy_from_slice(src),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every dispatched `M` (and the run-time-length body) writes the row layout: the segments
+    /// in order, the diagonals of `K_S`, `K_D` (entry `(i, i)` of a column-major matrix with
+    /// distinct off-diagonal values), `tau` last; the fixed-length body equals the run-time one.
+    #[test]
+    fn rows_hold_the_segments_and_the_k_diagonals_for_every_m() {
+        for m in 1..=9 {
+            let n = m + 2;
+            let seg = |k: usize| (0..m).map(|i| (100 * k + i) as f64).collect::<Vec<_>>();
+            let mat = |k: usize| (0..m * m).map(|i| (1000 * k + i) as f64).collect::<Vec<_>>();
+            let (x, x_r, xd, f_ext, f_d, f) = (seg(1), seg(2), seg(3), seg(4), seg(5), seg(8));
+            let (k_s, k_d) = (mat(6), mat(7));
+            let tau = (0..n).map(|j| -(j as f64)).collect::<Vec<_>>();
+            let parts = RowParts {
+                x: &x,
+                x_r: &x_r,
+                xd: &xd,
+                f_ext: &f_ext,
+                f_d: &f_d,
+                k_s: &k_s,
+                k_d: &k_d,
+                f: &f,
+                tau: &tau,
+            };
+            let mut a = Record::new(m, n, 2);
+            assert!(a.push(0.5, 0.9, &parts));
+            let mut b = Record::new(m, n, 2);
+            b.push_n::<0>(0.5, 0.9, &parts);
+            assert_eq!(a.as_slice(), b.as_slice());
+            let row = a.row(0).unwrap();
+            assert_eq!((row.t, row.phase), (0.5, 0.9));
+            assert_eq!(
+                (row.x, row.x_r, row.xd, row.f_ext),
+                (&x[..], &x_r[..], &xd[..], &f_ext[..])
+            );
+            assert_eq!((row.f_d, row.f, row.tau), (&f_d[..], &f[..], &tau[..]));
+            let diag = |k: &[f64]| (0..m).map(|i| k[i * m + i]).collect::<Vec<_>>();
+            assert_eq!((row.k_s.to_vec(), row.k_d.to_vec()), (diag(&k_s), diag(&k_d)));
+        }
     }
 }

@@ -10,7 +10,8 @@ use compliant_robot::{BackendError, RobotBackend, RobotSpec, RobotState};
 use nalgebra::DVector;
 
 use crate::controller::{ControlError, ControlInput, Controller, ControllerConfig};
-use crate::record::Record;
+use crate::fixed::{fixed_len, len};
+use crate::record::{Record, RowParts};
 
 /// What a [`ControlLoop`] is made of: the skill's encoders, a law and the controller config.
 pub struct LoopParts {
@@ -101,8 +102,6 @@ pub struct ControlLoop {
     f_d: DVector<f64>,
     imp: Impedance,
     tau: DVector<f64>,
-    k_s: DVector<f64>,
-    k_d: DVector<f64>,
     record: Record,
     ticks: u64,
     share_force: bool,
@@ -158,8 +157,6 @@ impl ControlLoop {
             f_d: DVector::zeros(m),
             imp: Impedance::zeros(m),
             tau: DVector::zeros(n),
-            k_s: DVector::zeros(m),
-            k_d: DVector::zeros(m),
             record: Record::new(m, n, record_capacity),
             ticks: 0,
             share_force,
@@ -211,7 +208,6 @@ impl ControlLoop {
         if recording && self.record.is_full() {
             return Err(TickError::RecordFull { capacity: self.record.capacity() });
         }
-        let (m, n) = (self.m, self.n);
         // The robot's state and model, read once (two virtual calls) until `robot.step`.
         let (state, model) = (robot.state(), robot.model());
         map_state(
@@ -222,7 +218,7 @@ impl ControlLoop {
             &mut self.xd,
             &mut self.f_ext,
         );
-        debug_assert_eq!(state.q.len(), n);
+        debug_assert_eq!(state.q.len(), self.n);
         let step = if self.ticks == 0 { 0.0 } else { self.dt };
         self.encoder.step(step, &mut self.reference);
         // g(s) of this tick's phase, evaluated once by the encoder (see the type docs).
@@ -251,29 +247,22 @@ impl ControlLoop {
         }
         let cin = ControlInput { x: &self.x, xd: &self.xd, xdd_r: &self.reference.xdd };
         self.controller.compute(model, state, &cin, &self.imp, &mut self.tau)?;
-        {
-            let (ks, kd) = (self.imp.k_s.as_slice(), self.imp.k_d.as_slice());
-            let (rks, rkd) = (self.k_s.as_mut_slice(), self.k_d.as_mut_slice());
-            for i in 0..m {
-                rks[i] = ks[i * m + i];
-                rkd[i] = kd[i * m + i];
-            }
-        }
         if recording {
-            self.record.push_parts(
+            let imp = &self.imp;
+            self.record.push(
                 t,
                 self.reference.phase,
-                [
-                    self.x.as_slice(),
-                    self.imp.x_r.as_slice(),
-                    self.xd.as_slice(),
-                    self.f_ext.as_slice(),
-                    self.f_d.as_slice(),
-                    self.k_s.as_slice(),
-                    self.k_d.as_slice(),
-                    self.imp.f.as_slice(),
-                    self.tau.as_slice(),
-                ],
+                &RowParts {
+                    x: self.x.as_slice(),
+                    x_r: imp.x_r.as_slice(),
+                    xd: self.xd.as_slice(),
+                    f_ext: self.f_ext.as_slice(),
+                    f_d: self.f_d.as_slice(),
+                    k_s: imp.k_s.as_slice(),
+                    k_d: imp.k_d.as_slice(),
+                    f: imp.f.as_slice(),
+                    tau: self.tau.as_slice(),
+                },
             );
         }
         robot.step(&self.tau)?;
@@ -382,19 +371,32 @@ pub fn map_state(
             }
         }
         ControlSpace::Joint => {
-            crate::record::copy_short(x.as_mut_slice(), state.q.as_slice());
-            crate::record::copy_short(xd.as_mut_slice(), state.qd.as_slice());
-            // f_ext = J^T wrench, computed without allocation (jac is column-major 6 x n).
-            let w = &state.wrench;
-            for (f, col) in f_ext.as_mut_slice().iter_mut().zip(jac.as_slice().chunks_exact(6)) {
-                *f = col[0] * w[0]
-                    + col[1] * w[1]
-                    + col[2] * w[2]
-                    + col[3] * w[3]
-                    + col[4] * w[4]
-                    + col[5] * w[5];
-            }
+            fixed_len!(x.len(), map_joints(state, jac.as_slice(), x, xd, f_ext));
         }
+    }
+}
+
+/// Joint space of [`map_state`] with `n` fixed at compile time for the common sizes (see
+/// `crate::fixed`): `x = q`, `xd = qd`, `f_ext = J^T wrench` as fixed-size moves and products.
+fn map_joints<const N: usize>(
+    state: &RobotState,
+    jac: &[f64],
+    x: &mut DVector<f64>,
+    xd: &mut DVector<f64>,
+    f_ext: &mut DVector<f64>,
+) {
+    let n = len::<N>(x.len());
+    x.as_mut_slice()[..n].copy_from_slice(&state.q.as_slice()[..n]);
+    xd.as_mut_slice()[..n].copy_from_slice(&state.qd.as_slice()[..n]);
+    // f_ext = J^T wrench, computed without allocation (jac is column-major 6 x n).
+    let w = &state.wrench;
+    for (f, col) in f_ext.as_mut_slice()[..n].iter_mut().zip(jac[..6 * n].chunks_exact(6)) {
+        *f = col[0] * w[0]
+            + col[1] * w[1]
+            + col[2] * w[2]
+            + col[3] * w[3]
+            + col[4] * w[4]
+            + col[5] * w[5];
     }
 }
 
@@ -407,5 +409,35 @@ fn prefix(p: &str, e: BuildError) -> BuildError {
             BuildError::DimensionMismatch { field: format!("{p}.{field}"), expected, found }
         }
         other => other,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use compliant_testkit::mock::SplitMix;
+    use nalgebra::{Matrix6xX, Vector6};
+
+    /// Joint space: `x = q`, `xd = qd`, `f_ext = J^T wrench` for every dispatched `n` (and
+    /// the others), the fixed-length body bit for bit equal to the run-time-length one, and
+    /// `J^T wrench` equal to nalgebra's product (same six terms in the same order).
+    #[test]
+    fn joint_map_is_q_qd_and_jacobian_transpose_wrench() {
+        let mut r = SplitMix(9);
+        for n in 1..=9 {
+            let mut state = RobotState::zeros(n);
+            state.q = DVector::from_fn(n, |_, _| r.next_f64());
+            state.qd = DVector::from_fn(n, |_, _| r.next_f64());
+            state.wrench = Vector6::from_fn(|_, _| r.next_f64() * 10.0);
+            let jac = Matrix6xX::from_fn(n, |_, _| r.next_f64());
+            let z = || DVector::zeros(n);
+            let (mut x, mut xd, mut f) = (z(), z(), z());
+            map_state(ControlSpace::Joint, &state, &jac, &mut x, &mut xd, &mut f);
+            let (mut x0, mut xd0, mut f0) = (z(), z(), z());
+            map_joints::<0>(&state, jac.as_slice(), &mut x0, &mut xd0, &mut f0);
+            assert_eq!((&x, &xd), (&state.q, &state.qd));
+            assert_eq!((&x0, &xd0, &f0), (&x, &xd, &f));
+            assert_eq!(f, jac.transpose() * state.wrench, "n {n}");
+        }
     }
 }

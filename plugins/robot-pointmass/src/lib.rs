@@ -227,6 +227,79 @@ struct Segment {
     d: V3,
     phi_t: [[f64; 6]; 6],
     psi_t: [[f64; 6]; 3],
+    /// The same propagator when it is block-diagonal, one 2 x 2 block (and 2 x 1 `psi`) per
+    /// DOF (see [`Blocks`]); `None` for coupled DOFs.
+    blocks: Option<Blocks>,
+}
+
+/// A block-diagonal propagator (uncoupled DOFs: diagonal mass and `K_S*`): for DOF `i`,
+/// `x1 = px c + xx x + xv v`, `v1 = pv c + vx x + vv v`, the only non-zero terms of the full
+/// product, added in the full product's order (`psi` columns, then `phi` columns), so the
+/// step computes the same values with 18 products instead of 54 (see
+/// `block_step_equals_full_step_bit_for_bit`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Blocks {
+    px: V3,
+    xx: V3,
+    xv: V3,
+    pv: V3,
+    vx: V3,
+    vv: V3,
+}
+
+impl Blocks {
+    /// The blocks of `phi_t`, `psi_t` if every entry coupling two different DOFs is exactly
+    /// zero (slot `k` of `z` belongs to DOF `k % 3`).
+    fn of(phi_t: &[[f64; 6]; 6], psi_t: &[[f64; 6]; 3]) -> Option<Self> {
+        let coupled = (0..6).any(|i| {
+            (0..6).any(|j| i % 3 != j % 3 && phi_t[j][i] != 0.0)
+                || (0..3).any(|j| i % 3 != j && psi_t[j][i] != 0.0)
+        });
+        if coupled {
+            return None;
+        }
+        Some(Self {
+            px: std::array::from_fn(|i| psi_t[i][i]),
+            xx: std::array::from_fn(|i| phi_t[i][i]),
+            xv: std::array::from_fn(|i| phi_t[3 + i][i]),
+            pv: std::array::from_fn(|i| psi_t[i][3 + i]),
+            vx: std::array::from_fn(|i| phi_t[i][3 + i]),
+            vv: std::array::from_fn(|i| phi_t[3 + i][3 + i]),
+        })
+    }
+
+    /// `(x1, v1)` from `(x, v)` and the force `c`.
+    #[inline(always)]
+    fn step(&self, x: &V3, v: &V3, c: &V3) -> (V3, V3) {
+        let b = self;
+        (
+            std::array::from_fn(|i| b.px[i] * c[i] + b.xx[i] * x[i] + b.xv[i] * v[i]),
+            std::array::from_fn(|i| b.pv[i] * c[i] + b.vx[i] * x[i] + b.vv[i] * v[i]),
+        )
+    }
+}
+
+/// The full product `z1 = Psi c + Phi z0` over `z = (x, v)`, summed for every entry as
+/// `((Psi_i0 c_0 + Psi_i1 c_1) + Psi_i2 c_2) + Phi_i0 z0_0 + ... + Phi_i5 z0_5`, a column at a
+/// time (vectorized).
+#[inline(always)]
+fn full_step(phi_t: &[[f64; 6]; 6], psi_t: &[[f64; 6]; 3], x: &V3, v: &V3, c: &V3) -> (V3, V3) {
+    let z0 = [x[0], x[1], x[2], v[0], v[1], v[2]];
+    let mut z1 = [0.0; 6];
+    for i in 0..6 {
+        z1[i] = psi_t[0][i] * c[0];
+    }
+    for (col, cj) in psi_t[1..].iter().zip(&c[1..]) {
+        for i in 0..6 {
+            z1[i] += col[i] * cj;
+        }
+    }
+    for (col, zj) in phi_t.iter().zip(&z0) {
+        for i in 0..6 {
+            z1[i] += col[i] * zj;
+        }
+    }
+    ([z1[0], z1[1], z1[2]], [z1[3], z1[4], z1[5]])
 }
 
 /// The linear segment of the free space (no environment, or before the first segment).
@@ -238,6 +311,7 @@ fn free_segment() -> Segment {
         d: [0.0; 3],
         phi_t: [[0.0; 6]; 6],
         psi_t: [[0.0; 6]; 3],
+        blocks: None,
     }
 }
 
@@ -273,6 +347,7 @@ fn propagator(seg: &mut Segment, m_inv: &M3, n: usize, dt: f64) -> Result<(), Bu
             seg.psi_t[j][slot(i)] = e[(i, 2 * n + j)];
         }
     }
+    seg.blocks = Blocks::of(&seg.phi_t, &seg.psi_t);
     Ok(())
 }
 
@@ -440,6 +515,8 @@ impl PointMassConfig {
             q0,
             qd0,
             state: RobotState::zeros(n),
+            pos: [0.0; 3],
+            vel: [0.0; 3],
             steps: 0,
             max_wall_force: 0.0,
             contact_ticks: 0,
@@ -475,6 +552,9 @@ pub struct PointMass {
     q0: DVector<f64>,
     qd0: DVector<f64>,
     state: RobotState,
+    /// `state.q`, `state.qd` zero-padded to 3 (the integrator's working copy).
+    pos: V3,
+    vel: V3,
     steps: u64,
     max_wall_force: f64,
     contact_ticks: u64,
@@ -599,29 +679,15 @@ impl PointMass {
             c[i] = u[i] + s.f0[i];
         }
         self.pushes_at(t, &mut c);
-        let z0 = [x[0], x[1], x[2], v[0], v[1], v[2]];
-        // z1_i = ((Psi_i0 c_0 + Psi_i1 c_1) + Psi_i2 c_2) + Phi_i0 z0_0 + ... + Phi_i5 z0_5, summed
-        // in this order for every i, a column at a time.
-        let mut z1 = [0.0; 6];
-        for i in 0..6 {
-            z1[i] = s.psi_t[0][i] * c[0];
-        }
-        for (col, cj) in s.psi_t[1..].iter().zip(&c[1..]) {
-            for i in 0..6 {
-                z1[i] += col[i] * cj;
-            }
-        }
-        for (col, zj) in s.phi_t.iter().zip(&z0) {
-            for i in 0..6 {
-                z1[i] += col[i] * zj;
-            }
-        }
-        let x1 = [z1[0], z1[1], z1[2]];
+        let (x1, v1) = match &s.blocks {
+            Some(b) => b.step(x, v, &c),
+            None => full_step(&s.phi_t, &s.psi_t, x, v, &c),
+        };
         if self.in_contact(&x1) {
             return false;
         }
         *x = x1;
-        *v = [z1[3], z1[4], z1[5]];
+        *v = v1;
         true
     }
 
@@ -658,20 +724,17 @@ impl RobotBackend for PointMass {
         if tau.len() != n {
             return Err(BackendError::TorqueLength { expected: n, found: tau.len() });
         }
-        let tau = tau.as_slice();
-        if let Some(joint) = tau.iter().position(|t| !t.is_finite()) {
+        // Fixed-size (zero-padded) copies: the loops below have constant bounds.
+        let mut tq = [0.0; 3];
+        load_v3(tau.as_slice(), &mut tq);
+        if let Some(joint) = tq.iter().position(|t| !t.is_finite()) {
             return Err(BackendError::NonFiniteTorque { joint });
         }
-        let mut u = [0.0; 3];
-        let applied = self.state.tau_applied.as_mut_slice();
-        for i in 0..n {
-            let t = tau[i].clamp(-self.effort[i], self.effort[i]);
-            applied[i] = t;
-            u[i] = t - self.gravity[i];
-        }
-        let (mut x, mut v) = ([0.0; 3], [0.0; 3]);
-        load_v3(self.state.q.as_slice(), &mut x);
-        load_v3(self.state.qd.as_slice(), &mut v);
+        let applied: V3 = std::array::from_fn(|i| tq[i].clamp(-self.effort[i], self.effort[i]));
+        store_v3(&applied, self.state.tau_applied.as_mut_slice());
+        let u: V3 = std::array::from_fn(|i| applied[i] - self.gravity[i]);
+        // `q`, `qd` as fixed-size arrays, kept beside the state (no copy from its `DVector`s).
+        let (mut x, mut v) = (self.pos, self.vel);
         let t = self.state.t;
         if self.exact && self.exact_step(t, &mut x, &mut v, &u) {
             self.exact_steps += 1;
@@ -680,6 +743,7 @@ impl RobotBackend for PointMass {
         }
         store_v3(&x, self.state.q.as_mut_slice());
         store_v3(&v, self.state.qd.as_mut_slice());
+        (self.pos, self.vel) = (x, v);
         self.steps += 1;
         self.state.t = self.steps as f64 * self.dt;
         if x.iter().chain(v.iter()).any(|v| !v.is_finite()) {
@@ -701,6 +765,7 @@ impl RobotBackend for PointMass {
         let (mut x, mut v) = ([0.0; 3], [0.0; 3]);
         x[..n].copy_from_slice(self.q0.as_slice());
         v[..n].copy_from_slice(self.qd0.as_slice());
+        (self.pos, self.vel) = (x, v);
         self.update_outputs(x, v);
         self.contact_ticks = 0;
     }
@@ -718,5 +783,87 @@ impl RobotBackend for PointMass {
 
     fn name(&self) -> &'static str {
         "point_mass"
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn uncoupled(n: usize) -> PointMassConfig {
+        PointMassConfig {
+            dofs: n,
+            mass: PerDof::List(vec![2.0, 0.7, 5.0][..n].to_vec()),
+            gravity: [0.0, 0.0, -9.81],
+            initial_position: PerDof::Scalar(0.1),
+            initial_velocity: PerDof::List(vec![0.3, -0.2, 0.1][..n].to_vec()),
+            environment: vec![
+                EnvironmentSegment {
+                    f: PerDof::Scalar(1.5),
+                    k_s: PerDof::List(vec![20.0, -300.0, 0.0][..n].to_vec()),
+                    k_d: PerDof::List(vec![-1.0, -8.0, 0.5][..n].to_vec()),
+                    origin: PerDof::Scalar(0.05),
+                    ..Default::default()
+                },
+                EnvironmentSegment { start: 0.2, k_s: PerDof::Scalar(-50.0), ..Default::default() },
+            ],
+            ..Default::default()
+        }
+    }
+
+    /// Uncoupled DOFs (diagonal mass, diagonal `K_S*`) give block-diagonal propagators, and the
+    /// 2 x 2 block step equals the full 6 x 6 product bit for bit (its other terms are exact
+    /// zeros, added to non-zero partial sums); coupled DOFs keep the full product. A whole
+    /// rollout with the blocks equals one without them, bit for bit.
+    #[test]
+    fn block_step_equals_full_step_bit_for_bit() {
+        let bits = |v: &V3| v.map(f64::to_bits);
+        for n in 1..=3 {
+            let pm = uncoupled(n).build_backend().unwrap();
+            let mut z = 0.37f64;
+            let mut next = || {
+                z = (z * 97.13 + 0.71).fract();
+                4.0 * z - 2.0
+            };
+            for seg in std::iter::once(&pm.free).chain(&pm.segments) {
+                let b = seg.blocks.expect("uncoupled DOFs give blocks");
+                for _ in 0..200 {
+                    let mut pad = |k: usize| -> V3 {
+                        std::array::from_fn(|i| if i < k { next() } else { 0.0 })
+                    };
+                    let (x, v, c) = (pad(n), pad(n), pad(n));
+                    let (xb, vb) = b.step(&x, &v, &c);
+                    let (xf, vf) = full_step(&seg.phi_t, &seg.psi_t, &x, &v, &c);
+                    assert_eq!((bits(&xb), bits(&vb)), (bits(&xf), bits(&vf)), "n {n}");
+                }
+            }
+            let mut with = uncoupled(n).build_backend().unwrap();
+            let mut without = uncoupled(n).build_backend().unwrap();
+            without.free.blocks = None;
+            without.segments.iter_mut().for_each(|s| s.blocks = None);
+            for k in 0..400 {
+                let tau = DVector::from_fn(n, |i, _| ((k * 7 + i) as f64 * 0.1).sin() * 3.0);
+                with.step(&tau).unwrap();
+                without.step(&tau).unwrap();
+                let (a, b) = (with.state(), without.state());
+                assert_eq!((a.q.as_slice(), a.qd.as_slice()), (b.q.as_slice(), b.qd.as_slice()));
+                assert_eq!(a.wrench, b.wrench);
+            }
+            assert_eq!(with.exact_steps(), 400);
+        }
+        let coupled = PointMassConfig {
+            mass_matrix: Some(vec![vec![2.0, 0.6, 0.0], vec![0.6, 2.0, 0.0], vec![0.0, 0.0, 1.0]]),
+            ..Default::default()
+        };
+        assert!(coupled.build_backend().unwrap().free.blocks.is_none());
+        let stiff = PointMassConfig {
+            environment: vec![EnvironmentSegment {
+                stiffness: Some(vec![vec![-10.0, 2.0, 0.0], vec![2.0, -10.0, 0.0], vec![0.0; 3]]),
+                ..Default::default()
+            }],
+            ..Default::default()
+        };
+        let pm = stiff.build_backend().unwrap();
+        assert!(pm.free.blocks.is_some() && pm.segments[0].blocks.is_none());
     }
 }
