@@ -76,28 +76,18 @@ pub(crate) fn first_non_finite<const K: usize>(v: [V4; K]) -> usize {
     (0..4).find(|&l| v.iter().any(|x| !x[l].is_finite())).unwrap_or(0)
 }
 
-/// Lanes `4 b ..` of `v` (zeros beyond its end).
+/// Lanes `4 b .. 4 b + L` of `v`, zeros in lanes `L..4` (`L` a constant: one bounds check,
+/// no dispatch on the length of the rest of `v`).
 #[inline(always)]
-pub(crate) fn load(v: &[f64], b: usize) -> V4 {
-    match &v[4 * b..] {
-        [a, b, c, d, ..] => [*a, *b, *c, *d],
-        [a, b, c] => [*a, *b, *c, 0.0],
-        [a, b] => [*a, *b, 0.0, 0.0],
-        [a] => [*a, 0.0, 0.0, 0.0],
-        [] => [0.0; 4],
-    }
+pub(crate) fn load_n<const L: usize>(v: &[f64], b: usize) -> V4 {
+    let v = &v[4 * b..4 * b + L];
+    lanes(|l| if l < L { v[l] } else { 0.0 })
 }
 
-/// Lanes `4 b ..` of `x` into `v` (as many as `v` holds from there).
+/// Lanes `0..L` of `x` into `v[4 b .. 4 b + L]`.
 #[inline(always)]
-pub(crate) fn store(v: &mut [f64], b: usize, x: V4) {
-    match &mut v[4 * b..] {
-        [a, b, c, d, ..] => (*a, *b, *c, *d) = (x[0], x[1], x[2], x[3]),
-        [a, b, c] => (*a, *b, *c) = (x[0], x[1], x[2]),
-        [a, b] => (*a, *b) = (x[0], x[1]),
-        [a] => *a = x[0],
-        [] => {}
-    }
+pub(crate) fn store_n<const L: usize>(v: &mut [f64], b: usize, x: V4) {
+    v[4 * b..4 * b + L].copy_from_slice(&x[..L]);
 }
 
 /// `sum_n f(g_n)` in four accumulators (independent dependency chains).
@@ -247,9 +237,13 @@ mod tests {
     }
 
     #[test]
-    fn load_pads_with_zeros_and_finite_flags_lanes() {
-        assert_eq!(load(&[1.0, 2.0, 3.0, 4.0, 5.0], 1), [5.0, 0.0, 0.0, 0.0]);
-        assert_eq!(load(&[1.0, 2.0, 3.0, 4.0, 5.0], 0), [1.0, 2.0, 3.0, 4.0]);
+    fn loads_pad_with_zeros_stores_stop_at_l_and_finite_flags_lanes() {
+        assert_eq!(load_n::<1>(&[1.0, 2.0, 3.0, 4.0, 5.0], 1), [5.0, 0.0, 0.0, 0.0]);
+        assert_eq!(load_n::<4>(&[1.0, 2.0, 3.0, 4.0, 5.0], 0), [1.0, 2.0, 3.0, 4.0]);
+        assert_eq!(load_n::<3>(&[1.0, 2.0, 3.0, 4.0, 5.0], 0), [1.0, 2.0, 3.0, 0.0]);
+        let mut v = [9.0; 7];
+        store_n::<3>(&mut v, 1, [1.0, 2.0, 3.0, 4.0]);
+        assert_eq!(v, [9.0, 9.0, 9.0, 9.0, 1.0, 2.0, 3.0]);
         assert_eq!(finite([1.0, f64::NAN, f64::INFINITY, -0.0]), [true, false, false, true]);
         assert!(all_finite([[1.0; 4], [2.0; 4]]));
         assert!(!all_finite([[1.0; 4], [2.0, 2.0, f64::NEG_INFINITY, 2.0]]));

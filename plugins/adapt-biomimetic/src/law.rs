@@ -12,7 +12,7 @@ use nalgebra::{DMatrix, DVector};
 
 use crate::config::{BiomimeticConfig, Coupling, Form, Matrix, ReferenceForce, Update};
 use crate::lanes::{
-    self, Q3, Rule, V4, all_finite, bound, first_non_finite, lanes, load, q3, select, splat, store,
+    self, Q3, Rule, V4, all_finite, bound, first_non_finite, lanes, q3, select, splat,
 };
 
 /// One explicit-Euler step of a trajectory-level update (eqs 11-13 per entry):
@@ -185,8 +185,6 @@ struct DofStep {
 /// rates, `K_S` fixed at 1 and `K_D` at 0, and are never stored).
 #[derive(Debug, Clone, Copy)]
 struct BlockParams {
-    /// DOFs in this block (1..=4).
-    len: usize,
     /// Rates `q_s, q_d, q_f, q_r` \[1/s\].
     q_s: V4,
     q_d: V4,
@@ -479,7 +477,6 @@ impl Biomimetic {
                 let at = |v: &[f64], pad: f64| lanes(|l| lane(v, 4 * b + l, pad));
                 let inf = vec![f64::INFINITY; m];
                 BlockParams {
-                    len: (m - 4 * b).min(4),
                     q_s: at(q_s.as_slice(), 0.0),
                     q_d: at(q_d.as_slice(), 0.0),
                     q_f: at(q_f.as_slice(), 0.0),
@@ -707,13 +704,14 @@ impl Biomimetic {
 
     /// Parametric path (eqs 34-40) for the update variant `V` (one of the `V_*` constants:
     /// matched once per tick, so each variant's weight loop is compiled without branches on
-    /// the variant), writing the outputs of the tick as it goes (step 7 included).
+    /// the variant): the whole tick, outputs (step 7) and the tick count included.
     ///
-    /// DOFs are processed in blocks of four lanes (module `lanes`). Per tick: the basis and
-    /// one pass over `g` for its sums and its non-zero range `[lo, hi)` (weights outside it
-    /// contribute exactly 0 to `theta^T g`; the kernel's `g` is exactly 0 beyond `exp(-40)`);
-    /// per block one pass for the twelve `theta^T g`, the scalar law of
-    /// [`Biomimetic::dof_targets`] in lanes (same expressions), and one fused
+    /// DOFs are processed in blocks of four lanes (module `lanes`), each by
+    /// [`parametric_block`] with its DOF count as a constant (loads and stores without a length
+    /// dispatch). Per tick: the basis and one pass over `g` for its sums and its non-zero range
+    /// `[lo, hi)` (weights outside it contribute exactly 0 to `theta^T g`; the kernel's `g` is
+    /// exactly 0 beyond `exp(-40)`); per block one pass for the twelve `theta^T g`, the scalar
+    /// law of [`Biomimetic::dof_targets`] in lanes (same expressions), and one fused
     /// update-clamp-dot pass (the formulas of [`update_row`]).
     fn step_parametric<const V: u8>(
         &mut self,
@@ -724,31 +722,42 @@ impl Biomimetic {
         h: f64,
     ) -> Result<(), LawError> {
         let (n, m) = (self.g.len(), self.m);
+        let (active, guard) = (self.active, self.guard);
+        let tk = TickConsts {
+            h,
+            alpha: self.alpha,
+            beta: self.beta,
+            update,
+            // With an update every tick no later tick reads the updated theta^T g back without
+            // recomputing it, so the new value is the old one plus the change of the changing
+            // weights (equal to rounding); otherwise it is re-summed as `lanes::dot` sums it.
+            every_tick: self.period == 1,
+            first: !self.xi_ready,
+            reference_on: self.reference_on,
+            sensed: self.sensed,
+            state_regressor: self.state_regressor,
+            coupling: self.coupling,
+        };
+        let Self { theta, g: own_g, rden, blocks, xi, dx_r, ks_d, kd_d, f, basis, .. } = self;
         let g: &[f64] = match shared_g {
             // g(input.phase) of this law's own basis object, evaluated once by the control
             // tick (`AdaptationLaw::step_with`): the same values, bit for bit, read in place
             // (`self.g` is only this tick's scratch).
             Some(g) => &g[..n],
             None => {
-                self.basis.eval(input.phase, &mut self.g);
-                &self.g
+                basis.eval(input.phase, own_g);
+                own_g
             }
         };
-        let (mut lo, mut hi) = (0, n);
-        while lo < n && g[lo] == 0.0 {
-            lo += 1;
-        }
-        while hi > lo && g[hi - 1] == 0.0 {
-            hi -= 1;
-        }
-        let active = self.active;
+        let lo = g.iter().position(|v| *v != 0.0).unwrap_or(n);
+        let hi = g[lo..].iter().rposition(|v| *v != 0.0).map_or(lo, |i| lo + i + 1);
         let g_sq = match V {
             // Projection: sum of g^2 over the active weights only (see `update_row`).
             V_PROJECTION => lanes::sum(&g[lo..hi], |g| if g >= active { g * g } else { 0.0 }),
             V_EXACT if update => {
                 let g_sum = lanes::sum(g, |g| g);
-                let guard = self.guard;
-                for (r, g) in self.rden.iter_mut().zip(g) {
+                // Only `rden[lo..hi]` is read (the weights outside have g = 0).
+                for (r, g) in rden[lo..hi].iter_mut().zip(&g[lo..hi]) {
                     let den = 1.0 - (g_sum - g);
                     *r = if den >= guard { 1.0 / den } else { 0.0 };
                 }
@@ -756,165 +765,55 @@ impl Biomimetic {
             }
             _ => 0.0,
         };
-        let inv_gsq = 1.0 / g_sq;
+        let basis = TickBasis { g, lo, hi, inv_gsq: 1.0 / g_sq, active, rden };
         let s = Slices::of(input);
-        let (alpha, beta) = (self.alpha, self.beta);
-        let (reference_on, sensed, state_regressor) =
-            (self.reference_on, self.sensed, self.state_regressor);
-        let (first, coupling) = (!self.xi_ready, self.coupling);
-        // With an update every tick no later tick reads the updated theta^T g back without
-        // recomputing it, so the new value is the old one plus the change of the changing
-        // weights (equal to rounding); otherwise it is re-summed as `lanes::dot` sums it.
-        let every_tick = self.period == 1;
-        let Self { theta, rden, blocks, xi, dx_r, ks_d, kd_d, f: f_state, .. } = self;
-        let (xi, dx_r, f_state) = (xi.as_mut_slice(), dx_r.as_mut_slice(), f_state.as_mut_slice());
-        let (ks_out, kd_out) = (out.k_s.as_mut_slice(), out.k_d.as_mut_slice());
-        ks_out.fill(0.0);
-        kd_out.fill(0.0);
-        let (f_out, xr_out, xdr_out, w_out) = (
-            out.f.as_mut_slice(),
-            out.x_r.as_mut_slice(),
-            out.xd_r.as_mut_slice(),
-            out.w.as_mut_slice(),
-        );
-        for (b, p) in blocks.iter().enumerate() {
-            let th = &mut theta[b * n..(b + 1) * n];
-            // Step 1: current values (eq 34), bounded (F is not bounded).
-            let y = lanes::dot(&th[lo..hi], &g[lo..hi]);
-            let ks = bound(y[0], p.ks_lo, p.ks_hi);
-            let kd = bound(y[1], p.kd_lo, p.kd_hi);
-            let f = y[2];
-            let mut dx = load(dx_r, b);
-            let (x, xd, x_r, xd_r) = (load(s.x, b), load(s.xd, b), load(s.x_r, b), load(s.xd_r, b));
-            let new: Q3 = if update {
-                // Steps 2-4 (as `dof_targets`, per lane).
-                let xr = lanes(|l| x_r[l] + dx[l]);
-                let eps = lanes(|l| (xd[l] - xd_r[l]) + alpha * (x[l] - xr[l]));
-                let (xs, xds) = if state_regressor {
-                    (lanes(|l| x[l] - p.origin[l]), xd)
-                } else {
-                    (lanes(|l| x[l] - xr[l]), lanes(|l| xd[l] - xd_r[l]))
-                };
-                let xro = lanes(|l| xr[l] - p.origin[l]);
-                let mut xiv = load(xi, b);
-                let mut xidot = splat(0.0);
-                if reference_on {
-                    if first {
-                        xiv = lanes(|l| ks[l] * xro[l] + kd[l] * xd_r[l]); // eq 16, first tick
-                    }
-                    // eq 15 (rate): the model force F + xi_r, or (sensed) the measured f_ext.
-                    let force = if sensed { load(s.f_ext, b) } else { lanes(|l| f[l] + xiv[l]) };
-                    let fd = load(s.f_d, b);
-                    xidot = lanes(|l| p.q_r[l] * (fd[l] - force[l]));
-                }
-                let coupled = match coupling {
-                    Coupling::Rate => lanes(|l| p.q_r[l] * xidot[l]),
-                    Coupling::Increment => lanes(|l| p.q_r[l] * xidot[l] * h),
-                    Coupling::Off => splat(0.0),
-                };
-                // = trajectory_step per lane: Omega_1..3 (eqs 36, 38, 40), bounded.
-                let om: Q3 = [
-                    bound(
-                        lanes(|l| ks[l] + h * p.q_s[l] * (eps[l] * xs[l] - beta * ks[l])),
-                        p.ks_lo,
-                        p.ks_hi,
-                    ),
-                    bound(
-                        lanes(|l| kd[l] + h * p.q_d[l] * (eps[l] * xds[l] - beta * kd[l])),
-                        p.kd_lo,
-                        p.kd_hi,
-                    ),
-                    lanes(|l| f[l] + h * p.q_f[l] * ((eps[l] + coupled[l]) - beta * f[l])),
-                ];
-                let targets = [om[0], om[1], om[2], xidot];
-                if !all_finite(targets) {
-                    return Err(LawError::NonFinite { dof: 4 * b + first_non_finite(targets) });
-                }
-                // Step 5: the weights; `rule(theta_n, g_n, r_n)` per variant.
-                let (thu, gu, ru) = (&mut th[lo..hi], &g[lo..hi], &rden[lo..hi]);
-                let yn = match V {
-                    V_PROJECTION => {
-                        let k = q3(|q| lanes(|l| (om[q][l] - y[q][l]) * inv_gsq));
-                        let rule = Projection { k, active, p };
-                        if every_tick {
-                            let d = lanes::update_delta(thu, gu, ru, &rule);
-                            q3(|q| lanes(|l| y[q][l] + d[q][l]))
-                        } else {
-                            lanes::update(thu, gu, ru, &rule)
-                        }
-                    }
-                    V_PRACTICAL => {
-                        let rule = Practical { om, y, p };
-                        let yn = lanes::update(thu, gu, ru, &rule);
-                        // g_n = 0 outside [lo, hi): theta_n <- Omega - theta^T g there.
-                        let (head, rest) = th.split_at_mut(lo);
-                        for t in head.iter_mut().chain(rest[hi - lo..].iter_mut()) {
-                            *t = rule.apply(*t, 0.0, 0.0);
-                        }
-                        yn
-                    }
-                    _ => {
-                        let rule = Exact { om, y, p };
-                        if every_tick {
-                            let d = lanes::update_delta(thu, gu, ru, &rule);
-                            q3(|q| lanes(|l| y[q][l] + d[q][l]))
-                        } else {
-                            lanes::update(thu, gu, ru, &rule)
-                        }
-                    }
-                };
-                // sum g = 1 only to rounding: bound the new theta^T g as well.
-                let yn = bound_q3(yn, p);
-                if !all_finite(yn) {
-                    return Err(LawError::NonFinite { dof: 4 * b + first_non_finite(yn) });
-                }
-                // Step 6 (eq 18), as `dof_commit`, per lane.
-                if reference_on {
-                    let dxi = lanes(|l| h * xidot[l]);
-                    xiv = lanes(|l| xiv[l] + dxi[l]);
-                    let d = if sensed {
-                        lanes(|l| -dxi[l] / yn[0][l])
-                    } else {
-                        lanes(|l| {
-                            (dxi[l] - (yn[0][l] - ks[l]) * xro[l] - (yn[1][l] - kd[l]) * xd_r[l])
-                                / yn[0][l]
-                        })
-                    };
-                    let lim = lanes(|l| p.rate_limit[l] * h);
-                    let d_lim = bound(d, lanes(|l| -lim[l]), lim);
-                    let neg_off = lanes(|l| -p.offset_limit[l]);
-                    let acc = bound(lanes(|l| dx[l] + d_lim[l]), neg_off, p.offset_limit);
-                    dx = select(lanes::finite(d), acc, dx);
-                    store(xi, b, xiv);
-                    store(dx_r, b, dx);
-                }
-                yn
-            } else {
-                [ks, kd, f]
-            };
-            // Step 7: outputs, eq 6 with the new values and the adapted reference.
-            let xr = lanes(|l| x_r[l] + dx[l]);
-            let (xs, xds) = if state_regressor {
-                (lanes(|l| x[l] - p.origin[l]), xd)
-            } else {
-                (lanes(|l| x[l] - xr[l]), lanes(|l| xd[l] - xd_r[l]))
-            };
-            let w = lanes(|l| -new[2][l] - new[0][l] * xs[l] - new[1][l] * xds[l]);
-            store(ks_d, b, new[0]);
-            store(kd_d, b, new[1]);
-            store(f_state, b, new[2]);
-            store(f_out, b, new[2]);
-            store(xr_out, b, xr);
-            store(xdr_out, b, xd_r);
-            store(w_out, b, w);
-            for l in 0..p.len {
-                let i = 4 * b + l;
-                ks_out[i * m + i] = new[0][l];
-                kd_out[i * m + i] = new[1][l];
+        let mut st = DofState {
+            theta,
+            xi: xi.as_mut_slice(),
+            dx_r: dx_r.as_mut_slice(),
+            ks_d,
+            kd_d,
+            f: f.as_mut_slice(),
+        };
+        let mut o = OutSlices {
+            m,
+            ks: out.k_s.as_mut_slice(),
+            kd: out.k_d.as_mut_slice(),
+            f: out.f.as_mut_slice(),
+            x_r: out.x_r.as_mut_slice(),
+            xd_r: out.xd_r.as_mut_slice(),
+            w: out.w.as_mut_slice(),
+        };
+        let nb = blocks.len();
+        let whole = nb == 1;
+        if !whole {
+            // Several blocks: the inputs are tested before the first block commits (the test
+            // folded into `parametric_block` covers its own block only).
+            if let Some(dof) = first_bad_input(&s) {
+                return Err(LawError::NonFinite { dof });
             }
+            o.ks.fill(0.0);
+            o.kd.fill(0.0);
         }
-        if update && reference_on {
+        let mut w_bad = false;
+        for (b, p) in blocks[..nb - 1].iter().enumerate() {
+            w_bad |= parametric_block::<V, 4>(&tk, &basis, &mut st, p, b, &s, &mut o, false)?;
+        }
+        let (b, p) = (nb - 1, &blocks[nb - 1]);
+        w_bad |= match m - 4 * b {
+            1 => parametric_block::<V, 1>(&tk, &basis, &mut st, p, b, &s, &mut o, whole),
+            2 => parametric_block::<V, 2>(&tk, &basis, &mut st, p, b, &s, &mut o, whole),
+            3 => parametric_block::<V, 3>(&tk, &basis, &mut st, p, b, &s, &mut o, whole),
+            _ => parametric_block::<V, 4>(&tk, &basis, &mut st, p, b, &s, &mut o, whole),
+        }?;
+        if update && tk.reference_on {
             self.xi_ready = true;
+        }
+        self.tick += 1;
+        if w_bad {
+            // Eq 6 overflowed from finite values: the outputs are written, as for any tick.
+            let dof = out.w.iter().position(|v| !v.is_finite()).unwrap_or(0);
+            return Err(LawError::NonFinite { dof });
         }
         Ok(())
     }
@@ -1025,6 +924,280 @@ impl Biomimetic {
     }
 }
 
+/// The per-tick constants of the parametric path.
+struct TickConsts {
+    /// Step `dt * update_period` \[s\].
+    h: f64,
+    alpha: f64,
+    beta: f64,
+    /// This tick updates the weights.
+    update: bool,
+    /// `update_period = 1`.
+    every_tick: bool,
+    /// `xi_r` is initialized at this tick (eq 16).
+    first: bool,
+    reference_on: bool,
+    sensed: bool,
+    state_regressor: bool,
+    coupling: Coupling,
+}
+
+/// The basis values of a tick and what the update rules need of them.
+struct TickBasis<'a> {
+    g: &'a [f64],
+    /// Non-zero range of `g`.
+    lo: usize,
+    hi: usize,
+    /// Projection: `1 / g_a^T g_a`.
+    inv_gsq: f64,
+    /// Projection: activity threshold.
+    active: f64,
+    /// paper_exact: see `Biomimetic::rden` (valid in `[lo, hi)`).
+    rden: &'a [f64],
+}
+
+/// The law's state borrowed for one tick (per-DOF vectors of length `M`).
+struct DofState<'a> {
+    theta: &'a mut [Q3],
+    xi: &'a mut [f64],
+    dx_r: &'a mut [f64],
+    ks_d: &'a mut [f64],
+    kd_d: &'a mut [f64],
+    f: &'a mut [f64],
+}
+
+/// The output vectors of a tick (`ks`, `kd`: `M x M`, column-major).
+struct OutSlices<'a> {
+    m: usize,
+    ks: &'a mut [f64],
+    kd: &'a mut [f64],
+    f: &'a mut [f64],
+    x_r: &'a mut [f64],
+    xd_r: &'a mut [f64],
+    w: &'a mut [f64],
+}
+
+/// The first DOF with a non-finite entry in an input vector (the cold error path: the DOF
+/// `check_finite` names for a non-finite input vector).
+#[cold]
+#[inline(never)]
+fn first_bad_input(s: &Slices<'_>) -> Option<usize> {
+    let bad =
+        |i: usize| [s.x, s.xd, s.x_r, s.xd_r, s.f_d, s.f_ext].iter().any(|v| !v[i].is_finite());
+    (0..s.x.len()).find(|&i| bad(i))
+}
+
+/// `0 * v` per lane: zero for finite lanes, NaN otherwise (added to a tested value, it makes
+/// the test cover `v`).
+#[inline(always)]
+fn zero_of(v: V4) -> V4 {
+    lanes(|l| v[l] * 0.0)
+}
+
+/// One block of `L` DOFs (`4 b .. 4 b + L`) of the parametric tick for variant `V`: steps 1-7
+/// (see [`Biomimetic`]), writing the block's state and outputs; `whole`: the block holds every
+/// DOF (`M = L`) and writes the `M x M` matrices entirely. Returns whether eq 6's `w` is not
+/// finite in a lane (from finite inputs: the outputs are written all the same).
+///
+/// The input finiteness test is folded into the tests of values the tick computes anyway: on
+/// an update tick, every input reaches `Omega_3` (through `eps`) or `xidot_r`, or is added as
+/// `0 * v` to the tested `Omega_3`; on a tick without update, `x` and `xd` reach `w` and the
+/// others are added as `0 * v` to it. Both tests come before the block writes anything, so a
+/// non-finite input leaves the state and `out` as they were (with several blocks, the inputs
+/// are tested before the first one).
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn parametric_block<const V: u8, const L: usize>(
+    tk: &TickConsts,
+    bs: &TickBasis<'_>,
+    st: &mut DofState<'_>,
+    p: &BlockParams,
+    b: usize,
+    s: &Slices<'_>,
+    o: &mut OutSlices<'_>,
+    whole: bool,
+) -> Result<bool, LawError> {
+    use lanes::{load_n as ld, store_n as sto};
+    let (g, lo, hi, n) = (bs.g, bs.lo, bs.hi, bs.g.len());
+    let (h, alpha, beta) = (tk.h, tk.alpha, tk.beta);
+    let th = &mut st.theta[b * n..(b + 1) * n];
+    // Step 1: current values (eq 34), bounded (F is not bounded).
+    let y = lanes::dot(&th[lo..hi], &g[lo..hi]);
+    let ks = bound(y[0], p.ks_lo, p.ks_hi);
+    let kd = bound(y[1], p.kd_lo, p.kd_hi);
+    let f = y[2];
+    let mut dx = ld::<L>(st.dx_r, b);
+    let (x, xd, x_r, xd_r) =
+        (ld::<L>(s.x, b), ld::<L>(s.xd, b), ld::<L>(s.x_r, b), ld::<L>(s.xd_r, b));
+    let new: Q3 = if tk.update {
+        // Steps 2-4 (as `dof_targets`, per lane).
+        let xr = lanes(|l| x_r[l] + dx[l]);
+        let eps = lanes(|l| (xd[l] - xd_r[l]) + alpha * (x[l] - xr[l]));
+        let (xs, xds) = if tk.state_regressor {
+            (lanes(|l| x[l] - p.origin[l]), xd)
+        } else {
+            (lanes(|l| x[l] - xr[l]), lanes(|l| xd[l] - xd_r[l]))
+        };
+        let xro = lanes(|l| xr[l] - p.origin[l]);
+        let mut xiv = ld::<L>(st.xi, b);
+        let mut xidot = splat(0.0);
+        let (fd, fe) = (ld::<L>(s.f_d, b), ld::<L>(s.f_ext, b));
+        // The inputs that reach no tested target (see above).
+        let mut unseen = splat(0.0);
+        if tk.reference_on {
+            if tk.first {
+                xiv = lanes(|l| ks[l] * xro[l] + kd[l] * xd_r[l]); // eq 16, first tick
+            }
+            // eq 15 (rate): the model force F + xi_r, or (sensed) the measured f_ext.
+            let force = if tk.sensed { fe } else { lanes(|l| f[l] + xiv[l]) };
+            if !tk.sensed {
+                unseen = zero_of(fe);
+            }
+            xidot = lanes(|l| p.q_r[l] * (fd[l] - force[l]));
+        } else {
+            unseen = lanes(|l| fd[l] * 0.0 + fe[l] * 0.0);
+        }
+        let coupled = match tk.coupling {
+            Coupling::Rate => lanes(|l| p.q_r[l] * xidot[l]),
+            Coupling::Increment => lanes(|l| p.q_r[l] * xidot[l] * h),
+            Coupling::Off => splat(0.0),
+        };
+        // = trajectory_step per lane: Omega_1..3 (eqs 36, 38, 40), bounded.
+        let om: Q3 = [
+            bound(
+                lanes(|l| ks[l] + h * p.q_s[l] * (eps[l] * xs[l] - beta * ks[l])),
+                p.ks_lo,
+                p.ks_hi,
+            ),
+            bound(
+                lanes(|l| kd[l] + h * p.q_d[l] * (eps[l] * xds[l] - beta * kd[l])),
+                p.kd_lo,
+                p.kd_hi,
+            ),
+            lanes(|l| f[l] + h * p.q_f[l] * ((eps[l] + coupled[l]) - beta * f[l])),
+        ];
+        let targets = [om[0], om[1], lanes(|l| om[2][l] + unseen[l]), xidot];
+        if !all_finite(targets) {
+            // Cold: a non-finite input is named as `check_finite` names it.
+            let dof = first_bad_input(s).unwrap_or(4 * b + first_non_finite(targets));
+            return Err(LawError::NonFinite { dof });
+        }
+        // Step 5: the weights; `rule(theta_n, g_n, r_n)` per variant.
+        let (thu, gu, ru) = (&mut th[lo..hi], &g[lo..hi], &bs.rden[lo..hi]);
+        let yn = match V {
+            V_PROJECTION => {
+                let k = q3(|q| lanes(|l| (om[q][l] - y[q][l]) * bs.inv_gsq));
+                let rule = Projection { k, active: bs.active, p };
+                if tk.every_tick {
+                    let d = lanes::update_delta(thu, gu, ru, &rule);
+                    q3(|q| lanes(|l| y[q][l] + d[q][l]))
+                } else {
+                    lanes::update(thu, gu, ru, &rule)
+                }
+            }
+            V_PRACTICAL => {
+                let rule = Practical { om, y, p };
+                let yn = lanes::update(thu, gu, ru, &rule);
+                // g_n = 0 outside [lo, hi): theta_n <- Omega - theta^T g there.
+                let (head, rest) = th.split_at_mut(lo);
+                for t in head.iter_mut().chain(rest[hi - lo..].iter_mut()) {
+                    *t = rule.apply(*t, 0.0, 0.0);
+                }
+                yn
+            }
+            _ => {
+                let rule = Exact { om, y, p };
+                if tk.every_tick {
+                    let d = lanes::update_delta(thu, gu, ru, &rule);
+                    q3(|q| lanes(|l| y[q][l] + d[q][l]))
+                } else {
+                    lanes::update(thu, gu, ru, &rule)
+                }
+            }
+        };
+        // sum g = 1 only to rounding: bound the new theta^T g as well.
+        let yn = bound_q3(yn, p);
+        if !all_finite(yn) {
+            return Err(LawError::NonFinite { dof: 4 * b + first_non_finite(yn) });
+        }
+        // Step 6 (eq 18), as `dof_commit`, per lane.
+        if tk.reference_on {
+            let dxi = lanes(|l| h * xidot[l]);
+            xiv = lanes(|l| xiv[l] + dxi[l]);
+            let d = if tk.sensed {
+                lanes(|l| -dxi[l] / yn[0][l])
+            } else {
+                lanes(|l| {
+                    (dxi[l] - (yn[0][l] - ks[l]) * xro[l] - (yn[1][l] - kd[l]) * xd_r[l]) / yn[0][l]
+                })
+            };
+            let lim = lanes(|l| p.rate_limit[l] * h);
+            let d_lim = bound(d, lanes(|l| -lim[l]), lim);
+            let neg_off = lanes(|l| -p.offset_limit[l]);
+            let acc = bound(lanes(|l| dx[l] + d_lim[l]), neg_off, p.offset_limit);
+            dx = select(lanes::finite(d), acc, dx);
+            sto::<L>(st.xi, b, xiv);
+            sto::<L>(st.dx_r, b, dx);
+        }
+        yn
+    } else {
+        [ks, kd, f]
+    };
+    // Step 7: outputs, eq 6 with the new values and the adapted reference.
+    let xr = lanes(|l| x_r[l] + dx[l]);
+    let (xs, xds) = if tk.state_regressor {
+        (lanes(|l| x[l] - p.origin[l]), xd)
+    } else {
+        (lanes(|l| x[l] - xr[l]), lanes(|l| xd[l] - xd_r[l]))
+    };
+    let w = lanes(|l| -new[2][l] - new[0][l] * xs[l] - new[1][l] * xds[l]);
+    let mut w_bad = false;
+    let tested = if tk.update {
+        w // every input was tested with the targets
+    } else {
+        // Without update `x`, `xd` reach `w` (and `x_r`, `xd_r` with the error regressor).
+        let (fd, fe) = (ld::<L>(s.f_d, b), ld::<L>(s.f_ext, b));
+        let mut unseen = lanes(|l| fd[l] * 0.0 + fe[l] * 0.0);
+        if tk.state_regressor {
+            unseen = lanes(|l| unseen[l] + (x_r[l] * 0.0 + xd_r[l] * 0.0));
+        }
+        lanes(|l| w[l] + unseen[l])
+    };
+    if !all_finite([tested]) {
+        if let Some(dof) = first_bad_input(s) {
+            return Err(LawError::NonFinite { dof });
+        }
+        w_bad = true;
+    }
+    sto::<L>(st.ks_d, b, new[0]);
+    sto::<L>(st.kd_d, b, new[1]);
+    sto::<L>(st.f, b, new[2]);
+    sto::<L>(o.f, b, new[2]);
+    sto::<L>(o.x_r, b, xr);
+    sto::<L>(o.xd_r, b, xd_r);
+    sto::<L>(o.w, b, w);
+    if whole {
+        // M = L: the M x M matrices written entirely in constant-size loops (the off-diagonals
+        // as zeros; no `fill` call).
+        let (ks, kd) = (&mut o.ks[..L * L], &mut o.kd[..L * L]);
+        for j in 0..L {
+            for i in 0..L {
+                ks[j * L + i] = if i == j { new[0][i] } else { 0.0 };
+                kd[j * L + i] = if i == j { new[1][i] } else { 0.0 };
+            }
+        }
+    } else {
+        // Zeroed by the caller; the diagonal of this block.
+        let m = o.m;
+        for l in 0..L {
+            let i = 4 * b + l;
+            o.ks[i * m + i] = new[0][l];
+            o.kd[i * m + i] = new[1][l];
+        }
+    }
+    Ok(w_bad)
+}
+
 /// Solve `A x = b` in place by Gaussian elimination with partial pivoting (small `M`).
 /// Returns `false` for a (numerically) singular `A`; `b` is then unspecified.
 fn solve_in_place(a: &mut DMatrix<f64>, b: &mut DVector<f64>) -> bool {
@@ -1075,33 +1248,24 @@ impl Biomimetic {
     ) -> Result<(), LawError> {
         debug_assert_eq!(input.x.len(), self.m);
         debug_assert_eq!(out.f.len(), self.m);
+        let update = self.period == 1 || self.tick % self.period as u64 == 0;
+        let h = input.dt * self.period as f64;
+        // The parametric path tests its inputs itself (folded into its own tests).
+        match (self.form, self.update) {
+            (Form::Trajectory, _) => {}
+            (Form::Parametric, Update::Projection) => {
+                return self.step_parametric::<V_PROJECTION>(input, shared_g, out, update, h);
+            }
+            (Form::Parametric, Update::PaperPractical) => {
+                return self.step_parametric::<V_PRACTICAL>(input, shared_g, out, update, h);
+            }
+            (Form::Parametric, Update::PaperExact) => {
+                return self.step_parametric::<V_EXACT>(input, shared_g, out, update, h);
+            }
+        }
         if !inputs_finite(&Slices::of(input)) {
             // Cold path: the shared check names the DOF.
             check_finite(input)?;
-        }
-        let update = self.period == 1 || self.tick % self.period as u64 == 0;
-        let h = input.dt * self.period as f64;
-        let parametric = match (self.form, self.update) {
-            (Form::Trajectory, _) => None,
-            (Form::Parametric, Update::Projection) => {
-                Some(self.step_parametric::<V_PROJECTION>(input, shared_g, out, update, h))
-            }
-            (Form::Parametric, Update::PaperPractical) => {
-                Some(self.step_parametric::<V_PRACTICAL>(input, shared_g, out, update, h))
-            }
-            (Form::Parametric, Update::PaperExact) => {
-                Some(self.step_parametric::<V_EXACT>(input, shared_g, out, update, h))
-            }
-        };
-        if let Some(r) = parametric {
-            r?;
-            self.tick += 1;
-            // The outputs are written; w may still overflow from finite values.
-            if lanes::sum(out.w.as_slice(), |x| x * 0.0) != 0.0 {
-                let dof = out.w.iter().position(|v| !v.is_finite()).unwrap_or(0);
-                return Err(LawError::NonFinite { dof });
-            }
-            return Ok(());
         }
         match (self.form, self.full, self.update) {
             (Form::Trajectory, true, _) => self.step_full(input, update, h)?,

@@ -89,3 +89,102 @@ fn every_variant_stays_in_bounds_and_finite_under_random_input() {
         stress(&cfg, 100_000, 3);
     }
 }
+
+/// One tick of `l` at tick `k` with the inputs `v` (phase moving with `k`).
+fn tick(
+    l: &mut dyn AdaptationLaw,
+    v: &[DVector<f64>; 6],
+    k: usize,
+    out: &mut Impedance,
+) -> Result<(), LawError> {
+    let input = LawInput {
+        t: k as f64 * 1e-3,
+        dt: 1e-3,
+        phase: (-4.0 * k as f64 / 50.0).exp(),
+        x: &v[0],
+        xd: &v[1],
+        x_r: &v[2],
+        xd_r: &v[3],
+        f_d: &v[4],
+        f_ext: &v[5],
+    };
+    l.step(&input, out)
+}
+
+#[test]
+fn a_non_finite_input_is_named_and_changes_nothing_in_any_configuration() {
+    // The parametric tick folds its input test into the values it tests anyway (targets on an
+    // update tick, eq 6's w otherwise), so every input field must be covered in every
+    // configuration where some inputs reach neither: reference adaptation off (f_d, f_ext
+    // unused), the model force (f_ext unused), the state regressor on a skipped tick (x_r,
+    // xd_r unused), and several blocks of DOFs (M = 6).
+    use compliant_adapt::Regressor;
+    use compliant_adapt_biomimetic::ReferenceForce;
+    let mut cases = 0;
+    for update in [Update::Projection, Update::PaperPractical, Update::PaperExact] {
+        for (q_r, reference_force) in [
+            (0.0, ReferenceForce::Model),
+            (0.05, ReferenceForce::Model),
+            (0.05, ReferenceForce::Sensed),
+        ] {
+            for regressor in [Regressor::State, Regressor::Error] {
+                for update_period in [1, 2] {
+                    let cfg = BiomimeticConfig {
+                        update,
+                        q_r: PerDof::Scalar(q_r),
+                        reference_force,
+                        regressor: regressor.clone(),
+                        update_period,
+                        ..BiomimeticConfig::drawing()
+                    };
+                    for m in [3, 6] {
+                        // Warm-up ticks 1 and 2: with update_period 2 the bad tick is a skipped
+                        // one, then an update one.
+                        for warm in [1, 2] {
+                            for field in 0..6 {
+                                for dof in 0..m {
+                                    for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+                                        check_bad_input(&cfg, m, warm, field, dof, bad);
+                                        cases += 1;
+                                    }
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+    assert_eq!(cases, 3 * 3 * 2 * 2 * 2 * 6 * 9 * 3);
+}
+
+/// After `warm` finite ticks, a tick with `v[field][dof] = bad` returns `NonFinite { dof }`,
+/// leaves `out` and the law's state as they were (the next finite tick equals that of a law
+/// that never saw the bad tick, bit for bit).
+fn check_bad_input(
+    cfg: &BiomimeticConfig,
+    m: usize,
+    warm: usize,
+    field: usize,
+    dof: usize,
+    bad: f64,
+) {
+    let (mut a, mut b) = (law(cfg, m, 15), law(cfg, m, 15));
+    let (mut oa, mut ob) = (Impedance::zeros(m), Impedance::zeros(m));
+    let mut v = [0; 6].map(|j| DVector::from_fn(m, |i, _| 0.1 * (j + 1) as f64 - 0.03 * i as f64));
+    for k in 0..warm {
+        tick(&mut a, &v, k, &mut oa).unwrap();
+        tick(&mut b, &v, k, &mut ob).unwrap();
+    }
+    let before = oa.clone();
+    let good = v[field][dof];
+    v[field][dof] = bad;
+    let what = format!("{:?} M {m} warm {warm} field {field} dof {dof} {bad}", cfg.update);
+    assert_eq!(tick(&mut a, &v, warm, &mut oa), Err(LawError::NonFinite { dof }), "{what}");
+    assert_eq!(oa, before, "out changed: {what}");
+    v[field][dof] = good;
+    tick(&mut a, &v, warm, &mut oa).unwrap();
+    tick(&mut b, &v, warm, &mut ob).unwrap();
+    assert_eq!(oa, ob, "state changed: {what}");
+    assert_eq!(a.learned(), b.learned(), "{what}");
+}
