@@ -160,6 +160,8 @@ struct Fitted {
     scaled: Vec<bool>,
     /// `weights` row-major (`M * N`), for contiguous dot products in `step`.
     rows: Vec<f64>,
+    /// `weights` packed for [`dots_fixed`] (`M * N`).
+    packed: Vec<f64>,
 }
 
 impl Fitted {
@@ -171,7 +173,8 @@ impl Fitted {
         scaled: Vec<bool>,
     ) -> Self {
         let rows = weights.transpose().as_slice().to_vec();
-        Self { weights, start, goal, duration, scaled, rows }
+        let packed = pack_weights(&weights);
+        Self { weights, start, goal, duration, scaled, rows, packed }
     }
 }
 
@@ -544,32 +547,120 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
     (s[0] + s[1]) + (s[2] + s[3]) + tail
 }
 
-/// `out[j] = dot(g, rows[j N..(j + 1) N])` for `M` DOFs at once (one pass over `g`, loaded
-/// once per chunk for all DOFs): per DOF the same four lane sums and the same tail as [`dot`],
-/// so the same values bit for bit.
-#[inline(always)]
-fn dots_fixed<const M: usize>(g: &[f64], rows: &[f64], out: &mut [f64]) {
-    let n = g.len();
-    debug_assert_eq!(rows.len(), M * n);
-    debug_assert_eq!(out.len(), M);
-    let rows: [&[f64]; M] = std::array::from_fn(|j| &rows[j * n..(j + 1) * n]);
+/// `weights` (`M x N`) in the order [`dots_fixed`] reads them: for each chunk of four basis
+/// functions, the four weights of row 0, then of row 1, ..., row `M - 1`; then for each of the
+/// last `N mod 4` functions, its `M` weights (one contiguous stream, no per-row offsets).
+fn pack_weights(weights: &DMatrix<f64>) -> Vec<f64> {
+    let (m, n) = weights.shape();
     let full = n / 4 * 4;
+    let mut packed = Vec::with_capacity(m * n);
+    for c in (0..full).step_by(4) {
+        for j in 0..m {
+            packed.extend((c..c + 4).map(|i| weights[(j, i)]));
+        }
+    }
+    for i in full..n {
+        packed.extend((0..m).map(|j| weights[(j, i)]));
+    }
+    packed
+}
+
+/// `out[j] = dot(g, theta_j)` for `M` DOFs at once, from the weights packed by
+/// [`pack_weights`] (one pass over `g` and one over the weights): per DOF the same four lane
+/// sums and the same in-order tail as [`dot`], so the same values bit for bit. (With the
+/// row-major layout LLVM interleaved the rows with shuffles: about twice the instructions.)
+#[inline(always)]
+fn dots_fixed<const M: usize>(g: &[f64], packed: &[f64], out: &mut [f64; M]) {
+    let full = g.len() / 4 * 4;
+    debug_assert_eq!(packed.len(), M * g.len());
+    let (body, tail_w) = packed.split_at(M * full);
     let mut s = [[0.0f64; 4]; M];
-    for (c, gc) in g[..full].chunks_exact(4).enumerate() {
-        for (sj, r) in s.iter_mut().zip(&rows) {
-            let w = &r[4 * c..4 * c + 4];
+    for (gc, wc) in g[..full].chunks_exact(4).zip(body.chunks_exact(4 * M)) {
+        for (sj, w) in s.iter_mut().zip(wc.chunks_exact(4)) {
             for l in 0..4 {
                 sj[l] += w[l] * gc[l];
             }
         }
     }
-    for ((o, sj), r) in out.iter_mut().zip(&s).zip(&rows) {
-        // As `Iterator::sum` in `dot`: from -0.0, in order.
-        let mut tail = -0.0f64;
-        for (w, gi) in r[full..].iter().zip(&g[full..]) {
-            tail += w * gi;
+    // An optimization barrier (the values pass unchanged): without it LLVM's SLP vectorizer
+    // pairs the DOFs of the final lane sums and then transposes every chunk of weights into
+    // that layout with shuffles (38 instead of 20 instructions per chunk at M = 3).
+    let s = std::hint::black_box(s);
+    // As `Iterator::sum` in `dot`: from -0.0, in order.
+    let mut tail = [-0.0f64; M];
+    for (gi, w) in g[full..].iter().zip(tail_w.chunks_exact(M)) {
+        for (t, w) in tail.iter_mut().zip(w) {
+            *t += w * gi;
         }
-        *o = (sj[0] + sj[1]) + (sj[2] + sj[3]) + tail;
+    }
+    for ((o, sj), t) in out.iter_mut().zip(&s).zip(&tail) {
+        *o = (sj[0] + sj[1]) + (sj[2] + sj[3]) + t;
+    }
+}
+
+/// The per-step constants of the transformation system (eqs 24-25).
+#[derive(Debug, Clone, Copy)]
+struct StepConsts {
+    /// Phase `s` of this step.
+    s: f64,
+    /// Step `dt` (s).
+    dt: f64,
+    az: f64,
+    bz: f64,
+    /// `1 / tau` (1/s).
+    inv_tau: f64,
+}
+
+/// The per-DOF state and outputs of one step (slices of length at least `M`).
+struct Dofs<'a> {
+    amp: &'a [f64],
+    goal: &'a [f64],
+    xs: &'a mut [f64],
+    zs: &'a mut [f64],
+    ox: &'a mut [f64],
+    oxd: &'a mut [f64],
+    oxdd: &'a mut [f64],
+}
+
+/// One semi-implicit Euler step of eqs 24-25 for one DOF with forcing weight sum `gw`
+/// (`g^T theta`): `z` first, then `x` with the new `z`. Returns `(x, xd, xdd)`.
+#[inline(always)]
+fn transform(
+    c: StepConsts,
+    gw: f64,
+    amp: f64,
+    goal: f64,
+    x: &mut f64,
+    z: &mut f64,
+) -> (f64, f64, f64) {
+    let force = amp * c.s * gw;
+    let zd = (c.az * (c.bz * (goal - *x) - *z) + force) * c.inv_tau;
+    *z += c.dt * zd;
+    *x += c.dt * *z * c.inv_tau;
+    (*x, *z * c.inv_tau, zd * c.inv_tau)
+}
+
+/// The dot products and the transformation system for `M` DOFs known at compile time: fixed
+/// arrays (no bounds checks, and LLVM pairs DOFs in SIMD lanes), the same operations per DOF
+/// as the generic path, so the same values bit for bit.
+#[inline(always)]
+fn step_fixed<const M: usize>(c: StepConsts, g: &[f64], packed: &[f64], d: Dofs<'_>) {
+    let (Some(amp), Some(goal), Some(xs), Some(zs), Some(ox), Some(oxd), Some(oxdd)) = (
+        d.amp.first_chunk::<M>(),
+        d.goal.first_chunk::<M>(),
+        d.xs.first_chunk_mut::<M>(),
+        d.zs.first_chunk_mut::<M>(),
+        d.ox.first_chunk_mut::<M>(),
+        d.oxd.first_chunk_mut::<M>(),
+        d.oxdd.first_chunk_mut::<M>(),
+    ) else {
+        debug_assert!(false, "DOF buffers shorter than M = {M}");
+        return;
+    };
+    let mut dots = [0.0; M];
+    dots_fixed::<M>(g, packed, &mut dots);
+    for j in 0..M {
+        (ox[j], oxd[j], oxdd[j]) = transform(c, dots[j], amp[j], goal[j], &mut xs[j], &mut zs[j]);
     }
 }
 
@@ -705,42 +796,36 @@ impl TrajectoryEncoder for Dmp {
         let s = self.s;
         self.basis.eval(s, &mut self.g);
         self.g_valid = true;
-        let inv_tau = 1.0 / tau;
+        let c = StepConsts { s, dt, az, bz, inv_tau: 1.0 / tau };
         let n = self.g.len();
         // Slices, not `DVector[j]` (nalgebra's linear index costs an integer division).
-        // Everything cut to `m` first and walked by iterators: no per-DOF bounds checks.
-        let (ox, oxd, oxdd) = (
-            &mut out.x.as_mut_slice()[..m],
-            &mut out.xd.as_mut_slice()[..m],
-            &mut out.xdd.as_mut_slice()[..m],
-        );
-        let (amp, goal, xs, zs) =
-            (&self.amplitude[..m], &self.goal[..m], &mut self.x[..m], &mut self.z[..m]);
-        let (g, rows, dots) = (&self.g[..n], &f.rows[..m * n], &mut self.dots[..m]);
+        let (ox, oxd, oxdd) = (out.x.as_mut_slice(), out.xd.as_mut_slice(), out.xdd.as_mut_slice());
+        let (amp, goal, xs, zs) = (&self.amplitude, &self.goal, &mut self.x, &mut self.z);
+        let g = &self.g[..n];
+        let dofs = Dofs { amp, goal, xs, zs, ox, oxd, oxdd };
         match m {
-            1 => dots_fixed::<1>(g, rows, dots),
-            2 => dots_fixed::<2>(g, rows, dots),
-            3 => dots_fixed::<3>(g, rows, dots),
-            4 => dots_fixed::<4>(g, rows, dots),
-            6 => dots_fixed::<6>(g, rows, dots),
-            7 => dots_fixed::<7>(g, rows, dots),
+            1 => step_fixed::<1>(c, g, &f.packed, dofs),
+            2 => step_fixed::<2>(c, g, &f.packed, dofs),
+            3 => step_fixed::<3>(c, g, &f.packed, dofs),
+            4 => step_fixed::<4>(c, g, &f.packed, dofs),
+            6 => step_fixed::<6>(c, g, &f.packed, dofs),
+            7 => step_fixed::<7>(c, g, &f.packed, dofs),
             _ => {
+                // Everything cut to `m` first and walked by iterators: no per-DOF bounds checks.
+                let (rows, dots) = (&f.rows[..m * n], &mut self.dots[..m]);
                 for (d, w) in dots.iter_mut().zip(rows.chunks_exact(n)) {
                     *d = dot(g, w);
                 }
+                let Dofs { amp, goal, xs, zs, ox, oxd, oxdd } = dofs;
+                let per_dof = ox[..m].iter_mut().zip(&mut oxd[..m]).zip(&mut oxdd[..m]);
+                let state =
+                    xs[..m].iter_mut().zip(&mut zs[..m]).zip(amp[..m].iter().zip(&goal[..m]));
+                for ((((ox, oxd), oxdd), ((x, z), (amp, goal))), gw) in
+                    per_dof.zip(state).zip(dots.iter())
+                {
+                    (*ox, *oxd, *oxdd) = transform(c, *gw, *amp, *goal, x, z);
+                }
             }
-        }
-        let per_dof = ox.iter_mut().zip(oxd.iter_mut()).zip(oxdd.iter_mut());
-        let state = xs.iter_mut().zip(zs.iter_mut()).zip(amp.iter().zip(goal));
-        for ((((ox, oxd), oxdd), ((x, z), (amp, goal))), gw) in per_dof.zip(state).zip(dots.iter())
-        {
-            let force = amp * s * gw;
-            let zd = (az * (bz * (goal - *x) - *z) + force) * inv_tau;
-            *z += dt * zd;
-            *x += dt * *z * inv_tau;
-            *ox = *x;
-            *oxd = *z * inv_tau;
-            *oxdd = zd * inv_tau;
         }
         out.phase = s;
         out.t = self.t;
@@ -789,8 +874,9 @@ mod tests {
                 .collect();
             let rows: Vec<f64> =
                 (0..M * n).map(|k| (k as f64 * 1.3).cos() * 10f64.powi(k as i32 % 7 - 3)).collect();
-            let mut out = vec![0.0; M];
-            dots_fixed::<M>(&g, &rows, &mut out);
+            let packed = pack_weights(&DMatrix::from_row_slice(M, n, &rows));
+            let mut out = [0.0; M];
+            dots_fixed::<M>(&g, &packed, &mut out);
             for j in 0..M {
                 let d = dot(&g, &rows[j * n..(j + 1) * n]);
                 assert_eq!(out[j].to_bits(), d.to_bits(), "M = {M}, N = {n}, DOF {j}");
@@ -803,6 +889,100 @@ mod tests {
             check::<4>(n);
             check::<6>(n);
             check::<7>(n);
+        }
+    }
+
+    /// A local normalized Gaussian basis from the shared kernel (this crate may not depend on
+    /// the `gaussian` plugin).
+    #[derive(Debug)]
+    struct KernelBasis {
+        c: Vec<f64>,
+        h: Vec<f64>,
+    }
+
+    impl Basis for KernelBasis {
+        fn len(&self) -> usize {
+            self.c.len()
+        }
+        fn eval(&self, s: f64, g: &mut [f64]) {
+            compliant_basis::kernel::normalized_gaussians(s, &self.c, &self.h, g);
+        }
+        fn centers(&self) -> &[f64] {
+            &self.c
+        }
+        fn name(&self) -> &'static str {
+            "kernel"
+        }
+    }
+
+    #[test]
+    fn step_equals_the_plain_formula_bit_for_bit() {
+        // Every M the step dispatches to a fixed-size path, and two generic ones (5, 9), N with
+        // several remainders mod 4: the rollout against the transformation system written out
+        // per DOF with `dot` over row-major weights (the step before the packed layout and the
+        // fixed-size paths), compared bit for bit at every step, past the end of the movement.
+        for m in [1, 2, 3, 4, 5, 6, 7, 9] {
+            for n in [3, 13, 15, 16] {
+                let c = compliant_basis::kernel::time_spaced_centers(n, 4.0);
+                let h = compliant_basis::kernel::overlap_widths(&c, 0.2).unwrap();
+                let h = h.iter().map(|h| 0.5 * h).collect();
+                let basis: Arc<dyn Basis> = Arc::new(KernelBasis { c, h });
+                let dofs: Vec<String> = (0..m).map(|j| format!("q{j}")).collect();
+                let mut dmp = Dmp::new(DmpConfig::default(), basis.clone(), dofs);
+                let weights =
+                    DMatrix::from_fn(m, n, |j, i| ((j * 17 + i * 5) as f64 * 0.61).sin() * 80.0);
+                let start = DVector::from_fn(m, |j, _| 0.1 * j as f64 - 0.2);
+                // DOF 1 (when present) is unscaled: start = goal.
+                let goal =
+                    DVector::from_fn(
+                        m,
+                        |j, _| if j == 1 { start[j] } else { 0.3 + 0.05 * j as f64 },
+                    );
+                let p = MotionParams {
+                    encoder: "dmp".into(),
+                    weights: weights.clone(),
+                    start: start.clone(),
+                    goal: goal.clone(),
+                    duration: 0.8,
+                };
+                dmp.load_params(&p).unwrap();
+                let rows = weights.transpose().as_slice().to_vec();
+                let (az, bz, als, tau) = (25.0, 6.25, 4.0f64, 0.8);
+                let amp: Vec<f64> =
+                    (0..m)
+                        .map(|j| {
+                            if (goal[j] - start[j]).abs() >= 1e-3 {
+                                goal[j] - start[j]
+                            } else {
+                                1.0
+                            }
+                        })
+                        .collect();
+                let (mut x, mut z) = (start.as_slice().to_vec(), vec![0.0; m]);
+                let (mut out, mut g) = (Reference::zeros(m), vec![0.0; n]);
+                let (dt, mut s) = (1e-3, 1.0f64);
+                let decay = (-als * dt / tau).exp();
+                for k in 0..1200 {
+                    dmp.step(dt, &mut out);
+                    s *= decay;
+                    basis.eval(s, &mut g);
+                    for j in 0..m {
+                        let force = amp[j] * s * dot(&g, &rows[j * n..(j + 1) * n]);
+                        let zd = (az * (bz * (goal[j] - x[j]) - z[j]) + force) * (1.0 / tau);
+                        z[j] += dt * zd;
+                        x[j] += dt * z[j] * (1.0 / tau);
+                        let want = [x[j], z[j] * (1.0 / tau), zd * (1.0 / tau)];
+                        let got = [out.x[j], out.xd[j], out.xdd[j]];
+                        for (w, o) in want.iter().zip(&got) {
+                            assert_eq!(
+                                w.to_bits(),
+                                o.to_bits(),
+                                "M = {m}, N = {n}, step {k}, DOF {j}"
+                            );
+                        }
+                    }
+                }
+            }
         }
     }
 
