@@ -192,6 +192,13 @@ impl Default for PointMassConfig {
 type V3 = [f64; 3];
 type M3 = [[f64; 3]; 3];
 
+/// True when every entry is finite, without a branch per entry: `x * 0` is `+-0` for a finite
+/// `x` and NaN for an infinite or NaN one, so the sum is zero exactly when all are finite.
+#[inline(always)]
+fn all_finite(v: &V3) -> bool {
+    v[0] * 0.0 + v[1] * 0.0 + v[2] * 0.0 == 0.0
+}
+
 /// The first `src.len()` (1 to 3) entries of `out` from `src`, by slice patterns: a few moves
 /// instead of a call to `memcpy` (as `copy_from_slice` with a run-time length compiles to).
 #[inline(always)]
@@ -227,6 +234,8 @@ struct Segment {
     d: V3,
     phi_t: [[f64; 6]; 6],
     psi_t: [[f64; 6]; 3],
+    /// The diagonal of `k` when its off-diagonal entries are zero (uncoupled environment).
+    k_diag: Option<V3>,
     /// The same propagator when it is block-diagonal, one 2 x 2 block (and 2 x 1 `psi`) per
     /// DOF (see [`Blocks`]); `None` for coupled DOFs.
     blocks: Option<Blocks>,
@@ -311,6 +320,7 @@ fn free_segment() -> Segment {
         d: [0.0; 3],
         phi_t: [[0.0; 6]; 6],
         psi_t: [[0.0; 6]; 3],
+        k_diag: Some([0.0; 3]),
         blocks: None,
     }
 }
@@ -440,6 +450,8 @@ impl PointMassConfig {
             let mut seg = free_segment();
             seg.start = s.start;
             seg.k = kmat;
+            let coupled = (0..3).any(|i| (0..3).any(|j| i != j && kmat[i][j] != 0.0));
+            seg.k_diag = (!coupled).then(|| std::array::from_fn(|i| kmat[i][i]));
             for i in 0..n {
                 seg.d[i] = d[i];
                 seg.f0[i] = f[i] - (0..n).map(|j| kmat[i][j] * o[j]).sum::<f64>();
@@ -605,12 +617,23 @@ impl PointMass {
 
     /// External force `f_ext(t, x, xd)` per DOF (environment + walls + pushes); returns the
     /// wall part's largest magnitude.
+    #[inline(always)]
     fn external(&self, t: f64, x: &V3, v: &V3, out: &mut V3) -> f64 {
         // Constant bounds: entries of DOFs beyond `n` are zero in the segment and the state.
         let s = self.segment(t);
-        for i in 0..3 {
-            out[i] =
-                s.f0[i] + s.d[i] * v[i] + s.k[i][0] * x[0] + s.k[i][1] * x[1] + s.k[i][2] * x[2];
+        match &s.k_diag {
+            // The full sum without its exact-zero terms: the same value (an exact-zero force
+            // may differ in the sign of its zero).
+            Some(k) => *out = std::array::from_fn(|i| s.f0[i] + s.d[i] * v[i] + k[i] * x[i]),
+            None => {
+                for i in 0..3 {
+                    out[i] = s.f0[i]
+                        + s.d[i] * v[i]
+                        + s.k[i][0] * x[0]
+                        + s.k[i][1] * x[1]
+                        + s.k[i][2] * x[2];
+                }
+            }
         }
         self.pushes_at(t, out);
         self.walls_at(x, v, out)
@@ -692,6 +715,7 @@ impl PointMass {
     }
 
     /// Tool outputs and the sensed wrench at the state `(x, v)` (= `q`, `qd`, zero-padded).
+    #[inline(always)]
     fn update_outputs(&mut self, x: V3, v: V3) {
         self.state.tool_position = Vector3::from(x);
         self.state.tool_linear_velocity = Vector3::from(v);
@@ -727,7 +751,8 @@ impl RobotBackend for PointMass {
         // Fixed-size (zero-padded) copies: the loops below have constant bounds.
         let mut tq = [0.0; 3];
         load_v3(tau.as_slice(), &mut tq);
-        if let Some(joint) = tq.iter().position(|t| !t.is_finite()) {
+        if !all_finite(&tq) {
+            let joint = tq.iter().position(|t| !t.is_finite()).unwrap_or(0);
             return Err(BackendError::NonFiniteTorque { joint });
         }
         let applied: V3 = std::array::from_fn(|i| tq[i].clamp(-self.effort[i], self.effort[i]));
@@ -745,8 +770,10 @@ impl RobotBackend for PointMass {
         store_v3(&v, self.state.qd.as_mut_slice());
         (self.pos, self.vel) = (x, v);
         self.steps += 1;
-        self.state.t = self.steps as f64 * self.dt;
-        if x.iter().chain(v.iter()).any(|v| !v.is_finite()) {
+        // Through i64: one conversion instruction (u64 -> f64 is a branchy sequence on x86-64),
+        // the same value for any step count below 2^63.
+        self.state.t = self.steps as i64 as f64 * self.dt;
+        if !(all_finite(&x) && all_finite(&v)) {
             return Err(BackendError::Diverged { t_ms: (self.state.t * 1e3) as u64 });
         }
         self.update_outputs(x, v);
@@ -814,7 +841,9 @@ mod tests {
     /// Uncoupled DOFs (diagonal mass, diagonal `K_S*`) give block-diagonal propagators, and the
     /// 2 x 2 block step equals the full 6 x 6 product bit for bit (its other terms are exact
     /// zeros, added to non-zero partial sums); coupled DOFs keep the full product. A whole
-    /// rollout with the blocks equals one without them, bit for bit.
+    /// rollout with the blocks and the diagonal `K_S*` equals one with the full products: the
+    /// state bit for bit, the sensed force as values (`==`: an exactly zero force may differ
+    /// in the sign of its zero).
     #[test]
     fn block_step_equals_full_step_bit_for_bit() {
         let bits = |v: &V3| v.map(f64::to_bits);
@@ -839,14 +868,17 @@ mod tests {
             }
             let mut with = uncoupled(n).build_backend().unwrap();
             let mut without = uncoupled(n).build_backend().unwrap();
-            without.free.blocks = None;
-            without.segments.iter_mut().for_each(|s| s.blocks = None);
+            for s in std::iter::once(&mut without.free).chain(&mut without.segments) {
+                assert!(s.k_diag.is_some());
+                (s.blocks, s.k_diag) = (None, None);
+            }
             for k in 0..400 {
                 let tau = DVector::from_fn(n, |i, _| ((k * 7 + i) as f64 * 0.1).sin() * 3.0);
                 with.step(&tau).unwrap();
                 without.step(&tau).unwrap();
                 let (a, b) = (with.state(), without.state());
-                assert_eq!((a.q.as_slice(), a.qd.as_slice()), (b.q.as_slice(), b.qd.as_slice()));
+                let bits = |v: &DVector<f64>| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                assert_eq!((bits(&a.q), bits(&a.qd)), (bits(&b.q), bits(&b.qd)));
                 assert_eq!(a.wrench, b.wrench);
             }
             assert_eq!(with.exact_steps(), 400);
@@ -865,5 +897,6 @@ mod tests {
         };
         let pm = stiff.build_backend().unwrap();
         assert!(pm.free.blocks.is_some() && pm.segments[0].blocks.is_none());
+        assert!(pm.segments[0].k_diag.is_none());
     }
 }
