@@ -100,6 +100,12 @@ impl ControllerConfig {
         BuildError::check_non_negative("posture_stiffness", self.posture_stiffness)?;
         BuildError::check_non_negative("posture_damping", self.posture_damping)?;
         BuildError::check_len("robot.effort_limits", n, spec.effort_limits.len())?;
+        if let Some(e) = spec.effort_limits.iter().find(|e| e.is_nan() || **e < 0.0) {
+            return Err(BuildError::invalid(
+                "robot.effort_limits",
+                format!("must be >= 0, got {e}"),
+            ));
+        }
         Ok(Controller {
             cfg: self.clone(),
             n,
@@ -290,13 +296,15 @@ impl Controller {
                     &imp.w.as_slice()[..n],
                 );
                 let t = &mut tau.as_mut_slice()[..n];
+                // Row by row into a local sum (kept in a register; `t[i]` in memory would be
+                // stored after every term): per entry the same terms in the same order,
+                // `((bias - Gamma eps + w) + M_i0 a_0) + M_i1 a_1 + ...`.
                 for i in 0..n {
-                    t[i] = bias[i] - gamma[i] * eps[i] + w[i];
-                }
-                for (col, aj) in mass.chunks_exact(n).zip(a) {
-                    for i in 0..n {
-                        t[i] += col[i] * aj;
+                    let mut s = bias[i] - gamma[i] * eps[i] + w[i];
+                    for j in 0..n {
+                        s += mass[j * n + i] * a[j];
                     }
+                    t[i] = s;
                 }
             }
             ControlSpace::Task => {
@@ -305,12 +313,23 @@ impl Controller {
             }
         }
         let (t, effort) = (&mut tau.as_mut_slice()[..n], &self.effort.as_slice()[..n]);
-        if let Some(joint) = t.iter().position(|v| !v.is_finite()) {
+        // Branch-free test first (`v * 0` is `+-0` for a finite `v`, NaN otherwise), the
+        // offending joint searched only on failure.
+        if t.iter().fold(0.0, |s, v| s + v * 0.0) != 0.0 {
+            let joint = t.iter().position(|v| !v.is_finite()).unwrap_or(0);
             return Err(ControlError::NonFinite { joint });
         }
         if self.cfg.saturate {
             for i in 0..n {
-                t[i] = t[i].clamp(-effort[i], effort[i]);
+                // `clamp` without its `-e <= e` assertion (`effort >= 0`, checked at build).
+                let (v, e) = (t[i], effort[i]);
+                t[i] = if v < -e {
+                    -e
+                } else if v > e {
+                    e
+                } else {
+                    v
+                };
             }
         }
         Ok(())
@@ -466,6 +485,22 @@ mod tests {
     use compliant_robot::RobotBackend;
     use compliant_testkit::mock::{MockRobot, SplitMix, random_arm};
     use nalgebra::Vector3;
+
+    /// A negative or NaN effort limit is a build error naming the field (the tick's saturation
+    /// relies on `effort >= 0`); zero and infinite limits are accepted.
+    #[test]
+    fn bad_effort_limits_are_build_errors() {
+        let arm = random_arm(3, 1);
+        let cfg = ControllerConfig::default();
+        for (bad, ok) in [(-1.0, true), (f64::NAN, true), (0.0, false), (f64::INFINITY, false)] {
+            let mut spec = MockRobot::new(arm.clone(), DVector::zeros(3), 1e-3, 5.0).spec().clone();
+            spec.effort_limits[1] = bad;
+            match cfg.build(&spec) {
+                Err(e) => assert!(ok && e.to_string().contains("robot.effort_limits"), "{e}"),
+                Ok(_) => assert!(!ok, "{bad} accepted"),
+            }
+        }
+    }
 
     /// The fixed-length instantiations `compute_n::<N>` (N = n, the ones `compute` dispatches
     /// to) give the run-time-length body `compute_n::<0>` bit for bit: joint space for every

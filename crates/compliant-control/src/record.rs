@@ -163,6 +163,7 @@ impl Record {
     }
 
     /// Append a row into the presized buffer (never allocates). Returns `false` when full.
+    #[inline]
     pub(crate) fn push(&mut self, t: f64, phase: f64, parts: &RowParts<'_>) -> bool {
         if self.is_full() {
             return false;

@@ -354,6 +354,7 @@ impl ControlLoop {
 }
 
 /// Map a robot state to the control space (step 1 of a tick). Does not allocate.
+#[inline]
 pub fn map_state(
     space: ControlSpace,
     state: &RobotState,
