@@ -1098,11 +1098,12 @@ fn parametric_block<const V: u8, const L: usize>(
             V_PRACTICAL => {
                 let rule = Practical { om, y, p };
                 let yn = lanes::update(thu, gu, ru, &rule);
-                // g_n = 0 outside [lo, hi): theta_n <- Omega - theta^T g there.
-                let (head, rest) = th.split_at_mut(lo);
-                for t in head.iter_mut().chain(rest[hi - lo..].iter_mut()) {
-                    *t = rule.apply(*t, 0.0, 0.0);
-                }
+                // g_n = 0 outside [lo, hi): theta_n <- bound(Omega - (theta^T g - theta_n 0))
+                // there, the same bits `c` for every theta_n: theta^T g is a sum started at
+                // +0, never -0, so subtracting theta_n 0 = +-0 leaves it as it is.
+                let c = bound_q3(q3(|q| lanes(|l| om[q][l] - y[q][l])), p);
+                th[..lo].fill(c);
+                th[hi..].fill(c);
                 yn
             }
             _ => {
