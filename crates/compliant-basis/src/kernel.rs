@@ -38,8 +38,8 @@ pub fn overlap_widths(centers: &[f64], overlap: f64) -> Result<Vec<f64>, usize> 
 /// Terms whose exponent is this much below the largest one are skipped (exp(-40) = 4.2e-18).
 pub const SKIP_EXPONENT: f64 = 40.0;
 
-/// `exp(-a)` for `a >= 0`, `0` for `a > SKIP_EXPONENT` (and for NaN `a`: never reached, `eval`
-/// checks the exponents first). Branch-free, so the loops in `eval` vectorize (SSE2: two
+/// `exp(-a)` for `a >= 0`, `0` for `a > SKIP_EXPONENT`, NaN for NaN `a` (never reached: the
+/// kernel checks the exponents first). Branch-free, so the loops in `eval` vectorize (SSE2: two
 /// lanes; no `target-cpu` flag needed), unlike a call to libm's `exp`.
 ///
 /// Method (fdlibm's `exp`, without its branches): Cody-Waite range reduction
@@ -47,8 +47,8 @@ pub const SKIP_EXPONENT: f64 = 40.0;
 /// mantissa bits then hold `k`, giving `2^k` by an integer add and shift), and
 /// `e^r = 1 + 2r / (2 - c(r))` with `c(r) = r - r^2 P(r^2)`, `P` fdlibm's degree-5 minimax
 /// polynomial (approximation error below `2^-59`). One division replaces the degree-13 Taylor
-/// polynomial used before (about 25 fewer instructions per pair of lanes, measured by
-/// callgrind). Measured relative error against `f64::exp` over `[0, 40]` (8e7 points): at
+/// polynomial by Estrin's scheme used before: about 40 instead of 70 instructions per pair of
+/// lanes (callgrind). Measured relative error against `f64::exp` over `[0, 40]` (8e7 points): at
 /// most 1 ulp, `2.3e-16` (the polynomial gave 2 ulp, `4.4e-16`); the test
 /// `fast_exp_matches_std` keeps its bound of `4.5e-16`.
 #[inline(always)]
@@ -69,16 +69,13 @@ pub fn exp_neg(a: f64) -> f64 {
     let x = -a;
     let t = x * LOG2E + SHIFT;
     let k = t - SHIFT;
-    // r = hi - lo, kept split for the final sum as fdlibm does (it halves the rounding error).
-    let hi = x - k * LN2_HI;
-    let lo = k * LN2_LO;
-    let r = hi - lo;
+    let r = (x - k * LN2_HI) - k * LN2_LO;
     let z = r * r;
-    // Estrin's scheme for P: dependency depth 3 multiplies instead of Horner's 5.
-    let z2 = z * z;
-    let p = (P1 + z * P2) + z2 * ((P3 + z * P4) + z2 * P5);
-    let c = r - z * p;
-    let y = 1.0 - ((lo - (r * c) / (2.0 - c)) - hi);
+    // Horner (fewer instructions than Estrin's scheme; the pairs of lanes in flight hide the
+    // latency), and e^r = 1 + 2r / (2 - c), without fdlibm's split `hi - lo` of r in the final
+    // sum: the same 1 ulp maximum error, measured.
+    let c = r - z * (P1 + z * (P2 + z * (P3 + z * (P4 + z * P5))));
+    let y = 1.0 + (r + r) / (2.0 - c);
     // k in [-58, 0]: 2^k is a normal number; (k + 1023) sits in the low 12 bits of t's bits.
     let scale = f64::from_bits(t.to_bits().wrapping_add(1023) << 52);
     let e = y * scale;
@@ -90,7 +87,8 @@ pub fn exp_neg(a: f64) -> f64 {
 ///
 /// Computed relative to the largest term (never underflows: the largest term is `exp(0)`),
 /// terms more than [`SKIP_EXPONENT`] below it set to 0, four lanes so that the loops vectorize.
-/// A non-finite `s` gives NaN everywhere. `centers`, `half_widths` and `g` have the same length.
+/// A non-finite `s` gives NaN everywhere. `centers`, `half_widths` and `g` have the same length
+/// (debug-asserted; otherwise only the common prefix of `g` is written).
 /// Does not allocate.
 #[inline]
 pub fn normalized_gaussians(s: f64, centers: &[f64], half_widths: &[f64], g: &mut [f64]) {
@@ -99,6 +97,10 @@ pub fn normalized_gaussians(s: f64, centers: &[f64], half_widths: &[f64], g: &mu
     // Exponents a_n and their minimum (four lanes: the `<` select maps to `minpd`, and
     // independent lanes let the loop vectorize and avoid a serial dependency chain).
     let mut lanes = [f64::INFINITY; 4];
+    // All cut to one length first: the zipped chunk iterators then need no per-chunk length
+    // checks (and a length mismatch, a caller's bug, writes only the common prefix of `g`).
+    let n = g.len().min(centers.len()).min(half_widths.len());
+    let (g, centers, half_widths) = (&mut g[..n], &centers[..n], &half_widths[..n]);
     let mut go = g.chunks_exact_mut(4);
     let mut co = centers.chunks_exact(4);
     let mut ho = half_widths.chunks_exact(4);
@@ -125,32 +127,16 @@ pub fn normalized_gaussians(s: f64, centers: &[f64], half_widths: &[f64], g: &mu
         g.fill(f64::NAN);
         return;
     }
-    let mut sums = [0.0f64; 4];
-    let mut go = g.chunks_exact_mut(4);
-    for o in &mut go {
-        // Two pairs of lanes; a pair whose terms are both beyond the threshold (most of them
-        // for large N: the basis is local) is zeroed without the polynomial: `exp_neg` would
-        // return 0 for both, and adding 0 to a sum changes nothing, so the values are the same
-        // as evaluating it. (A test of the whole chunk first cost more than it saved at
-        // N = 15, where few chunks are skipped.)
-        for h in [0, 2] {
-            let x = [o[h] - a_min, o[h + 1] - a_min];
-            if (x[0] > SKIP_EXPONENT) & (x[1] > SKIP_EXPONENT) {
-                o[h] = 0.0;
-                o[h + 1] = 0.0;
-                continue;
-            }
-            for l in 0..2 {
-                let e = exp_neg(x[l]);
-                o[h + l] = e;
-                sums[h + l] += e;
-            }
-        }
-    }
+    // Large bases are mostly beyond the threshold: a test per chunk first pays there (N = 200:
+    // 3 220 -> 2 870 Ir), not at N = 15 (+40 Ir), where few chunks are skipped.
+    let full = g.len() / 4 * 4;
+    let (body, rest) = g.split_at_mut(full);
+    let sums =
+        if full >= 32 { lane_exps::<true>(body, a_min) } else { lane_exps::<false>(body, a_min) };
     let mut sum = (sums[0] + sums[1]) + (sums[2] + sums[3]);
     // The remainder (up to 3 terms) summed in order after the lanes; the polynomial of two
     // terms evaluated together (the same operations per term, in two lanes).
-    let mut rest = go.into_remainder();
+    let mut rest = rest;
     while let [o0, o1, tail @ ..] = rest {
         let x = [*o0 - a_min, *o1 - a_min];
         if (x[0] > SKIP_EXPONENT) & (x[1] > SKIP_EXPONENT) {
@@ -174,4 +160,41 @@ pub fn normalized_gaussians(s: f64, centers: &[f64], half_widths: &[f64], g: &mu
     for o in g.iter_mut() {
         *o *= inv;
     }
+}
+
+/// `o <- exp_neg(o - a_min)` over chunks of four (`o.len()` a multiple of 4), returning the
+/// four lane sums (lane `l` sums the terms `4 c + l`, in order of `c`).
+///
+/// A pair of lanes whose terms are both beyond the threshold is zeroed without the polynomial:
+/// `exp_neg` would return 0 for both, and adding 0 to a sum changes nothing, so the values are
+/// the same as evaluating it. With `CHUNK_TEST`, a chunk whose four terms are all beyond is
+/// zeroed after one test.
+#[inline(always)]
+fn lane_exps<const CHUNK_TEST: bool>(o: &mut [f64], a_min: f64) -> [f64; 4] {
+    let mut sums = [0.0f64; 4];
+    // One unit (plus a few ulp of `a_min >= 0`) beyond the threshold: `o > far` implies
+    // `o - a_min > SKIP_EXPONENT` after rounding, so a chunk is skipped only if each of its
+    // terms would be; terms in between go through the exact per-pair test.
+    let far = a_min + (SKIP_EXPONENT + 1.0) + 4.0 * f64::EPSILON * a_min;
+    for o in o.chunks_exact_mut(4) {
+        if CHUNK_TEST && (o[0] > far) & (o[1] > far) & (o[2] > far) & (o[3] > far) {
+            o.fill(0.0);
+            continue;
+        }
+        let x: [f64; 4] = std::array::from_fn(|l| o[l] - a_min);
+        let far = x.map(|x| x > SKIP_EXPONENT);
+        for h in [0, 2] {
+            if far[h] & far[h + 1] {
+                o[h] = 0.0;
+                o[h + 1] = 0.0;
+                continue;
+            }
+            for l in h..h + 2 {
+                let e = exp_neg(x[l]);
+                o[l] = e;
+                sums[l] += e;
+            }
+        }
+    }
+    sums
 }
