@@ -1,10 +1,11 @@
 //! `encoder/rls_update`: one recursive least-squares update of the force profile (eq 33) for
-//! M = 3 DOFs and N in {15, 50}; `encoder/profile_eval`: one evaluation of F_d = theta^T g.
+//! M = 3 DOFs and N in {15, 50}; `eval_m3`: one evaluation of F_d = theta^T g with its basis
+//! evaluation, `eval_with_m3`: the same on a given `g(s)` (the control tick's call).
 
 use std::hint::black_box;
 use std::sync::Arc;
 
-use compliant_basis::Basis;
+use compliant_basis::{Basis, kernel};
 use compliant_encoder::{ProfileContext, ProfileEncoder};
 use compliant_encoder_force::ForceProfileConfig;
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
@@ -54,6 +55,31 @@ fn bench(c: &mut Criterion) {
             b.iter(|| {
                 s = if s < 0.02 { 1.0 } else { s * 0.999 };
                 enc.eval(black_box(s), black_box(&mut out));
+            })
+        });
+        // `eval_with`: the tick's call, on a shared `g(s)` from the kernel the `gaussian`
+        // basis uses (exact zeros beyond its skip threshold, as in the control tick), cycling
+        // through 64 phases of one movement.
+        let centers = kernel::time_spaced_centers(n, 4.0);
+        let half: Vec<f64> =
+            kernel::overlap_widths(&centers, 0.2).unwrap().iter().map(|h| 0.5 * h).collect();
+        let gs: Vec<Vec<f64>> = (0..64)
+            .map(|k| {
+                let mut g = vec![0.0; n];
+                kernel::normalized_gaussians(
+                    (-4.0 * k as f64 / 64.0).exp(),
+                    &centers,
+                    &half,
+                    &mut g,
+                );
+                g
+            })
+            .collect();
+        let mut k = 0usize;
+        group.bench_with_input(BenchmarkId::new("eval_with_m3", n), &n, |b, _| {
+            b.iter(|| {
+                k = (k + 1) % 64;
+                enc.eval_with(0.5, black_box(&gs[k]), black_box(&mut out));
             })
         });
     }
