@@ -131,6 +131,7 @@ impl ControllerConfig {
 
 /// True when `a` and `b` hold the same bits (branch-free, so it vectorizes; a NaN equals
 /// itself here, which is harmless: factors are only cached after a successful factorization).
+#[inline(always)]
 fn same_bits(a: &[f64], b: &[f64]) -> bool {
     a.len() == b.len()
         && a.iter().zip(b).fold(0u64, |acc, (x, y)| acc | (x.to_bits() ^ y.to_bits())) == 0
@@ -359,13 +360,30 @@ impl Controller {
     /// `Y = M^-1 Jv^T`, `Lambda`), unless both are bit-for-bit those of the last call: then the
     /// cached factors are exactly what the recomputation would give. Comparing `n^2 + 6n`
     /// values costs far less than the factorization, and for a moving arm the first entry
-    /// usually differs, so the check is nearly free there.
-    fn task_factors(&mut self, model: &dyn ArmModel) -> Result<(), ControlError> {
-        let n = self.n;
-        let (mass, jac) = (model.mass_matrix().as_slice(), model.tool_jacobian().as_slice());
-        if self.cached && same_bits(&self.mass_key, mass) && same_bits(&self.jac_key, jac) {
-            return Ok(());
+    /// usually differs, so the check is nearly free there. `n` as in [`Controller::compute_n`]
+    /// (a fixed-length comparison for the common sizes). Returns the Jacobian (column-major
+    /// `6 x n`).
+    #[inline(always)]
+    fn task_factors<'m, const N: usize>(
+        &mut self,
+        model: &'m dyn ArmModel,
+    ) -> Result<&'m [f64], ControlError> {
+        let n = len::<N>(self.n);
+        let mass = &model.mass_matrix().as_slice()[..n * n];
+        let jac = &model.tool_jacobian().as_slice()[..6 * n];
+        let same = self.cached
+            && same_bits(&self.mass_key[..n * n], mass)
+            && same_bits(&self.jac_key[..6 * n], jac);
+        if !same {
+            self.refactor(mass, jac)?;
         }
+        Ok(jac)
+    }
+
+    /// The factors of [`Controller::task_factors`], recomputed from `mass` (`n x n`) and `jac`
+    /// (`6 x n`), both column-major.
+    fn refactor(&mut self, mass: &[f64], jac: &[f64]) -> Result<(), ControlError> {
+        let n = self.n;
         self.cached = false;
         self.chol.copy_from_slice(mass);
         cholesky_in_place(&mut self.chol, n).map_err(|pivot| ControlError::MassMatrix { pivot })?;
@@ -406,8 +424,7 @@ impl Controller {
         tau: &mut DVector<f64>,
     ) -> Result<(), ControlError> {
         let n = len::<N>(self.n);
-        self.task_factors(model)?;
-        let jac = &model.tool_jacobian().as_slice()[..6 * n]; // column-major 6 x n
+        let jac = self.task_factors::<N>(model)?; // column-major 6 x n
         let bias = &model.bias().as_slice()[..n];
         let jdqd = model.tool_jdot_qd();
         let (y, lam) = (&self.y[..3 * n], &self.lam);
