@@ -193,6 +193,8 @@ pub struct Dmp {
     amplitude: Vec<f64>,
     t: f64,
     tau: f64,
+    // `1 / tau`, set with `tau` (a division less per step).
+    inv_tau: f64,
     // Phase `s` advanced multiplicatively, `s <- s exp(-alpha_s dt / tau)` (eq 26 solved over
     // one step, exact for any dt); the factor is cached for the last `dt`, so a fixed-rate
     // rollout costs no `exp` for the phase. Relative drift from the closed form after n steps
@@ -224,6 +226,7 @@ impl Dmp {
             amplitude: vec![1.0; m],
             t: 0.0,
             tau: 1.0,
+            inv_tau: 1.0,
             s: 1.0,
             decay_dt: f64::NAN,
             decay: 1.0,
@@ -659,8 +662,16 @@ fn step_fixed<const M: usize>(c: StepConsts, g: &[f64], packed: &[f64], d: Dofs<
     };
     let mut dots = [0.0; M];
     dots_fixed::<M>(g, packed, &mut dots);
+    // On local copies of the state: LLVM then pairs the DOFs in SIMD lanes (through the
+    // buffers it cannot rule out overlaps, and stays scalar).
+    let (mut x, mut z) = (*xs, *zs);
+    let mut o = [(0.0, 0.0, 0.0); M];
     for j in 0..M {
-        (ox[j], oxd[j], oxdd[j]) = transform(c, dots[j], amp[j], goal[j], &mut xs[j], &mut zs[j]);
+        o[j] = transform(c, dots[j], amp[j], goal[j], &mut x[j], &mut z[j]);
+    }
+    (*xs, *zs) = (x, z);
+    for j in 0..M {
+        (ox[j], oxd[j], oxdd[j]) = o[j];
     }
 }
 
@@ -768,6 +779,7 @@ impl TrajectoryEncoder for Dmp {
         self.z.fill(0.0);
         self.t = 0.0;
         self.tau = duration;
+        self.inv_tau = 1.0 / duration;
         self.s = 1.0;
         self.decay_dt = f64::NAN;
         self.g_valid = false;
@@ -796,7 +808,7 @@ impl TrajectoryEncoder for Dmp {
         let s = self.s;
         self.basis.eval(s, &mut self.g);
         self.g_valid = true;
-        let c = StepConsts { s, dt, az, bz, inv_tau: 1.0 / tau };
+        let c = StepConsts { s, dt, az, bz, inv_tau: self.inv_tau };
         let n = self.g.len();
         // Slices, not `DVector[j]` (nalgebra's linear index costs an integer division).
         let (ox, oxd, oxdd) = (out.x.as_mut_slice(), out.xd.as_mut_slice(), out.xdd.as_mut_slice());
