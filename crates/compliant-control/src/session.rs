@@ -365,11 +365,10 @@ pub fn map_state(
 ) {
     match space {
         ControlSpace::Task => {
-            for i in 0..3 {
-                x[i] = state.tool_position[i];
-                xd[i] = state.tool_linear_velocity[i];
-                f_ext[i] = state.wrench[i];
-            }
+            // Fixed-size copies (`DVector[i]` is bounds-checked per entry).
+            x.as_mut_slice()[..3].copy_from_slice(state.tool_position.as_slice());
+            xd.as_mut_slice()[..3].copy_from_slice(state.tool_linear_velocity.as_slice());
+            f_ext.as_mut_slice()[..3].copy_from_slice(&state.wrench.as_slice()[..3]);
         }
         ControlSpace::Joint => {
             fixed_len!(x.len(), map_joints(state, jac.as_slice(), x, xd, f_ext));

@@ -520,6 +520,12 @@ impl PointMassConfig {
             },
             m_inv,
             free,
+            boundaries: segments
+                .iter()
+                .map(|s| s.start)
+                .filter(|b| *b > 0.0)
+                .chain(self.pushes.iter().flat_map(|p| [p.start, p.start + p.duration]))
+                .collect(),
             segments,
             walls: self.walls.clone(),
             pushes: self.pushes.clone(),
@@ -558,6 +564,9 @@ pub struct PointMass {
     m_inv: M3,
     free: Segment,
     segments: Vec<Segment>,
+    /// The times at which the dynamics change inside a period: segment starts after 0 and the
+    /// push starts and ends (a period never contains 0: it starts at `t >= 0`).
+    boundaries: Vec<f64>,
     walls: Vec<Wall>,
     pushes: Vec<Push>,
     substeps: u32,
@@ -690,10 +699,7 @@ impl PointMass {
         let n = self.n;
         let t1 = t + self.dt;
         let inside = |b: f64| b > t && b < t1;
-        if self.segments.iter().any(|s| inside(s.start))
-            || self.pushes.iter().any(|p| inside(p.start) || inside(p.start + p.duration))
-            || self.in_contact(x)
-        {
+        if self.boundaries.iter().any(|b| inside(*b)) || self.in_contact(x) {
             return false;
         }
         let s = self.segment(t);
