@@ -37,7 +37,9 @@ fn variants() -> Vec<(&'static str, BiomimeticConfig)> {
             "trajectory_full",
             BiomimeticConfig { form: Form::Trajectory, matrix: Matrix::Full, ..base.clone() },
         ),
-        ("projection_no_reference", BiomimeticConfig { q_r: PerDof::Scalar(0.0), ..base }),
+        ("projection_no_reference", BiomimeticConfig { q_r: PerDof::Scalar(0.0), ..base.clone() }),
+        // Every other tick updates (the re-summed update pass and the ticks without update).
+        ("projection_period2", BiomimeticConfig { update_period: 2, ..base }),
     ]
 }
 

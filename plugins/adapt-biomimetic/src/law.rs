@@ -753,7 +753,9 @@ impl Biomimetic {
         let hi = g[lo..].iter().rposition(|v| *v != 0.0).map_or(lo, |i| lo + i + 1);
         let g_sq = match V {
             // Projection: sum of g^2 over the active weights only (see `update_row`).
-            V_PROJECTION => lanes::sum(&g[lo..hi], |g| if g >= active { g * g } else { 0.0 }),
+            V_PROJECTION if update => {
+                lanes::sum(&g[lo..hi], |g| if g >= active { g * g } else { 0.0 })
+            }
             V_EXACT if update => {
                 let g_sum = lanes::sum(g, |g| g);
                 // Only `rden[lo..hi]` is read (the weights outside have g = 0).
