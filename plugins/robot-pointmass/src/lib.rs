@@ -731,8 +731,8 @@ impl PointMass {
             self.contact_ticks += 1;
             self.max_wall_force = self.max_wall_force.max(wall);
         }
-        self.state.wrench = Vector6::new(f[0], f[1], f[2], 0.0, 0.0, 0.0);
-        self.state.wrench_true = self.state.wrench;
+        let wrench = Vector6::new(f[0], f[1], f[2], 0.0, 0.0, 0.0);
+        (self.state.wrench, self.state.wrench_true) = (wrench, wrench);
     }
 }
 
