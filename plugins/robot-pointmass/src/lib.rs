@@ -696,17 +696,14 @@ impl PointMass {
     /// The exact step over `[t, t + dt]` if the period is linear and time-invariant (no
     /// segment or push boundary strictly inside it, no wall contact at its start or end).
     fn exact_step(&self, t: f64, x: &mut V3, v: &mut V3, u: &V3) -> bool {
-        let n = self.n;
         let t1 = t + self.dt;
         let inside = |b: f64| b > t && b < t1;
         if self.boundaries.iter().any(|b| inside(*b)) || self.in_contact(x) {
             return false;
         }
         let s = self.segment(t);
-        let mut c = [0.0; 3];
-        for i in 0..n {
-            c[i] = u[i] + s.f0[i];
-        }
+        // Constant bounds: the slots of DOFs beyond `n` are zero in `u` and `f0`.
+        let mut c: V3 = std::array::from_fn(|i| u[i] + s.f0[i]);
         self.pushes_at(t, &mut c);
         let (x1, v1) = match &s.blocks {
             Some(b) => b.step(x, v, &c),
