@@ -199,6 +199,18 @@ fn all_finite(v: &V3) -> bool {
     v[0] * 0.0 + v[1] * 0.0 + v[2] * 0.0 == 0.0
 }
 
+/// `v.clamp(-e, e)` for `e >= 0` (checked at build) without `clamp`'s `min <= max` assertion.
+#[inline(always)]
+fn saturate(v: f64, e: f64) -> f64 {
+    if v < -e {
+        -e
+    } else if v > e {
+        e
+    } else {
+        v
+    }
+}
+
 /// The first `src.len()` (1 to 3) entries of `out` from `src`, by slice patterns: a few moves
 /// instead of a call to `memcpy` (as `copy_from_slice` with a run-time length compiles to).
 #[inline(always)]
@@ -758,7 +770,7 @@ impl RobotBackend for PointMass {
             let joint = tq.iter().position(|t| !t.is_finite()).unwrap_or(0);
             return Err(BackendError::NonFiniteTorque { joint });
         }
-        let applied: V3 = std::array::from_fn(|i| tq[i].clamp(-self.effort[i], self.effort[i]));
+        let applied: V3 = std::array::from_fn(|i| saturate(tq[i], self.effort[i]));
         store_v3(&applied, self.state.tau_applied.as_mut_slice());
         let u: V3 = std::array::from_fn(|i| applied[i] - self.gravity[i]);
         // `q`, `qd` as fixed-size arrays, kept beside the state (no copy from its `DVector`s).
