@@ -603,7 +603,11 @@ impl PointMass {
 
     /// The segment active at time `t`.
     fn segment(&self, t: f64) -> &Segment {
-        self.segments.iter().rev().find(|s| t >= s.start).unwrap_or(&self.free)
+        match self.segments.last() {
+            // The last segment, active for the rest of the run: tested first, without a loop.
+            Some(s) if t >= s.start => s,
+            _ => self.segments.iter().rev().find(|s| t >= s.start).unwrap_or(&self.free),
+        }
     }
 
     /// Sum of the pushes active at `t` into `out` (first `n` components).
