@@ -737,6 +737,7 @@ impl Biomimetic {
             sensed: self.sensed,
             state_regressor: self.state_regressor,
             coupling: self.coupling,
+            limited: self.rate_limit.is_some() || self.offset_limit.is_some(),
         };
         let Self { theta, g: own_g, rden, blocks, xi, dx_r, ks_d, kd_d, f, basis, .. } = self;
         let g: &[f64] = match shared_g {
@@ -942,6 +943,8 @@ struct TickConsts {
     sensed: bool,
     state_regressor: bool,
     coupling: Coupling,
+    /// `reference_rate_limit` or `reference_offset_limit` set.
+    limited: bool,
 }
 
 /// The basis values of a tick and what the update rules need of them.
@@ -1134,10 +1137,15 @@ fn parametric_block<const V: u8, const L: usize>(
                     (dxi[l] - (yn[0][l] - ks[l]) * xro[l] - (yn[1][l] - kd[l]) * xd_r[l]) / yn[0][l]
                 })
             };
-            let lim = lanes(|l| p.rate_limit[l] * h);
-            let d_lim = bound(d, lanes(|l| -lim[l]), lim);
-            let neg_off = lanes(|l| -p.offset_limit[l]);
-            let acc = bound(lanes(|l| dx[l] + d_lim[l]), neg_off, p.offset_limit);
+            let acc = if tk.limited {
+                let lim = lanes(|l| p.rate_limit[l] * h);
+                let d_lim = bound(d, lanes(|l| -lim[l]), lim);
+                let neg_off = lanes(|l| -p.offset_limit[l]);
+                bound(lanes(|l| dx[l] + d_lim[l]), neg_off, p.offset_limit)
+            } else {
+                // No limits: the bounds above are +-inf, which `bound` returns unchanged.
+                lanes(|l| dx[l] + d[l])
+            };
             dx = select(lanes::finite(d), acc, dx);
             sto::<L>(st.xi, b, xiv);
             sto::<L>(st.dx_r, b, dx);
