@@ -83,7 +83,8 @@ impl ControllerConfig {
     ///
     /// # Errors
     /// [`BuildError`] naming the field: non-positive `alpha_track` or `gamma`, negative
-    /// orientation/posture gains, a `gamma` list of the wrong length.
+    /// orientation/posture gains, a `gamma` list of the wrong length, effort limits of the
+    /// wrong length, negative or NaN (`robot.effort_limits`).
     pub fn build(&self, spec: &RobotSpec) -> Result<Controller, BuildError> {
         let n = spec.dofs();
         if n == 0 {
@@ -509,12 +510,15 @@ mod tests {
     fn bad_effort_limits_are_build_errors() {
         let arm = random_arm(3, 1);
         let cfg = ControllerConfig::default();
-        for (bad, ok) in [(-1.0, true), (f64::NAN, true), (0.0, false), (f64::INFINITY, false)] {
+        let cases = [(-1.0, true), (f64::NAN, true), (0.0, false), (f64::INFINITY, false)];
+        for (limit, rejected) in cases {
             let mut spec = MockRobot::new(arm.clone(), DVector::zeros(3), 1e-3, 5.0).spec().clone();
-            spec.effort_limits[1] = bad;
+            spec.effort_limits[1] = limit;
             match cfg.build(&spec) {
-                Err(e) => assert!(ok && e.to_string().contains("robot.effort_limits"), "{e}"),
-                Ok(_) => assert!(!ok, "{bad} accepted"),
+                Err(e) => {
+                    assert!(rejected && e.to_string().contains("robot.effort_limits"), "{e}")
+                }
+                Ok(_) => assert!(!rejected, "{limit} accepted"),
             }
         }
     }
