@@ -22,7 +22,10 @@
 //! the constant force `c = tau - G + F* - K_S* origin + push`, one step is
 //! `z(t + dt) = Phi z(t) + Psi c` with `Phi = exp(A dt)` and `Psi = int_0^dt exp(A s) ds B`,
 //! both taken once per segment at build time from the exponential of the augmented matrix
-//! `[[A, B], [0, 0]] dt` (nalgebra's Pade scaling-and-squaring `exp`). Every other period
+//! `[[A, B], [0, 0]] dt` (nalgebra's Pade scaling-and-squaring `exp`); when the DOFs are
+//! uncoupled (every entry of `Phi`, `Psi` coupling two DOFs is exactly zero, as with a diagonal
+//! mass and `K_S*`) the step multiplies one 2 x 2 block per DOF instead of the full matrices,
+//! with the same result. Every other period
 //! (wall contact, a boundary inside it) falls back to classical RK4 over `substeps` sub-steps
 //! (exact for constant forces, error `O((omega h)^5)` per sub-step for springs). A wall
 //! contact that starts and ends inside one period (under 1 ms) is not seen by the exact step.
