@@ -188,3 +188,26 @@ fn check_bad_input(
     assert_eq!(oa, ob, "state changed: {what}");
     assert_eq!(a.learned(), b.learned(), "{what}");
 }
+
+#[test]
+fn an_overflowing_target_is_an_error_and_leaves_out_and_the_state_as_they_were() {
+    // Finite inputs whose target is not finite: with q_s = 0, eps * x~ overflowing to inf
+    // makes Omega_1 = K_S + 0 * inf = NaN (one block, M = 3: the error comes before anything
+    // is written, where the law of d045255 had already zeroed out.k_s, out.k_d; the law itself
+    // stays usable).
+    let cfg = BiomimeticConfig { q_s: PerDof::Scalar(0.0), ..free_space(0.05) };
+    let (mut a, mut b) = (law(&cfg, 3, 15), law(&cfg, 3, 15));
+    let (mut oa, mut ob) = (Impedance::zeros(3), Impedance::zeros(3));
+    let mut v = [0; 6].map(|j| DVector::from_fn(3, |i, _| 0.1 * (j + 1) as f64 - 0.03 * i as f64));
+    tick(&mut a, &v, 0, &mut oa).unwrap();
+    tick(&mut b, &v, 0, &mut ob).unwrap();
+    let before = oa.clone();
+    let good = v[0][1];
+    v[0][1] = 1e200;
+    assert_eq!(tick(&mut a, &v, 1, &mut oa), Err(LawError::NonFinite { dof: 1 }));
+    assert_eq!(oa, before);
+    v[0][1] = good;
+    tick(&mut a, &v, 1, &mut oa).unwrap();
+    tick(&mut b, &v, 1, &mut ob).unwrap();
+    assert_eq!(oa, ob);
+}
