@@ -769,7 +769,6 @@ impl Biomimetic {
             _ => 0.0,
         };
         let basis = TickBasis { g, lo, hi, inv_gsq: 1.0 / g_sq, active, rden };
-        let s = Slices::of(input);
         let mut st = DofState {
             theta,
             xi: xi.as_mut_slice(),
@@ -792,7 +791,7 @@ impl Biomimetic {
         if !whole {
             // Several blocks: the inputs are tested before the first block commits (the test
             // folded into `parametric_block` covers its own block only).
-            if let Some(dof) = first_bad_input(&s) {
+            if let Some(dof) = first_bad_input(input) {
                 return Err(LawError::NonFinite { dof });
             }
             o.ks.fill(0.0);
@@ -800,14 +799,14 @@ impl Biomimetic {
         }
         let mut w_bad = false;
         for (b, p) in blocks[..nb - 1].iter().enumerate() {
-            w_bad |= parametric_block::<V, 4>(&tk, &basis, &mut st, p, b, &s, &mut o, false)?;
+            w_bad |= parametric_block::<V, 4>(&tk, &basis, &mut st, p, b, input, &mut o, false)?;
         }
         let (b, p) = (nb - 1, &blocks[nb - 1]);
         w_bad |= match m - 4 * b {
-            1 => parametric_block::<V, 1>(&tk, &basis, &mut st, p, b, &s, &mut o, whole),
-            2 => parametric_block::<V, 2>(&tk, &basis, &mut st, p, b, &s, &mut o, whole),
-            3 => parametric_block::<V, 3>(&tk, &basis, &mut st, p, b, &s, &mut o, whole),
-            _ => parametric_block::<V, 4>(&tk, &basis, &mut st, p, b, &s, &mut o, whole),
+            1 => parametric_block::<V, 1>(&tk, &basis, &mut st, p, b, input, &mut o, whole),
+            2 => parametric_block::<V, 2>(&tk, &basis, &mut st, p, b, input, &mut o, whole),
+            3 => parametric_block::<V, 3>(&tk, &basis, &mut st, p, b, input, &mut o, whole),
+            _ => parametric_block::<V, 4>(&tk, &basis, &mut st, p, b, input, &mut o, whole),
         }?;
         if update && tk.reference_on {
             self.xi_ready = true;
@@ -986,7 +985,8 @@ struct OutSlices<'a> {
 /// `check_finite` names for a non-finite input vector).
 #[cold]
 #[inline(never)]
-fn first_bad_input(s: &Slices<'_>) -> Option<usize> {
+fn first_bad_input(input: &LawInput<'_>) -> Option<usize> {
+    let s = Slices::of(input);
     let bad =
         |i: usize| [s.x, s.xd, s.x_r, s.xd_r, s.f_d, s.f_ext].iter().any(|v| !v[i].is_finite());
     (0..s.x.len()).find(|&i| bad(i))
@@ -1018,10 +1018,13 @@ fn parametric_block<const V: u8, const L: usize>(
     st: &mut DofState<'_>,
     p: &BlockParams,
     b: usize,
-    s: &Slices<'_>,
+    input: &LawInput<'_>,
     o: &mut OutSlices<'_>,
     whole: bool,
 ) -> Result<bool, LawError> {
+    // The slices are taken here, not passed in: the cold error path reads `input` itself, so
+    // they need not be kept in memory for it.
+    let s = &Slices::of(input);
     use lanes::{load_n as ld, store_n as sto};
     let (g, lo, hi, n) = (bs.g, bs.lo, bs.hi, bs.g.len());
     let (h, alpha, beta) = (tk.h, tk.alpha, tk.beta);
@@ -1084,7 +1087,7 @@ fn parametric_block<const V: u8, const L: usize>(
         let targets = [om[0], om[1], lanes(|l| om[2][l] + unseen[l]), xidot];
         if !all_finite(targets) {
             // Cold: a non-finite input is named as `check_finite` names it.
-            let dof = first_bad_input(s).unwrap_or(4 * b + first_non_finite(targets));
+            let dof = first_bad_input(input).unwrap_or(4 * b + first_non_finite(targets));
             return Err(LawError::NonFinite { dof });
         }
         // Step 5: the weights; `rule(theta_n, g_n, r_n)` per variant.
@@ -1175,7 +1178,7 @@ fn parametric_block<const V: u8, const L: usize>(
         lanes(|l| w[l] + unseen[l])
     };
     if !all_finite([tested]) {
-        if let Some(dof) = first_bad_input(s) {
+        if let Some(dof) = first_bad_input(input) {
             return Err(LawError::NonFinite { dof });
         }
         w_bad = true;
