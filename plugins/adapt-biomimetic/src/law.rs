@@ -769,23 +769,8 @@ impl Biomimetic {
             _ => 0.0,
         };
         let basis = TickBasis { g, lo, hi, inv_gsq: 1.0 / g_sq, active, rden };
-        let mut st = DofState {
-            theta,
-            xi: xi.as_mut_slice(),
-            dx_r: dx_r.as_mut_slice(),
-            ks_d,
-            kd_d,
-            f: f.as_mut_slice(),
-        };
-        let mut o = OutSlices {
-            m,
-            ks: out.k_s.as_mut_slice(),
-            kd: out.k_d.as_mut_slice(),
-            f: out.f.as_mut_slice(),
-            x_r: out.x_r.as_mut_slice(),
-            xd_r: out.xd_r.as_mut_slice(),
-            w: out.w.as_mut_slice(),
-        };
+        let mut st = DofState { theta, xi, dx_r, ks_d, kd_d, f };
+        let o = &mut *out;
         let nb = blocks.len();
         let whole = nb == 1;
         if !whole {
@@ -794,19 +779,19 @@ impl Biomimetic {
             if let Some(dof) = first_bad_input(input) {
                 return Err(LawError::NonFinite { dof });
             }
-            o.ks.fill(0.0);
-            o.kd.fill(0.0);
+            o.k_s.fill(0.0);
+            o.k_d.fill(0.0);
         }
         let mut w_bad = false;
         for (b, p) in blocks[..nb - 1].iter().enumerate() {
-            w_bad |= parametric_block::<V, 4>(&tk, &basis, &mut st, p, b, input, &mut o, false)?;
+            w_bad |= parametric_block::<V, 4>(&tk, &basis, &mut st, p, b, input, o, false)?;
         }
         let (b, p) = (nb - 1, &blocks[nb - 1]);
         w_bad |= match m - 4 * b {
-            1 => parametric_block::<V, 1>(&tk, &basis, &mut st, p, b, input, &mut o, whole),
-            2 => parametric_block::<V, 2>(&tk, &basis, &mut st, p, b, input, &mut o, whole),
-            3 => parametric_block::<V, 3>(&tk, &basis, &mut st, p, b, input, &mut o, whole),
-            _ => parametric_block::<V, 4>(&tk, &basis, &mut st, p, b, input, &mut o, whole),
+            1 => parametric_block::<V, 1>(&tk, &basis, &mut st, p, b, input, o, whole),
+            2 => parametric_block::<V, 2>(&tk, &basis, &mut st, p, b, input, o, whole),
+            3 => parametric_block::<V, 3>(&tk, &basis, &mut st, p, b, input, o, whole),
+            _ => parametric_block::<V, 4>(&tk, &basis, &mut st, p, b, input, o, whole),
         }?;
         if update && tk.reference_on {
             self.xi_ready = true;
@@ -960,25 +945,16 @@ struct TickBasis<'a> {
     rden: &'a [f64],
 }
 
-/// The law's state borrowed for one tick (per-DOF vectors of length `M`).
+/// The law's state borrowed for one tick (per-DOF vectors of length `M`). The vectors, not
+/// their slices: a slice is taken where it is used, so the tick does not hold (and spill) a
+/// pointer and a length per vector from its start.
 struct DofState<'a> {
     theta: &'a mut [Q3],
-    xi: &'a mut [f64],
-    dx_r: &'a mut [f64],
-    ks_d: &'a mut [f64],
-    kd_d: &'a mut [f64],
-    f: &'a mut [f64],
-}
-
-/// The output vectors of a tick (`ks`, `kd`: `M x M`, column-major).
-struct OutSlices<'a> {
-    m: usize,
-    ks: &'a mut [f64],
-    kd: &'a mut [f64],
-    f: &'a mut [f64],
-    x_r: &'a mut [f64],
-    xd_r: &'a mut [f64],
-    w: &'a mut [f64],
+    xi: &'a mut DVector<f64>,
+    dx_r: &'a mut DVector<f64>,
+    ks_d: &'a mut Vec<f64>,
+    kd_d: &'a mut Vec<f64>,
+    f: &'a mut DVector<f64>,
 }
 
 /// The first DOF with a non-finite entry in an input vector (the cold error path: the DOF
@@ -1019,7 +995,7 @@ fn parametric_block<const V: u8, const L: usize>(
     p: &BlockParams,
     b: usize,
     input: &LawInput<'_>,
-    o: &mut OutSlices<'_>,
+    o: &mut Impedance,
     whole: bool,
 ) -> Result<bool, LawError> {
     // The slices are taken here, not passed in: the cold error path reads `input` itself, so
@@ -1034,7 +1010,7 @@ fn parametric_block<const V: u8, const L: usize>(
     let ks = bound(y[0], p.ks_lo, p.ks_hi);
     let kd = bound(y[1], p.kd_lo, p.kd_hi);
     let f = y[2];
-    let mut dx = ld::<L>(st.dx_r, b);
+    let mut dx = ld::<L>(st.dx_r.as_slice(), b);
     let (x, xd, x_r, xd_r) =
         (ld::<L>(s.x, b), ld::<L>(s.xd, b), ld::<L>(s.x_r, b), ld::<L>(s.xd_r, b));
     let new: Q3 = if tk.update {
@@ -1047,7 +1023,7 @@ fn parametric_block<const V: u8, const L: usize>(
             (lanes(|l| x[l] - xr[l]), lanes(|l| xd[l] - xd_r[l]))
         };
         let xro = lanes(|l| xr[l] - p.origin[l]);
-        let mut xiv = ld::<L>(st.xi, b);
+        let mut xiv = ld::<L>(st.xi.as_slice(), b);
         let mut xidot = splat(0.0);
         let (fd, fe) = (ld::<L>(s.f_d, b), ld::<L>(s.f_ext, b));
         // The inputs that reach no tested target (see above).
@@ -1150,8 +1126,8 @@ fn parametric_block<const V: u8, const L: usize>(
                 lanes(|l| dx[l] + d[l])
             };
             dx = select(lanes::finite(d), acc, dx);
-            sto::<L>(st.xi, b, xiv);
-            sto::<L>(st.dx_r, b, dx);
+            sto::<L>(st.xi.as_mut_slice(), b, xiv);
+            sto::<L>(st.dx_r.as_mut_slice(), b, dx);
         }
         yn
     } else {
@@ -1185,15 +1161,15 @@ fn parametric_block<const V: u8, const L: usize>(
     }
     sto::<L>(st.ks_d, b, new[0]);
     sto::<L>(st.kd_d, b, new[1]);
-    sto::<L>(st.f, b, new[2]);
-    sto::<L>(o.f, b, new[2]);
-    sto::<L>(o.x_r, b, xr);
-    sto::<L>(o.xd_r, b, xd_r);
-    sto::<L>(o.w, b, w);
+    sto::<L>(st.f.as_mut_slice(), b, new[2]);
+    sto::<L>(o.f.as_mut_slice(), b, new[2]);
+    sto::<L>(o.x_r.as_mut_slice(), b, xr);
+    sto::<L>(o.xd_r.as_mut_slice(), b, xd_r);
+    sto::<L>(o.w.as_mut_slice(), b, w);
     if whole {
         // M = L: the M x M matrices written entirely in constant-size loops (the off-diagonals
         // as zeros; no `fill` call).
-        let (ks, kd) = (&mut o.ks[..L * L], &mut o.kd[..L * L]);
+        let (ks, kd) = (&mut o.k_s.as_mut_slice()[..L * L], &mut o.k_d.as_mut_slice()[..L * L]);
         for j in 0..L {
             for i in 0..L {
                 ks[j * L + i] = if i == j { new[0][i] } else { 0.0 };
@@ -1202,11 +1178,12 @@ fn parametric_block<const V: u8, const L: usize>(
         }
     } else {
         // Zeroed by the caller; the diagonal of this block.
-        let m = o.m;
+        let m = o.f.len();
+        let (oks, okd) = (o.k_s.as_mut_slice(), o.k_d.as_mut_slice());
         for l in 0..L {
             let i = 4 * b + l;
-            o.ks[i * m + i] = new[0][l];
-            o.kd[i * m + i] = new[1][l];
+            oks[i * m + i] = new[0][l];
+            okd[i * m + i] = new[1][l];
         }
     }
     Ok(w_bad)
