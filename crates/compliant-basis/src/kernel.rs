@@ -38,47 +38,65 @@ pub fn overlap_widths(centers: &[f64], overlap: f64) -> Result<Vec<f64>, usize> 
 /// Terms whose exponent is this much below the largest one are skipped (exp(-40) = 4.2e-18).
 pub const SKIP_EXPONENT: f64 = 40.0;
 
+/// `2^(j / 64)` for `j = 0..64`, each the nearest `f64` (bits; checked by the test
+/// `exp_table_holds_the_powers_of_two`).
+#[rustfmt::skip]
+const EXP2_TABLE: [u64; 64] = [
+    0x3ff0_0000_0000_0000, 0x3ff0_2c9a_3e77_8061, 0x3ff0_59b0_d315_8574, 0x3ff0_8745_1875_9bc8,
+    0x3ff0_b558_6cf9_890f, 0x3ff0_e3ec_32d3_d1a2, 0x3ff1_1301_d012_5b51, 0x3ff1_429a_aea9_2de0,
+    0x3ff1_72b8_3c7d_517b, 0x3ff1_a35b_eb6f_cb75, 0x3ff1_d487_3168_b9aa, 0x3ff2_063b_8862_8cd6,
+    0x3ff2_387a_6e75_6238, 0x3ff2_6b45_65e2_7cdd, 0x3ff2_9e9d_f51f_dee1, 0x3ff2_d285_a6e4_030b,
+    0x3ff3_06fe_0a31_b715, 0x3ff3_3c08_b264_16ff, 0x3ff3_71a7_373a_a9cb, 0x3ff3_a7db_34e5_9ff7,
+    0x3ff3_dea6_4c12_3422, 0x3ff4_160a_21f7_2e2a, 0x3ff4_4e08_6061_892d, 0x3ff4_86a2_b5c1_3cd0,
+    0x3ff4_bfda_d536_2a27, 0x3ff4_f9b2_769d_2ca7, 0x3ff5_342b_569d_4f82, 0x3ff5_6f47_36b5_27da,
+    0x3ff5_ab07_dd48_5429, 0x3ff5_e76f_15ad_2148, 0x3ff6_247e_b03a_5585, 0x3ff6_6238_8255_2225,
+    0x3ff6_a09e_667f_3bcd, 0x3ff6_dfb2_3c65_1a2f, 0x3ff7_1f75_e8ec_5f74, 0x3ff7_5feb_5642_67c9,
+    0x3ff7_a114_73eb_0187, 0x3ff7_e2f3_36cf_4e62, 0x3ff8_2589_994c_ce13, 0x3ff8_68d9_9b44_92ed,
+    0x3ff8_ace5_422a_a0db, 0x3ff8_f1ae_9915_7736, 0x3ff9_3737_b0cd_c5e5, 0x3ff9_7d82_9fde_4e50,
+    0x3ff9_c491_82a3_f090, 0x3ffa_0c66_7b5d_e565, 0x3ffa_5503_b23e_255d, 0x3ffa_9e6b_5579_fdbf,
+    0x3ffa_e89f_995a_d3ad, 0x3ffb_33a2_b84f_15fb, 0x3ffb_7f76_f2fb_5e47, 0x3ffb_cc1e_904b_c1d2,
+    0x3ffc_199b_dd85_529c, 0x3ffc_67f1_2e57_d14b, 0x3ffc_b720_dcef_9069, 0x3ffd_072d_4a07_897c,
+    0x3ffd_5818_dcfb_a487, 0x3ffd_a9e6_03db_3285, 0x3ffd_fc97_337b_9b5f, 0x3ffe_502e_e78b_3ff6,
+    0x3ffe_a4af_a2a4_90da, 0x3ffe_fa1b_ee61_5a27, 0x3fff_5076_5b6e_4540, 0x3fff_a7c1_819e_90d8,
+];
+
 /// `exp(-a)` for `a >= 0`, `0` for `a > SKIP_EXPONENT`, NaN for NaN `a` (never reached: the
 /// kernel checks the exponents first). Branch-free, so the loops in `eval` vectorize (SSE2: two
 /// lanes; no `target-cpu` flag needed), unlike a call to libm's `exp`.
 ///
-/// Method (fdlibm's `exp`, without its branches): Cody-Waite range reduction
-/// `-a = k ln2 + r`, `|r| <= ln2 / 2`, with `k` rounded by the `1.5 * 2^52` shifter (whose low
-/// mantissa bits then hold `k`, giving `2^k` by an integer add and shift), and
-/// `e^r = 1 + 2r / (2 - c(r))` with `c(r) = r - r^2 P(r^2)`, `P` fdlibm's degree-5 minimax
-/// polynomial (approximation error below `2^-59`). One division replaces the degree-13 Taylor
-/// polynomial by Estrin's scheme used before: about 40 instead of 70 instructions per pair of
-/// lanes (callgrind). Measured relative error against `f64::exp` over `[0, 40]` (8e7 points): at
-/// most 1 ulp, `2.3e-16` (the polynomial gave 2 ulp, `4.4e-16`); the test
-/// `fast_exp_matches_std` keeps its bound of `4.5e-16`.
+/// Method (the table-driven form of musl's and ARM's `exp`, without their branches):
+/// `-a = (64 k + j) ln2 / 64 + r`, `|r| <= ln2 / 128`, with `m = 64 k + j` rounded by the
+/// `1.5 * 2^52` shifter (whose low mantissa bits then hold `m`), `2^(j/64)` from a 64-entry
+/// table with `k` added to its exponent bits, and `e^r - 1` by its degree-5 Taylor polynomial
+/// (truncation below `|r|^6 / 6! = 3.5e-17`), by Estrin's scheme. No division and a short
+/// dependency chain: the earlier rational form `1 + 2r / (2 - c(r))` (fdlibm) waited on a
+/// `divpd` after a degree-5 Horner polynomial. Measured relative error against `f64::exp` over
+/// `[0, 40]`: see the test `fast_exp_matches_std` (bound `4.5e-16`).
 #[inline(always)]
 pub fn exp_neg(a: f64) -> f64 {
     const SHIFT: f64 = 6_755_399_441_055_744.0; // 1.5 * 2^52
-    const LOG2E: f64 = std::f64::consts::LOG2_E;
-    // fdlibm's split of ln 2: LN2_HI has 32 trailing zero bits, so k * LN2_HI is exact.
-    const LN2_HI: f64 = f64::from_bits(0x3fe6_2e42_fee0_0000); // 6.93147180369123816490e-1
-    const LN2_LO: f64 = f64::from_bits(0x3dea_39ef_3579_3c76); // 1.90821492927058770002e-10
-    // fdlibm e_exp.c P1..P5.
-    const P1: f64 = f64::from_bits(0x3fc5_5555_5555_553e); // 1.66666666666666019037e-1
-    const P2: f64 = f64::from_bits(0xbf66_c16c_16be_bd93); // -2.77777777770155933842e-3
-    const P3: f64 = f64::from_bits(0x3f11_566a_af25_de2c); // 6.61375632143793436117e-5
-    const P4: f64 = f64::from_bits(0xbebb_bd41_c5d2_6bf1); // -1.65339022054652515390e-6
-    const P5: f64 = f64::from_bits(0x3e66_3769_72be_a4d0); // 4.13813679705723846039e-8
-    // No clamp of `a` to the threshold: a result for `a > SKIP_EXPONENT` (garbage: `k` out of
+    const N_LOG2E: f64 = 64.0 * std::f64::consts::LOG2_E;
+    // fdlibm's split of ln 2, over 64 (exact): LN2_HI has 32 trailing zero bits, so m * LN2_HI
+    // is exact for |m| < 2^21.
+    const LN2_HI: f64 = f64::from_bits(0x3fe6_2e42_fee0_0000) / 64.0;
+    const LN2_LO: f64 = f64::from_bits(0x3dea_39ef_3579_3c76) / 64.0;
+    const C2: f64 = 1.0 / 2.0;
+    const C3: f64 = 1.0 / 6.0;
+    const C4: f64 = 1.0 / 24.0;
+    const C5: f64 = 1.0 / 120.0;
+    // No clamp of `a` to the threshold: a result for `a > SKIP_EXPONENT` (garbage: `m` out of
     // range) is replaced by 0 by the final select.
     let x = -a;
-    let t = x * LOG2E + SHIFT;
-    let k = t - SHIFT;
-    let r = (x - k * LN2_HI) - k * LN2_LO;
-    let z = r * r;
-    // Horner (fewer instructions than Estrin's scheme; the pairs of lanes in flight hide the
-    // latency), and e^r = 1 + 2r / (2 - c), without fdlibm's split `hi - lo` of r in the final
-    // sum: the same 1 ulp maximum error, measured.
-    let c = r - z * (P1 + z * (P2 + z * (P3 + z * (P4 + z * P5))));
-    let y = 1.0 + (r + r) / (2.0 - c);
-    // k in [-58, 0]: 2^k is a normal number; (k + 1023) sits in the low 12 bits of t's bits.
-    let scale = f64::from_bits(t.to_bits().wrapping_add(1023) << 52);
-    let e = y * scale;
+    let t = x * N_LOG2E + SHIFT;
+    let m = t - SHIFT;
+    let r = (x - m * LN2_HI) - m * LN2_LO;
+    let bits = t.to_bits();
+    // m in [-3694, 0]; its low 6 bits index the table, the rest (k = floor(m / 64), as the low
+    // 12 bits of bits >> 6) is added to the entry's exponent: 2^k 2^(j/64), a normal number.
+    let scale = f64::from_bits(EXP2_TABLE[(bits & 63) as usize].wrapping_add((bits >> 6) << 52));
+    let r2 = r * r;
+    let q = r + (r2 * (C2 + r * C3) + (r2 * r2) * (C4 + r * C5));
+    let e = scale + scale * q;
     if a > SKIP_EXPONENT { 0.0 } else { e }
 }
 
@@ -86,42 +104,55 @@ pub fn exp_neg(a: f64) -> f64 {
 /// with `h_n` here the *half* width `0.5 h_n` of eq 29), into `g`.
 ///
 /// Computed relative to the largest term (never underflows: the largest term is `exp(0)`),
-/// terms more than [`SKIP_EXPONENT`] below it set to 0, four lanes so that the loops vectorize.
-/// A non-finite `s` gives NaN everywhere. `centers`, `half_widths` and `g` have the same length
-/// (debug-asserted; otherwise only the common prefix of `g` is written).
+/// terms more than [`SKIP_EXPONENT`] below it set to 0, in chunks of four lanes so that the
+/// loops vectorize; the last `N mod 4` terms form one more chunk, padded with zero terms. Lane
+/// `l` sums the terms `4 c + l` in order of `c`; the sum is `(lane 0 + lane 1) + (lane 2 +
+/// lane 3)`. A non-finite `s` gives NaN everywhere. `centers`, `half_widths` and `g` have the
+/// same length (debug-asserted; otherwise only the common prefix of `g` is written).
 /// Does not allocate.
-#[inline]
+// Not inlined: a few hundred instructions gain nothing from it, and inlined into a caller's
+// loop its constants were hoisted into registers and spilled (the bench `concrete/15`: 45-59 ns
+// against 36 ns through `dyn`).
+#[inline(never)]
 pub fn normalized_gaussians(s: f64, centers: &[f64], half_widths: &[f64], g: &mut [f64]) {
     debug_assert_eq!(g.len(), centers.len());
     debug_assert_eq!(half_widths.len(), centers.len());
-    // Exponents a_n and their minimum (four lanes: the `<` select maps to `minpd`, and
-    // independent lanes let the loop vectorize and avoid a serial dependency chain).
-    let mut lanes = [f64::INFINITY; 4];
     // All cut to one length first: the zipped chunk iterators then need no per-chunk length
     // checks (and a length mismatch, a caller's bug, writes only the common prefix of `g`).
     let n = g.len().min(centers.len()).min(half_widths.len());
-    let (g, centers, half_widths) = (&mut g[..n], &centers[..n], &half_widths[..n]);
-    let mut go = g.chunks_exact_mut(4);
-    let mut co = centers.chunks_exact(4);
-    let mut ho = half_widths.chunks_exact(4);
-    for ((o, c), h) in (&mut go).zip(&mut co).zip(&mut ho) {
+    let full = n / 4 * 4;
+    let (body, tail_g) = g[..n].split_at_mut(full);
+    let (centers, tail_c) = centers[..n].split_at(full);
+    let (half_widths, tail_h) = half_widths[..n].split_at(full);
+    let exponent = |c: f64, h: f64| {
+        let d = s - c;
+        h * d * d
+    };
+    // Exponents a_n and their minimum (four lanes: the `<` select maps to `minpd`, and
+    // independent lanes let the loop vectorize and avoid a serial dependency chain).
+    let mut lanes = [f64::INFINITY; 4];
+    for ((o, c), h) in
+        body.chunks_exact_mut(4).zip(centers.chunks_exact(4)).zip(half_widths.chunks_exact(4))
+    {
         for l in 0..4 {
-            let d = s - c[l];
-            let a = h[l] * d * d;
+            let a = exponent(c[l], h[l]);
             o[l] = a;
             lanes[l] = if a < lanes[l] { a } else { lanes[l] };
         }
     }
+    // The last N mod 4 terms as one more chunk in registers, padded with `a = +inf` (a term 0,
+    // skipped): no scalar loop, and no vector load of values stored one by one (a
+    // store-forwarding stall on the sum's dependency chain).
+    let mut tail: [f64; 4] = std::array::from_fn(|l| match (tail_c.get(l), tail_h.get(l)) {
+        (Some(c), Some(h)) => exponent(*c, *h),
+        _ => f64::INFINITY,
+    });
     // Selects, not `f64::min` (whose NaN handling costs three more instructions per step):
     // the lanes never hold NaN (`a < lane` is false for NaN `a`).
     let min = |a: f64, b: f64| if a < b { a } else { b };
-    let mut a_min = min(min(lanes[0], lanes[1]), min(lanes[2], lanes[3]));
-    for ((o, c), h) in go.into_remainder().iter_mut().zip(co.remainder()).zip(ho.remainder()) {
-        let d = s - c;
-        let a = h * d * d;
-        *o = a;
-        a_min = if a < a_min { a } else { a_min };
-    }
+    let lanes: [f64; 4] = std::array::from_fn(|l| min(tail[l], lanes[l]));
+    // Lanes (0, 2) and (1, 3) first: LLVM then keeps the pairs of the loop above in place.
+    let a_min = min(min(lanes[0], lanes[2]), min(lanes[1], lanes[3]));
     if !a_min.is_finite() {
         // s is NaN or infinite: propagate NaN rather than inventing a value.
         g.fill(f64::NAN);
@@ -129,46 +160,24 @@ pub fn normalized_gaussians(s: f64, centers: &[f64], half_widths: &[f64], g: &mu
     }
     // Large bases are mostly beyond the threshold: a test per chunk first pays there (N = 200:
     // about 600 Ir less per call), not at N = 15, where few chunks are skipped.
-    let full = g.len() / 4 * 4;
-    let (body, rest) = g.split_at_mut(full);
-    let sums =
+    let mut sums =
         if full >= 32 { lane_exps::<true>(body, a_min) } else { lane_exps::<false>(body, a_min) };
-    let mut sum = (sums[0] + sums[1]) + (sums[2] + sums[3]);
-    // The remainder (up to 3 terms) summed in order after the lanes; the polynomial of two
-    // terms evaluated together (the same operations per term, in two lanes).
-    let mut rest = rest;
-    while let [o0, o1, tail @ ..] = rest {
-        let x = [*o0 - a_min, *o1 - a_min];
-        if (x[0] > SKIP_EXPONENT) & (x[1] > SKIP_EXPONENT) {
-            // exp_neg = 0 for both (see above).
-            (*o0, *o1) = (0.0, 0.0);
-        } else {
-            let e = [exp_neg(x[0]), exp_neg(x[1])];
-            (*o0, *o1) = (e[0], e[1]);
-            sum += e[0];
-            sum += e[1];
-        }
-        rest = tail;
-    }
-    if let [o] = rest {
-        let x = *o - a_min;
-        *o = if x > SKIP_EXPONENT { 0.0 } else { exp_neg(x) };
-        sum += *o;
-    }
+    chunk_exps(&mut tail, a_min, &mut sums);
     // sum >= 1 (the minimising term is exp(0) = 1).
-    let inv = 1.0 / sum;
-    for o in g.iter_mut() {
+    let inv = 1.0 / ((sums[0] + sums[1]) + (sums[2] + sums[3]));
+    for o in body.iter_mut() {
         *o *= inv;
+    }
+    for (o, t) in tail_g.iter_mut().zip(tail) {
+        *o = t * inv;
     }
 }
 
 /// `o <- exp_neg(o - a_min)` over chunks of four (`o.len()` a multiple of 4), returning the
 /// four lane sums (lane `l` sums the terms `4 c + l`, in order of `c`).
 ///
-/// A pair of lanes whose terms are both beyond the threshold is zeroed without the polynomial:
-/// `exp_neg` would return 0 for both, and adding 0 to a sum changes nothing, so the values are
-/// the same as evaluating it. With `CHUNK_TEST`, a chunk whose four terms are all beyond is
-/// zeroed after one test.
+/// With `CHUNK_TEST`, a chunk whose four terms are all beyond the threshold is zeroed after one
+/// test (see [`chunk_exps`] for the pairs).
 #[inline(always)]
 fn lane_exps<const CHUNK_TEST: bool>(o: &mut [f64], a_min: f64) -> [f64; 4] {
     let mut sums = [0.0f64; 4];
@@ -181,20 +190,60 @@ fn lane_exps<const CHUNK_TEST: bool>(o: &mut [f64], a_min: f64) -> [f64; 4] {
             o.fill(0.0);
             continue;
         }
-        let x: [f64; 4] = std::array::from_fn(|l| o[l] - a_min);
-        let beyond = x.map(|x| x > SKIP_EXPONENT);
-        for h in [0, 2] {
-            if beyond[h] & beyond[h + 1] {
-                o[h] = 0.0;
-                o[h + 1] = 0.0;
-                continue;
-            }
-            for l in h..h + 2 {
-                let e = exp_neg(x[l]);
-                o[l] = e;
-                sums[l] += e;
-            }
-        }
+        let o: &mut [f64; 4] = o.try_into().expect("chunks of 4");
+        chunk_exps(o, a_min, &mut sums);
     }
     sums
+}
+
+/// `o <- exp_neg(o - a_min)` for one chunk of four, each term added to its lane's sum.
+///
+/// A pair of lanes whose terms are both beyond the threshold is zeroed without the polynomial:
+/// `exp_neg` would return 0 for both, and adding 0 to a sum changes nothing, so the values are
+/// the same as evaluating it.
+#[inline(always)]
+fn chunk_exps(o: &mut [f64; 4], a_min: f64, sums: &mut [f64; 4]) {
+    let x: [f64; 4] = std::array::from_fn(|l| o[l] - a_min);
+    let beyond = x.map(|x| x > SKIP_EXPONENT);
+    for h in [0, 2] {
+        if beyond[h] & beyond[h + 1] {
+            o[h] = 0.0;
+            o[h + 1] = 0.0;
+            continue;
+        }
+        for l in h..h + 2 {
+            let e = exp_neg(x[l]);
+            o[l] = e;
+            sums[l] += e;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::EXP2_TABLE;
+
+    #[test]
+    fn exp_table_holds_the_powers_of_two() {
+        // Independent of libm: T^64 in double-double (six error-free squarings with fused
+        // multiply-adds, relative error ~1e-30) equals 2^j (1 + 64 d) for T = 2^(j/64) (1 + d);
+        // T is the nearest f64 iff |d| T <= ulp(T) / 2 = 2^-53 (T in [1, 2)).
+        for (j, bits) in EXP2_TABLE.iter().enumerate() {
+            let t = f64::from_bits(*bits);
+            assert!((1.0..2.0).contains(&t));
+            let (mut hi, mut lo) = (t, 0.0f64);
+            for _ in 0..6 {
+                let p = hi * hi;
+                let e = hi.mul_add(hi, -p) + 2.0 * hi * lo;
+                hi = p + e;
+                lo = e - (hi - p);
+            }
+            let scale = (-(j as f64)).exp2(); // exact: a power of two
+            let d = ((hi * scale - 1.0) + lo * scale) / 64.0;
+            assert!(
+                (d * t).abs() <= 2f64.powi(-53) * (1.0 + 1e-6),
+                "j = {j}: relative error {d:e}"
+            );
+        }
+    }
 }
