@@ -304,9 +304,9 @@ mod tests {
         for i in 0..=400_000 {
             check(40.0 * i as f64 / 400_000.0);
         }
-        // The kernel reduces by ln2 / 64 (a 64-entry table): its boundaries (m + 1/2) ln2 / 64.
-        for k in 0..3694 {
-            let b = (k as f64 + 0.5) * std::f64::consts::LN_2 / 64.0;
+        // The kernel reduces by ln2 / 256 (a 256-entry table): its boundaries (m + 1/2) ln2 / 256.
+        for k in 0..14775 {
+            let b = (k as f64 + 0.5) * std::f64::consts::LN_2 / 256.0;
             for d in [-1e-12, 0.0, 1e-12] {
                 if (0.0..=40.0).contains(&(b + d)) {
                     check(b + d);
