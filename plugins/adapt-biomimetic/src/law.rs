@@ -776,9 +776,7 @@ impl Biomimetic {
         if !whole {
             // Several blocks: the inputs are tested before the first block commits (the test
             // folded into `parametric_block` covers its own block only).
-            if let Some(dof) = first_bad_input(input) {
-                return Err(LawError::NonFinite { dof });
-            }
+            cold_check_finite(input)?;
             o.k_s.fill(0.0);
             o.k_d.fill(0.0);
         }
@@ -957,15 +955,12 @@ struct DofState<'a> {
     f: &'a mut DVector<f64>,
 }
 
-/// The first DOF with a non-finite entry in an input vector (the cold error path: the DOF
-/// `check_finite` names for a non-finite input vector).
+/// [`check_finite`] on the cold error path of the parametric tick (kept out of line, so the
+/// hot path's code layout does not carry it).
 #[cold]
 #[inline(never)]
-fn first_bad_input(input: &LawInput<'_>) -> Option<usize> {
-    let s = Slices::of(input);
-    let bad =
-        |i: usize| [s.x, s.xd, s.x_r, s.xd_r, s.f_d, s.f_ext].iter().any(|v| !v[i].is_finite());
-    (0..s.x.len()).find(|&i| bad(i))
+fn cold_check_finite(input: &LawInput<'_>) -> Result<(), LawError> {
+    check_finite(input)
 }
 
 /// `0 * v` per lane: zero for finite lanes, NaN otherwise (added to a tested value, it makes
@@ -1062,9 +1057,9 @@ fn parametric_block<const V: u8, const L: usize>(
         ];
         let targets = [om[0], om[1], lanes(|l| om[2][l] + unseen[l]), xidot];
         if !all_finite(targets) {
-            // Cold: a non-finite input is named as `check_finite` names it.
-            let dof = first_bad_input(input).unwrap_or(4 * b + first_non_finite(targets));
-            return Err(LawError::NonFinite { dof });
+            // Cold: a non-finite input is named by the shared check, else the target's DOF.
+            cold_check_finite(input)?;
+            return Err(LawError::NonFinite { dof: 4 * b + first_non_finite(targets) });
         }
         // Step 5: the weights; `rule(theta_n, g_n, r_n)` per variant.
         let (thu, gu, ru) = (&mut th[lo..hi], &g[lo..hi], &bs.rden[lo..hi]);
@@ -1154,9 +1149,7 @@ fn parametric_block<const V: u8, const L: usize>(
         lanes(|l| w[l] + unseen[l])
     };
     if !all_finite([tested]) {
-        if let Some(dof) = first_bad_input(input) {
-            return Err(LawError::NonFinite { dof });
-        }
+        cold_check_finite(input)?;
         w_bad = true;
     }
     sto::<L>(st.ks_d, b, new[0]);
