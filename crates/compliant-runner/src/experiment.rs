@@ -693,6 +693,8 @@ pub fn run_trial(
         }
         tool.clear();
         for _ in 0..ticks {
+            // SIGINT/SIGTERM abandons the trial (a load of one flag, outside the control tick).
+            crate::interrupt::check()?;
             let p = backend.state().tool_position;
             tool.push([p.x, p.y, p.z]);
             if let Err(e) = lp.tick(backend.as_mut()) {

@@ -7,17 +7,23 @@
 //! `docs/extending.md`). The root `tests/` package uses the library too.
 //!
 //! Subcommands live in `cmd/`, one module each; [`main`] only dispatches. Every error is
-//! printed as one paragraph (never a backtrace) and exits with code 2.
+//! printed as one paragraph (never a backtrace) and exits with the code of [`exit`] (2 unless
+//! the error says otherwise).
 
 #![warn(missing_docs)]
 
+pub mod cluster;
 mod cmd;
 pub mod config;
 pub mod document;
+pub mod exit;
 pub mod experiment;
+pub mod interrupt;
 pub mod outputs;
 pub mod plots;
 mod registry;
+pub mod resume;
+pub mod shards;
 pub mod skill;
 pub mod sweep;
 #[cfg(test)]
@@ -46,12 +52,14 @@ enum Command {
     Check(cmd::check::Args),
     /// Merge the results of sharded runs.
     Merge(cmd::merge::Args),
+    /// Write the files that run a sweep's shards on SLURM or Kubernetes, and merge them.
+    Sweep(cmd::sweep::Args),
     /// Manage the parametric skill database.
     Skills(cmd::skills::Args),
 }
 
-/// Parse the command line, run the subcommand, and exit with code 2 on an error (printed as one
-/// paragraph on stderr).
+/// Parse the command line, run the subcommand, and exit with [`exit::code_of`] the error on an
+/// error (printed as one paragraph on stderr).
 pub fn main() {
     let cli = Cli::parse();
     let result = match cli.command {
@@ -60,10 +68,11 @@ pub fn main() {
         Command::Run(a) => cmd::run::run(a),
         Command::Check(a) => cmd::check::run(a),
         Command::Merge(a) => cmd::merge::run(a),
+        Command::Sweep(a) => cmd::sweep::run(a),
         Command::Skills(a) => cmd::skills::run(a),
     };
     if let Err(e) = result {
         eprintln!("error: {e:#}");
-        std::process::exit(2);
+        std::process::exit(exit::code_of(&e));
     }
 }

@@ -3,9 +3,11 @@
 //! # Design
 //! A run is written into a staging directory `.<name>.partial-<pid>` beside the final one, every
 //! file through [`write_atomic`] (temporary file, then rename), and the staging directory is
-//! renamed to the run directory only when everything is written: an interrupted run never
-//! leaves a half-written run directory, and an existing run directory is replaced only with
-//! `--force`.
+//! renamed to the run directory only when everything is written: a run directory is never
+//! half-written, and an existing one is replaced only with `--force` (or `--resume`, which
+//! keeps its finished trials). A run stopped by SIGINT/SIGTERM commits the trials that finished
+//! as a consistent run directory whose summary says `interrupted` (see `crate::interrupt`);
+//! the staging directory is removed on every path except SIGKILL.
 //!
 //! The summary ([`Summary`]) holds no wall-clock times (those go to `timing.json`), so two runs
 //! of one config and seed, or a merge of shards and the unsharded run, give identical files.
@@ -92,15 +94,33 @@ impl RunDir {
     /// # Errors
     /// I/O errors, or a run directory that appeared meanwhile without `force`.
     pub fn commit(self) -> anyhow::Result<PathBuf> {
+        // An old run directory is moved aside first and removed only once the new one is in
+        // place, so at every moment one complete run directory exists.
+        let mut old = None;
         if self.path.exists() {
             if !self.force {
                 bail!("run directory {} appeared while running; not replaced", self.path.display());
             }
-            std::fs::remove_dir_all(&self.path)
-                .with_context(|| format!("cannot remove old {}", self.path.display()))?;
+            let aside = self.staging.with_file_name(
+                self.staging.file_name().map_or_else(String::new, |n| {
+                    n.to_string_lossy().replacen(".partial-", ".old-", 1)
+                }),
+            );
+            std::fs::rename(&self.path, &aside)
+                .with_context(|| format!("cannot move the old {} aside", self.path.display()))?;
+            old = Some(aside);
         }
-        std::fs::rename(&self.staging, &self.path)
-            .with_context(|| format!("cannot move the run to {}", self.path.display()))?;
+        if let Err(e) = std::fs::rename(&self.staging, &self.path) {
+            if let Some(aside) = &old {
+                std::fs::rename(aside, &self.path).ok();
+            }
+            return Err(e)
+                .with_context(|| format!("cannot move the run to {}", self.path.display()));
+        }
+        if let Some(aside) = old {
+            std::fs::remove_dir_all(&aside)
+                .with_context(|| format!("cannot remove the old run {}", aside.display()))?;
+        }
         Ok(self.path.clone())
     }
 
@@ -165,6 +185,11 @@ pub struct Summary {
     pub figures: crate::sweep::FigureSettings,
     /// The trials of this run, by index.
     pub trials: Vec<TrialSummary>,
+    /// The run was interrupted (SIGINT/SIGTERM): it holds only the trials that finished, and
+    /// `compliant run --resume` runs the rest. Not written when false, so a complete run's
+    /// file is the same as before this field existed.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub interrupted: bool,
 }
 
 impl Summary {
@@ -244,6 +269,13 @@ impl Summary {
                 row[0] = format!("{} (stopped: {e})", row[0]);
             }
             out.push_str(&format!("| {} |\n", row.join(" | ")));
+        }
+        if self.interrupted {
+            out.push_str(&format!(
+                "\nInterrupted: {} trials of this run finished; `compliant run CONFIG --resume` \
+                 runs the rest.\n",
+                self.trials.len()
+            ));
         }
         out
     }

@@ -8,7 +8,11 @@
 //! - Trials run on a rayon pool of `--jobs` threads; results are collected in index order, so
 //!   the outputs do not depend on the number of threads.
 //! - Everything the summary holds is deterministic; `compliant merge` of the shards' run
-//!   directories writes the same `summary.json`, CSVs and figures as the unsharded run.
+//!   directories writes the same `summary.json`, CSVs and figures as the unsharded run
+//!   ([`crate::shards`]).
+//! - Each trial's files are written into the staging directory as soon as the trial ends; on
+//!   SIGINT/SIGTERM ([`crate::interrupt`]) the trials that finished are committed as an
+//!   interrupted run, and `--resume` ([`crate::resume`]) runs only the others.
 
 use std::collections::BTreeMap;
 use std::io::IsTerminal;
@@ -18,6 +22,9 @@ use std::time::Instant;
 use anyhow::{Context, anyhow, bail};
 use rayon::prelude::*;
 
+pub use crate::shards::{MergeOptions, merge};
+
+use crate::exit;
 use crate::experiment::{
     Experiment, LearnedSkill, TrialOutcome, TrialSpec, learn_skill, run_trial, skill_key,
     trial_context,
@@ -46,6 +53,9 @@ pub struct RunOptions {
     pub db: Option<PathBuf>,
     /// Do not write the skill and trials to a database.
     pub no_db: bool,
+    /// Keep the finished trials of an existing run directory (same config and shard) and run
+    /// only the others (see [`crate::resume`]).
+    pub resume: bool,
 }
 
 /// Parse `I/N`.
@@ -78,6 +88,9 @@ pub struct RunResult {
     pub summary: Summary,
     /// Wall time \[s\].
     pub wall_s: f64,
+    /// Trials kept from the run directory being resumed (0 without `--resume`); equal to the
+    /// number of trials when there was nothing left to run.
+    pub kept: usize,
 }
 
 fn sanitize(s: &str) -> String {
@@ -95,7 +108,9 @@ pub fn trial_stem(t: &TrialSummary) -> String {
 ///
 /// # Errors
 /// Config errors (with file, line, key path), setup errors, I/O errors. A trial that diverges
-/// is recorded as stopped, not an error.
+/// is recorded as stopped, not an error. A run stopped by SIGINT/SIGTERM (see
+/// [`crate::interrupt`]) commits the trials that finished and returns an error with
+/// [`exit::INTERRUPTED`] saying how to resume.
 pub fn run(config: &Path, opts: &RunOptions) -> anyhow::Result<RunResult> {
     let start = Instant::now();
     let exp = Experiment::load(config).map_err(|e| anyhow!(e))?;
@@ -127,41 +142,156 @@ pub fn run(config: &Path, opts: &RunOptions) -> anyhow::Result<RunResult> {
             None => PathBuf::from("runs").join(name),
         }
     });
-    let dir = RunDir::create(&out, opts.force)?;
-    let result = run_into(&exp, &selected, opts, &dir, config);
-    match result {
-        Ok((summary, skills, cond_skill, learned)) => {
+    let hash = config_hash(&exp)?;
+    let kept = if opts.resume {
+        let idx: Vec<usize> = selected.iter().map(|t| t.index).collect();
+        crate::resume::load(&out, exp.name(), &hash, opts.shard, &idx)?
+    } else {
+        None
+    };
+    if let Some(k) = &kept
+        && k.complete(selected.len())
+    {
+        let trials = k.trials.len();
+        return Ok(RunResult {
+            dir: out,
+            summary: k.summary.clone(),
+            wall_s: start.elapsed().as_secs_f64(),
+            kept: trials,
+        });
+    }
+    let dir = RunDir::create(&out, opts.force || kept.is_some())?;
+    let db = db_path(&exp, opts);
+    match run_into(&exp, &selected, kept.as_ref(), opts, &dir) {
+        Ok(parts) => {
             let wall_s = start.elapsed().as_secs_f64();
             let timing = serde_json::json!({
                 "wall_s": wall_s,
                 "jobs": opts.jobs.unwrap_or_else(rayon::current_num_threads),
-                "trials": summary.trials.len(),
+                "trials": parts.summary.trials.len(),
+                "trials_run": parts.summary.trials.len() - parts.kept,
+                "interrupted": parts.summary.interrupted,
+                "db": db.as_ref().map(|p| std::path::absolute(p).unwrap_or_else(|_| p.clone())),
             });
             dir.write("timing.json", serde_json::to_string_pretty(&timing)?.as_bytes())?;
             let path = dir.commit()?;
-            store_in_db(&exp, opts, &path, &summary, &skills, &cond_skill, &learned).with_context(
-                || {
+            if let Some(db) = &db {
+                store_in_db(&exp, db, opts.resume, &path, &parts).with_context(|| {
                     format!(
-                        "the run is in {}, but storing it in the skill database failed",
-                        path.display()
+                        "the run is in {}, but storing it in the skill database {} failed",
+                        path.display(),
+                        db.display()
                     )
-                },
-            )?;
-            Ok(RunResult { dir: path, summary, wall_s })
+                })?;
+            }
+            if parts.summary.interrupted {
+                let done = parts.summary.trials.len();
+                let stored = match &db {
+                    Some(d) => format!(" and in the skill database {}", d.display()),
+                    None => String::new(),
+                };
+                return Err(exit::coded(
+                    exit::INTERRUPTED,
+                    format!(
+                        "interrupted by {}: {done} of {} trials finished; they are in {} (marked \
+                         interrupted){stored}. Run the same command with --resume to run the \
+                         other {}",
+                        crate::interrupt::signal_name().unwrap_or("a signal"),
+                        selected.len(),
+                        path.display(),
+                        selected.len() - done
+                    ),
+                ));
+            }
+            Ok(RunResult { dir: path, summary: parts.summary, wall_s, kept: parts.kept })
         }
         Err(e) => {
             dir.abandon();
+            if crate::interrupt::is_interrupted(&e) {
+                return Err(exit::coded(
+                    exit::INTERRUPTED,
+                    format!(
+                        "interrupted by {} before any trial finished: nothing was written{}",
+                        crate::interrupt::signal_name().unwrap_or("a signal"),
+                        if kept.is_some() {
+                            format!(" ({} is as it was)", out.display())
+                        } else {
+                            String::new()
+                        }
+                    ),
+                ));
+            }
             Err(e)
         }
     }
 }
 
+/// The skill database of a run, `None` when it stores nothing (`--no-db`, `outputs.db = ""`).
+fn db_path(exp: &Experiment, opts: &RunOptions) -> Option<PathBuf> {
+    let c0 = &exp.configs[0];
+    if opts.no_db || c0.outputs.db.as_ref().is_some_and(|p| p.as_os_str().is_empty()) {
+        return None;
+    }
+    Some(compliant_skilldb::resolve_db_path(opts.db.as_deref().or(c0.outputs.db.as_deref())))
+}
+
+/// What a run hands to the database step.
+struct RunParts {
+    /// The summary written (all trials of the run, kept and new, by index).
+    summary: Summary,
+    /// The learned skills, and which one each condition uses.
+    skills: Vec<LearnedSkill>,
+    cond_skill: BTreeMap<usize, usize>,
+    /// Learned profiles per trial, in summary order.
+    learned: Vec<Option<compliant_adapt::LearnedProfiles>>,
+    /// How many of the trials were kept from the run being resumed.
+    kept: usize,
+}
+
+/// Write one finished trial's files into the staging directory; returns its summary with the
+/// CSV's relative path.
+fn write_trial(exp: &Experiment, dir: &RunDir, o: &TrialOutcome) -> anyhow::Result<TrialSummary> {
+    let mut s = o.summary.clone();
+    let stem = trial_stem(&s);
+    if exp.configs[exp.trials[s.index].condition].outputs.csv {
+        let rel = format!("trials/{stem}.csv");
+        dir.write(&rel, o.series.to_csv().as_bytes())?;
+        s.csv = Some(rel);
+    }
+    if let Some(l) = &o.learned {
+        dir.write(&format!("trials/{stem}.learned.json"), serde_json::to_string(l)?.as_bytes())?;
+    }
+    Ok(s)
+}
+
+/// Copy a kept trial's files from the run being resumed; returns its learned profiles.
+fn copy_kept(
+    dir: &RunDir,
+    from: &Path,
+    t: &TrialSummary,
+) -> anyhow::Result<Option<compliant_adapt::LearnedProfiles>> {
+    if let Some(rel) = &t.csv {
+        copy_into(dir, from, rel)?;
+    }
+    let rel = format!("trials/{}.learned.json", trial_stem(t));
+    if !from.join(&rel).exists() {
+        return Ok(None);
+    }
+    copy_into(dir, from, &rel)?;
+    let text = std::fs::read_to_string(from.join(&rel))
+        .with_context(|| format!("cannot read {}", from.join(&rel).display()))?;
+    Ok(Some(
+        serde_json::from_str(&text)
+            .with_context(|| format!("{}: not learned profiles", from.join(&rel).display()))?,
+    ))
+}
+
 fn run_into(
     exp: &Experiment,
     selected: &[TrialSpec],
+    kept: Option<&crate::resume::Kept>,
     opts: &RunOptions,
     dir: &RunDir,
-    config: &Path,
 ) -> anyhow::Result<RunParts> {
     let mut builder = rayon::ThreadPoolBuilder::new();
     if let Some(j) = opts.jobs {
@@ -205,10 +335,23 @@ fn run_into(
             })
             .collect::<anyhow::Result<Vec<_>>>()
     })?;
+    crate::interrupt::check()?;
 
+    // Trials: the kept ones are copied, the others run; each finished trial's files are written
+    // as soon as it ends, so an interrupt keeps them.
+    let mut done: BTreeMap<usize, (TrialSummary, Option<compliant_adapt::LearnedProfiles>)> =
+        BTreeMap::new();
+    if let Some(k) = kept {
+        for t in &k.trials {
+            done.insert(t.index, (t.clone(), copy_kept(dir, &k.dir, t)?));
+        }
+    }
+    let n_kept = done.len();
+    let to_run: Vec<&TrialSpec> =
+        selected.iter().filter(|t| !done.contains_key(&t.index)).collect();
     let show = opts.progress.unwrap_or_else(|| std::io::stderr().is_terminal());
     let bar = if show {
-        let b = indicatif::ProgressBar::new(selected.len() as u64);
+        let b = indicatif::ProgressBar::new(to_run.len() as u64);
         b.set_style(
             indicatif::ProgressStyle::with_template(
                 "{bar:40} {pos}/{len} trials {elapsed} (eta {eta}) {msg}",
@@ -219,18 +362,35 @@ fn run_into(
     } else {
         indicatif::ProgressBar::hidden()
     };
-    let outcomes: Vec<TrialOutcome> = pool.install(|| {
-        selected
-            .par_iter()
-            .map(|t| {
-                let s = &skills[cond_skill[&t.condition]];
-                let r = run_trial(exp, t, s).with_context(|| trial_context(exp, t));
-                bar.inc(1);
-                r
-            })
-            .collect::<anyhow::Result<Vec<_>>>()
-    })?;
+    // `None`: not run or abandoned because of an interrupt.
+    let outcomes: Vec<Option<(TrialSummary, Option<compliant_adapt::LearnedProfiles>)>> = pool
+        .install(|| {
+            to_run
+                .par_iter()
+                .map(|t| {
+                    if crate::interrupt::requested() {
+                        return Ok(None);
+                    }
+                    let s = &skills[cond_skill[&t.condition]];
+                    let o = match run_trial(exp, t, s) {
+                        Ok(o) => o,
+                        Err(e) if crate::interrupt::is_interrupted(&e) => return Ok(None),
+                        Err(e) => return Err(e.context(trial_context(exp, t))),
+                    };
+                    let summary = write_trial(exp, dir, &o)?;
+                    bar.inc(1);
+                    Ok(Some((summary, o.learned)))
+                })
+                .collect::<anyhow::Result<Vec<_>>>()
+        })?;
     bar.finish_and_clear();
+    let interrupted = outcomes.iter().any(Option::is_none);
+    for (s, l) in outcomes.into_iter().flatten() {
+        done.insert(s.index, (s, l));
+    }
+    if interrupted && done.len() == n_kept && kept.is_none() {
+        return Err(crate::interrupt::Interrupted.into());
+    }
 
     // Outputs.
     let mut demos = BTreeMap::new();
@@ -240,23 +400,7 @@ fn run_into(
         demos.insert(exp.condition(*c).name.clone(), rel);
     }
     let c0 = &exp.configs[0];
-    let mut trials = Vec::new();
-    for o in &outcomes {
-        let mut s = o.summary.clone();
-        let stem = trial_stem(&s);
-        if exp.configs[exp.trials[s.index].condition].outputs.csv {
-            let rel = format!("trials/{stem}.csv");
-            dir.write(&rel, o.series.to_csv().as_bytes())?;
-            s.csv = Some(rel);
-        }
-        if let Some(l) = &o.learned {
-            dir.write(
-                &format!("trials/{stem}.learned.json"),
-                serde_json::to_string(l)?.as_bytes(),
-            )?;
-        }
-        trials.push(s);
-    }
+    let (trials, learned): (Vec<_>, Vec<_>) = done.into_values().unzip();
     let summary = Summary {
         format_version: SUMMARY_FORMAT_VERSION,
         experiment: exp.name().to_string(),
@@ -278,6 +422,7 @@ fn run_into(
                 .collect(),
         },
         trials,
+        interrupted,
     };
     write_summary(dir, &summary)?;
     for (i, d) in exp.file.docs.iter().enumerate() {
@@ -286,44 +431,40 @@ fn run_into(
             if i == 0 { "config.toml".to_string() } else { format!("config-extends-{i}-{name}") };
         dir.write(&rel, d.text.as_bytes())?;
     }
-    if !opts.no_figures && opts.shard.is_none() {
-        let series: Vec<(usize, Series)> =
-            outcomes.iter().map(|o| (o.summary.index, o.series.clone())).collect();
-        draw_figures(dir, &summary, |rel| load_series_mem(&series, &summary, rel))?;
+    if !opts.no_figures && opts.shard.is_none() && !interrupted {
+        draw_figures(dir, &summary, |rel| {
+            Series::from_csv(&std::fs::read_to_string(dir.file(rel))?)
+                .map_err(|e| anyhow!("{rel}: {e}"))
+        })?;
     }
-    let _ = config;
-    let learned = outcomes.into_iter().map(|o| o.learned).collect();
-    Ok((summary, skills, cond_skill, learned))
+    Ok(RunParts { summary, skills, cond_skill, learned, kept: n_kept })
 }
-
-/// What a run hands to the database step: summary, skills, condition -> skill, learned
-/// profiles per trial (in summary order).
-type RunParts = (
-    Summary,
-    Vec<LearnedSkill>,
-    BTreeMap<usize, usize>,
-    Vec<Option<compliant_adapt::LearnedProfiles>>,
-);
 
 /// Store the run's skills and trials (Algorithm 1: "add the learned parametric vectors to the
 /// skill database"). The skill is named `<experiment>-<hash of its sources>`, so rerunning a
 /// config adds trials to the same skill.
 fn store_in_db(
     exp: &Experiment,
-    opts: &RunOptions,
+    path: &Path,
+    skip_stored: bool,
     run_dir: &Path,
-    summary: &Summary,
-    skills: &[LearnedSkill],
-    cond_skill: &BTreeMap<usize, usize>,
-    learned: &[Option<compliant_adapt::LearnedProfiles>],
+    parts: &RunParts,
 ) -> anyhow::Result<()> {
     use compliant_skilldb::{Metric as DbMetric, SkillStore, SqliteStore, Trial};
-    let c0 = &exp.configs[0];
-    if opts.no_db || c0.outputs.db.as_ref().is_some_and(|p| p.as_os_str().is_empty()) {
-        return Ok(());
-    }
-    let path = compliant_skilldb::resolve_db_path(opts.db.as_deref().or(c0.outputs.db.as_deref()));
-    let mut store = SqliteStore::open(&path).map_err(|e| anyhow!("{}: {e}", path.display()))?;
+    let RunParts { summary, skills, cond_skill, learned, .. } = parts;
+    let mut store = SqliteStore::open(path).map_err(|e| anyhow!("{}: {e}", path.display()))?;
+    let sweep = format!("{}-{}", exp.name(), summary.config_hash);
+    // `--resume`: the trials stored before (when the run was interrupted) are not stored again.
+    let stored: std::collections::BTreeSet<(String, u64)> = if skip_stored {
+        store
+            .sweep_trials(&sweep)
+            .map_err(|e| anyhow!("{e}"))?
+            .into_iter()
+            .map(|r| (r.trial.condition, r.trial.seed))
+            .collect()
+    } else {
+        Default::default()
+    };
     let name_of = |k: usize| format!("{}-{}", exp.name(), &skills[k].source_hash[..8]);
     for (cond, k) in cond_skill {
         let name = name_of(*k);
@@ -358,9 +499,12 @@ fn store_in_db(
     let now = compliant_skilldb::utc_now_rfc3339();
     let mut trials = Vec::new();
     for (t, l) in summary.trials.iter().zip(learned) {
+        if stored.contains(&(t.condition.clone(), t.seed)) {
+            continue;
+        }
         let cond = exp.trials[t.index].condition;
         let mut tr = Trial::new(name_of(cond_skill[&cond]), t.condition.clone(), t.seed);
-        tr.sweep = Some(format!("{}-{}", exp.name(), summary.config_hash));
+        tr.sweep = Some(sweep.clone());
         tr.robot = Some(skills[cond_skill[&cond]].robot.clone());
         tr.law = serde_json::to_value(&exp.configs[cond].law)?
             .get("type")
@@ -395,21 +539,6 @@ fn store_in_db(
     Ok(())
 }
 
-fn load_series_mem(
-    series: &[(usize, Series)],
-    summary: &Summary,
-    rel: &str,
-) -> anyhow::Result<Series> {
-    for t in &summary.trials {
-        if t.csv.as_deref() == Some(rel)
-            && let Some((_, s)) = series.iter().find(|(i, _)| *i == t.index)
-        {
-            return Ok(s.clone());
-        }
-    }
-    bail!("no series {rel}")
-}
-
 /// Figure settings carried in the summary so that `merge` draws the same figures.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct FigureSettings {
@@ -423,14 +552,14 @@ pub struct FigureSettings {
     pub swept: Vec<String>,
 }
 
-fn write_summary(dir: &RunDir, summary: &Summary) -> anyhow::Result<()> {
+pub(crate) fn write_summary(dir: &RunDir, summary: &Summary) -> anyhow::Result<()> {
     dir.write("summary.json", serde_json::to_string_pretty(summary)?.as_bytes())?;
     dir.write("summary.md", summary.markdown().as_bytes())
 }
 
 /// Draw the standard figures of a run: the first seed's trials of every non-swept condition
 /// (at most eight), against the demonstration. Sweeps get a metric-against-value figure.
-fn draw_figures(
+pub(crate) fn draw_figures(
     dir: &RunDir,
     summary: &Summary,
     load: impl Fn(&str) -> anyhow::Result<Series>,
@@ -470,119 +599,6 @@ fn draw_figures(
         )?;
     }
     Ok(())
-}
-
-/// Options of `compliant merge`.
-#[derive(Debug, Clone, Default)]
-pub struct MergeOptions {
-    /// Output run directory.
-    pub out: PathBuf,
-    /// Replace an existing one.
-    pub force: bool,
-    /// Accept an incomplete set of shards.
-    pub partial: bool,
-}
-
-/// Merge the run directories of shards into one run directory.
-///
-/// # Errors
-/// Shards of different configs, overlapping or missing trials (unless `partial`), I/O errors.
-pub fn merge(shards: &[PathBuf], opts: &MergeOptions) -> anyhow::Result<Summary> {
-    if shards.is_empty() {
-        bail!("no shard directories given");
-    }
-    let mut sums = Vec::new();
-    for s in shards {
-        sums.push((s.clone(), Summary::read(&s.join("summary.json"))?));
-    }
-    let (p0, first) = &sums[0];
-    let mut trials: BTreeMap<usize, (PathBuf, TrialSummary)> = BTreeMap::new();
-    let mut demos = BTreeMap::new();
-    for (p, s) in &sums {
-        if s.experiment != first.experiment
-            || s.config_hash != first.config_hash
-            || s.trials_total != first.trials_total
-        {
-            bail!(
-                "{} is from another config than {} (experiment `{}` vs `{}`, config hash {} vs {})",
-                p.display(),
-                p0.display(),
-                s.experiment,
-                first.experiment,
-                s.config_hash,
-                first.config_hash
-            );
-        }
-        for t in &s.trials {
-            if trials.insert(t.index, (p.clone(), t.clone())).is_some() {
-                bail!(
-                    "trial {} (condition `{}`, seed {}) is in more than one shard",
-                    t.index,
-                    t.condition,
-                    t.seed
-                );
-            }
-        }
-        for (c, rel) in &s.demos {
-            demos.entry(c.clone()).or_insert_with(|| (p.clone(), rel.clone()));
-        }
-    }
-    if trials.len() != first.trials_total && !opts.partial {
-        let missing: Vec<String> = (0..first.trials_total)
-            .filter(|i| !trials.contains_key(i))
-            .map(|i| i.to_string())
-            .collect();
-        bail!(
-            "{} of {} trials present; missing trial indices: {} (pass --partial to merge anyway)",
-            trials.len(),
-            first.trials_total,
-            missing.join(", ")
-        );
-    }
-    let dir = RunDir::create(&opts.out, opts.force)?;
-    let r = (|| -> anyhow::Result<Summary> {
-        for (c, (p, rel)) in &demos {
-            let _ = c;
-            copy_into(&dir, p, rel)?;
-        }
-        for (p, t) in trials.values() {
-            if let Some(rel) = &t.csv {
-                copy_into(&dir, p, rel)?;
-            }
-            let learned = format!("trials/{}.learned.json", trial_stem(t));
-            if p.join(&learned).exists() {
-                copy_into(&dir, p, &learned)?;
-            }
-        }
-        for entry in std::fs::read_dir(p0)? {
-            let name = entry?.file_name().to_string_lossy().into_owned();
-            if name.starts_with("config") {
-                copy_into(&dir, p0, &name)?;
-            }
-        }
-        let summary = Summary {
-            shard: None,
-            demos: demos.iter().map(|(c, (_, rel))| (c.clone(), rel.clone())).collect(),
-            trials: trials.into_values().map(|(_, t)| t).collect(),
-            ..first.clone()
-        };
-        write_summary(&dir, &summary)?;
-        draw_figures(&dir, &summary, |rel| {
-            Series::from_csv(&std::fs::read_to_string(dir.file(rel))?)
-                .map_err(|e| anyhow!("{rel}: {e}"))
-        })?;
-        Ok(summary)
-    })();
-    match r {
-        Ok(s) => {
-            dir.commit()?;
-            Ok(s)
-        }
-        Err(e) => {
-            dir.abandon();
-            Err(e)
-        }
-    }
 }
 
 fn copy_into(dir: &RunDir, from: &Path, rel: &str) -> anyhow::Result<()> {

@@ -6,3 +6,4 @@ pub mod merge;
 pub mod model;
 pub mod run;
 pub mod skills;
+pub mod sweep;

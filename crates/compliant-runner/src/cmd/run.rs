@@ -14,8 +14,12 @@ pub struct Args {
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Replace an existing run directory.
-    #[arg(long)]
+    #[arg(long, conflicts_with = "resume")]
     pub force: bool,
+    /// Keep the finished trials of the run directory (an interrupted run, or a shard of a
+    /// sweep that was stopped) and run only the others; nothing to do when it is complete.
+    #[arg(long)]
+    pub resume: bool,
     /// Worker threads for the trials (default: one per core).
     #[arg(long, short = 'j')]
     pub jobs: Option<usize>,
@@ -44,8 +48,11 @@ pub struct Args {
 /// Run `compliant run`.
 ///
 /// # Errors
-/// Config errors (file, line, key path), setup and I/O errors.
+/// Config errors (file, line, key path), setup and I/O errors; SIGINT/SIGTERM (exit code 130,
+/// the finished trials kept, see [`crate::interrupt`]).
 pub fn run(args: Args) -> anyhow::Result<()> {
+    crate::interrupt::install()
+        .map_err(|e| anyhow::anyhow!("cannot install the SIGINT/SIGTERM handlers: {e}"))?;
     let opts = RunOptions {
         out: args.out,
         force: args.force,
@@ -56,12 +63,23 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         progress: if args.quiet { Some(false) } else { None },
         db: args.db,
         no_db: args.no_db,
+        resume: args.resume,
     };
     let r = crate::sweep::run(&args.config, &opts)?;
+    if args.resume && r.kept == r.summary.trials.len() {
+        println!(
+            "all {} trials in {} are complete; nothing to run",
+            r.summary.trials.len(),
+            r.dir.display()
+        );
+        return Ok(());
+    }
     if !args.quiet {
         print!("{}", r.summary.markdown());
+        let kept =
+            if r.kept > 0 { format!(" ({} kept from before)", r.kept) } else { String::new() };
         println!(
-            "\n{} trials in {:.2} s; results in {}",
+            "\n{} trials{kept} in {:.2} s; results in {}",
             r.summary.trials.len(),
             r.wall_s,
             r.dir.display()
