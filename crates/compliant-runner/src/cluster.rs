@@ -311,8 +311,9 @@ pub fn plan(config: &Path, opts: &SweepOptions) -> anyhow::Result<SweepPlan> {
             let _ = write!(
                 shards,
                 "set -euo pipefail\ncd {}\ni=${{SLURM_ARRAY_TASK_ID:?run by sbatch, or set SLURM_ARRAY_TASK_ID}}\n\
-                 exec {} run {} --shard \"$i/{n}\" --out {}/shard-\"$i\"-of-{n} {shard_db} \\\n    \
-                 --jobs \"${{SLURM_CPUS_PER_TASK:-1}}\" --resume\n",
+                 exec {} run {} \\\n    \
+                 --shard \"$i/{n}\" --jobs \"${{SLURM_CPUS_PER_TASK:-1}}\" --resume \\\n    \
+                 --out {}/shard-\"$i\"-of-{n} \\\n    {shard_db}\n",
                 q(&cwd),
                 q(&bin),
                 q(&config_abs),
