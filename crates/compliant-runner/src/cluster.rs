@@ -509,7 +509,7 @@ pub fn submit(plan: &SweepPlan, target: Target, args: &[String]) -> anyhow::Resu
             plan.dir.join("local.sh").display()
         );
     }
-    let status = std::process::Command::new("sh")
+    let status = std::process::Command::new("bash")
         .arg(&plan.submit)
         .args(args)
         .status()

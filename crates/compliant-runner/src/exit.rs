@@ -1,44 +1,70 @@
 //! Exit codes of `compliant`.
 //!
-//! An error that needs a code other than the default carries a [`Coded`] somewhere in its
-//! `anyhow` chain (it may be wrapped in context afterwards); [`main`](crate::main) exits with
-//! [`code_of`] the error.
+//! A stand-in with the names of helper safety's scheme (issue 14.4: `ExitCode`, `Coded`,
+//! `with_code`, `code_of`), holding only what interrupts and `merge` need; safety's module
+//! replaces this file whole.
 //!
 //! | code | meaning |
 //! |---|---|
 //! | 0 | success |
-//! | [`USAGE`] (2) | usage or config error (the default for any error) |
-//! | [`INPUT`] (3) | input data error |
-//! | [`TRIAL`] (4) | trials failed or did not complete (e.g. `merge` of missing or incomplete shards) |
-//! | [`INTERRUPTED`] (130) | interrupted by SIGINT or SIGTERM (the finished trials are kept) |
+//! | 2 | usage or config (the default for an error) |
+//! | 4 | trials failed or did not complete (`merge` of missing or incomplete shards) |
+//! | 130 | interrupted (SIGINT or SIGTERM); the finished trials are kept |
 
-/// Usage or config error: the default for any error.
-pub const USAGE: i32 = 2;
-/// Input data error.
-pub const INPUT: i32 = 3;
-/// Trials failed or did not complete.
-pub const TRIAL: i32 = 4;
-/// Interrupted by SIGINT or SIGTERM.
-pub const INTERRUPTED: i32 = 130;
+use std::fmt;
 
-/// An error with its exit code.
-#[derive(Debug, thiserror::Error)]
-#[error("{message}")]
+/// What went wrong, as the process's exit status.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[non_exhaustive]
+pub enum ExitCode {
+    /// 0.
+    Success,
+    /// 2: usage or config.
+    Usage,
+    /// 4: trials failed or did not complete.
+    TrialFailed,
+    /// 130: interrupted by SIGINT or SIGTERM.
+    Interrupted,
+}
+
+impl ExitCode {
+    /// The numeric status.
+    pub const fn code(self) -> i32 {
+        match self {
+            ExitCode::Success => 0,
+            ExitCode::Usage => 2,
+            ExitCode::TrialFailed => 4,
+            ExitCode::Interrupted => 130,
+        }
+    }
+}
+
+/// An error carrying its exit code; displays as the wrapped error.
+#[derive(Debug)]
 pub struct Coded {
-    /// The process exit code.
-    pub code: i32,
-    /// What went wrong.
-    pub message: String,
+    /// The exit code.
+    pub code: ExitCode,
+    /// The error.
+    pub error: anyhow::Error,
 }
 
-/// An error with exit code `code`.
-pub fn coded(code: i32, message: impl Into<String>) -> anyhow::Error {
-    anyhow::Error::new(Coded { code, message: message.into() })
+impl fmt::Display for Coded {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{:#}", self.error)
+    }
 }
 
-/// The exit code of an error: that of the first [`Coded`] in its chain, else [`USAGE`].
-pub fn code_of(e: &anyhow::Error) -> i32 {
-    e.chain().find_map(|c| c.downcast_ref::<Coded>()).map_or(USAGE, |c| c.code)
+impl std::error::Error for Coded {}
+
+/// Mark `error` with `code`.
+pub fn with_code(code: ExitCode, error: impl Into<anyhow::Error>) -> anyhow::Error {
+    anyhow::Error::new(Coded { code, error: error.into() })
+}
+
+/// The exit code of an error: that of the first [`Coded`] in its chain, else
+/// [`ExitCode::Usage`].
+pub fn code_of(e: &anyhow::Error) -> ExitCode {
+    e.chain().find_map(|c| c.downcast_ref::<Coded>()).map_or(ExitCode::Usage, |c| c.code)
 }
 
 #[cfg(test)]
@@ -48,9 +74,11 @@ mod tests {
 
     #[test]
     fn the_code_survives_context_and_defaults_to_usage() {
-        let e = Err::<(), _>(coded(INTERRUPTED, "stopped")).context("running x").unwrap_err();
-        assert_eq!(code_of(&e), INTERRUPTED);
+        let e = Err::<(), _>(with_code(ExitCode::Interrupted, anyhow::anyhow!("stopped")))
+            .context("running x")
+            .unwrap_err();
+        assert_eq!(code_of(&e), ExitCode::Interrupted);
         assert_eq!(format!("{e:#}"), "running x: stopped");
-        assert_eq!(code_of(&anyhow::anyhow!("plain")), USAGE);
+        assert_eq!(code_of(&anyhow::anyhow!("plain")), ExitCode::Usage);
     }
 }

@@ -6,7 +6,7 @@
 //! loop (outside the control tick, which is unchanged), so a trial in flight is abandoned within
 //! one tick. The run then writes the trials that finished, commits them as an interrupted run
 //! directory, stores them in the database, removes its staging directory and exits with
-//! [`exit::INTERRUPTED`](crate::exit::INTERRUPTED); `--resume` runs the rest.
+//! [`ExitCode::Interrupted`](crate::exit::ExitCode::Interrupted) (130); `--resume` runs the rest.
 //!
 //! A second signal while the first is being handled ends the process at once with code 130
 //! (for a stop that hangs); SLURM sends one SIGTERM at its time limit and SIGKILL after
@@ -53,7 +53,7 @@ pub fn install() -> std::io::Result<()> {
         // exits at once.
         flag::register_conditional_shutdown(
             sig,
-            crate::exit::INTERRUPTED,
+            crate::exit::ExitCode::Interrupted.code(),
             Arc::clone(&f.requested),
         )?;
         flag::register_usize(sig, Arc::clone(&f.signal), sig as usize)?;

@@ -73,6 +73,6 @@ pub fn main() {
     };
     if let Err(e) = result {
         eprintln!("error: {e:#}");
-        std::process::exit(exit::code_of(&e));
+        std::process::exit(exit::code_of(&e).code());
     }
 }

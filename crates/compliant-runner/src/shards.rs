@@ -4,7 +4,7 @@
 //! A shard `I/N` runs trial `k` when `k mod N = I` (see [`crate::sweep`]), so from any one
 //! shard's summary (`trials_total`, `shard`) the whole set is known: `merge` names every shard
 //! that is missing (no `summary.json`) or incomplete (interrupted, or fewer trials than its
-//! slice), with the trials it should hold, and fails with [`exit::TRIAL`]; `compliant run
+//! slice), with the trials it should hold, and fails with [`ExitCode::TrialFailed`](exit::ExitCode::TrialFailed) (4); `compliant run
 //! --shard I/N --resume` (or `compliant sweep --resume`) runs only what is missing.
 //!
 //! Each shard may have written its own skill database (the cluster layout: one database per
@@ -116,7 +116,7 @@ fn list(v: &[usize]) -> String {
 ///
 /// # Errors
 /// Shards of different configs or holding the same trial; missing or incomplete shards
-/// (unless `partial`), named with their trials, with [`exit::TRIAL`]; I/O and database errors.
+/// (unless `partial`), named with their trials, with [`ExitCode::TrialFailed`](exit::ExitCode::TrialFailed); I/O and database errors.
 pub fn merge(shards: &[PathBuf], opts: &MergeOptions) -> anyhow::Result<Summary> {
     if shards.is_empty() {
         bail!("no shard directories given");
@@ -172,7 +172,7 @@ pub fn merge(shards: &[PathBuf], opts: &MergeOptions) -> anyhow::Result<Summary>
     if let Some(problem) = completeness(&sums, &absent, &trials, first.trials_total)
         && !opts.partial
     {
-        return Err(exit::coded(exit::TRIAL, problem));
+        return Err(exit::with_code(exit::ExitCode::TrialFailed, anyhow!(problem)));
     }
     // Everything the database step needs is checked before anything is written.
     let dbs = match &opts.db {

@@ -110,7 +110,7 @@ pub fn trial_stem(t: &TrialSummary) -> String {
 /// Config errors (with file, line, key path), setup errors, I/O errors. A trial that diverges
 /// is recorded as stopped, not an error. A run stopped by SIGINT/SIGTERM (see
 /// [`crate::interrupt`]) commits the trials that finished and returns an error with
-/// [`exit::INTERRUPTED`] saying how to resume.
+/// [`ExitCode::Interrupted`](exit::ExitCode::Interrupted) saying how to resume.
 pub fn run(config: &Path, opts: &RunOptions) -> anyhow::Result<RunResult> {
     let start = Instant::now();
     let exp = Experiment::load(config).map_err(|e| anyhow!(e))?;
@@ -190,9 +190,9 @@ pub fn run(config: &Path, opts: &RunOptions) -> anyhow::Result<RunResult> {
                     Some(d) => format!(" and in the skill database {}", d.display()),
                     None => String::new(),
                 };
-                return Err(exit::coded(
-                    exit::INTERRUPTED,
-                    format!(
+                return Err(exit::with_code(
+                    exit::ExitCode::Interrupted,
+                    anyhow!(
                         "interrupted by {}: {done} of {} trials finished; they are in {} (marked \
                          interrupted){stored}. Run the same command with --resume to run the \
                          other {}",
@@ -208,9 +208,9 @@ pub fn run(config: &Path, opts: &RunOptions) -> anyhow::Result<RunResult> {
         Err(e) => {
             dir.abandon();
             if crate::interrupt::is_interrupted(&e) {
-                return Err(exit::coded(
-                    exit::INTERRUPTED,
-                    format!(
+                return Err(exit::with_code(
+                    exit::ExitCode::Interrupted,
+                    anyhow!(
                         "interrupted by {} before any trial finished: nothing was written{}",
                         crate::interrupt::signal_name().unwrap_or("a signal"),
                         if kept.is_some() {

@@ -263,7 +263,7 @@ fn shards_merged_equal_the_unsharded_run_and_seeds_repeat() {
     let e = merge(&shards[..2], &MergeOptions { out: d.path().join("bad"), ..Default::default() })
         .unwrap_err();
     assert!(e.to_string().contains("shard 2/3: missing (no directory given); trials 2, 5"), "{e}");
-    assert_eq!(crate::exit::code_of(&e), crate::exit::TRIAL);
+    assert_eq!(crate::exit::code_of(&e), crate::exit::ExitCode::TrialFailed);
     let merged = d.path().join("merged");
     merge(&shards, &MergeOptions { out: merged.clone(), ..Default::default() }).unwrap();
     assert_eq!(files(&full), files(&merged));

@@ -438,7 +438,9 @@ fn assert_same_db_trials(reference: &Path, gathered: &Path, merged_dir: &Path) {
     }
 }
 
-fn sweep_files(f: &Fixture, name: &str) -> (PathBuf, PathBuf, PathBuf) {
+/// `compliant sweep --slurm` for the fixture in 2 shards (with `extra` arguments); checks the
+/// scripts; returns the sweep directory, the merged run directory, the database and the output.
+fn sweep_files(f: &Fixture, name: &str, extra: &[&str]) -> (PathBuf, PathBuf, PathBuf, Output) {
     let dir = f.dir.join(format!("{name}.sweep"));
     let out = f.dir.join(format!("{name}-merged"));
     let db = f.dir.join(format!("{name}.db"));
@@ -453,6 +455,7 @@ fn sweep_files(f: &Fixture, name: &str) -> (PathBuf, PathBuf, PathBuf) {
         .arg(&out)
         .arg("--db")
         .arg(&db)
+        .args(extra)
         .output()
         .expect("sweep");
     ok(&o, "compliant sweep");
@@ -466,13 +469,13 @@ fn sweep_files(f: &Fixture, name: &str) -> (PathBuf, PathBuf, PathBuf) {
     assert!(script.contains("--jobs \"${SLURM_CPUS_PER_TASK:-1}\" --resume"), "{script}");
     let submit = std::fs::read_to_string(dir.join("submit.sh")).unwrap();
     assert!(submit.contains("--dependency=afterok:\"$array\""), "{submit}");
-    (dir, out, db)
+    (dir, out, db, o)
 }
 
 #[test]
 fn sweep_files_run_without_slurm_give_the_unsharded_results() {
     let f = fixture();
-    let (dir, out, db) = sweep_files(f, "local");
+    let (dir, out, db, _) = sweep_files(f, "local", &[]);
     let o = Command::new("bash").arg(dir.join("local.sh")).arg("2").output().expect("bash");
     ok(&o, "local.sh");
     assert_same(&f.reference, &out, "local.sh (shards and merge) against the unsharded run");
@@ -533,9 +536,10 @@ fn slurm_job_array_and_afterok_merge_give_the_unsharded_results() {
         return;
     }
     let f = fixture();
-    let (dir, out, db) = sweep_files(f, "slurm");
+    // Written and submitted in one go: `--submit --wait` runs submit.sh, whose merge job is
+    // submitted with `sbatch --wait` (and afterok on the array).
     let t0 = Instant::now();
-    let o = Command::new("bash").arg(dir.join("submit.sh")).arg("--wait").output().expect("bash");
+    let (dir, out, db, o) = sweep_files(f, "slurm", &["--submit", "--wait"]);
     let logs = || -> String {
         std::fs::read_dir(dir.join("logs"))
             .map(|r| {
