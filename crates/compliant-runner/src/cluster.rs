@@ -213,7 +213,13 @@ pub fn plan(config: &Path, opts: &SweepOptions) -> anyhow::Result<SweepPlan> {
     // Which shards to run.
     let mut states = Vec::with_capacity(n);
     for i in 0..n {
-        states.push(shard_state(&dir.join(shard_dir_name(i, n)), (i, n), &name, &hash, total)?);
+        let d = dir.join(shard_dir_name(i, n));
+        states.push(shard_state(&d, (i, n), &name, &hash, total).with_context(|| {
+            format!(
+                "{} holds results that are not this sweep's; pass --force to start over",
+                dir.display()
+            )
+        })?);
     }
     let started: Vec<usize> = (0..n)
         .filter(|i| {

@@ -1,4 +1,4 @@
-//! SIGINT and SIGTERM during `compliant run` (and `merge`): a clean stop.
+//! SIGINT and SIGTERM during `compliant run`: a clean stop.
 //!
 //! # Design
 //! [`install`] registers handlers that only set a flag (nothing else is safe in a signal

@@ -160,7 +160,7 @@ pub fn run(config: &Path, opts: &RunOptions) -> anyhow::Result<RunResult> {
             kept: trials,
         });
     }
-    let dir = RunDir::create(&out, opts.force || kept.is_some())?;
+    let dir = RunDir::create(&out, opts.force || opts.resume)?;
     let db = db_path(&exp, opts);
     match run_into(&exp, &selected, kept.as_ref(), opts, &dir) {
         Ok(parts) => {
