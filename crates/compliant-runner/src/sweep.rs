@@ -25,12 +25,15 @@ use rayon::prelude::*;
 pub use crate::shards::{MergeOptions, merge};
 
 use crate::exit;
-use crate::experiment::{
-    Experiment, LearnedSkill, TrialOutcome, TrialSpec, learn_skill, run_trial, skill_key,
-    trial_context,
+use crate::experiment::{Experiment, TrialSpec, trial_context};
+use crate::hash::fnv_hex;
+use crate::learn::{LearnedSkill, learn_skill, skill_key};
+use crate::outputs::{
+    FigureSettings, RunDir, SUMMARY_FORMAT_VERSION, Series, Summary, TrialSummary,
 };
-use crate::outputs::{RunDir, SUMMARY_FORMAT_VERSION, Series, Summary, TrialSummary, fnv_hex};
 use crate::plots::standard_figures;
+use crate::skill::{SkillMeta, skill_record};
+use crate::trial::{TrialOutcome, run_trial};
 
 /// Options of `compliant run`.
 #[derive(Debug, Clone, Default)]
@@ -242,10 +245,29 @@ struct RunParts {
     /// The learned skills, and which one each condition uses.
     skills: Vec<LearnedSkill>,
     cond_skill: BTreeMap<usize, usize>,
-    /// Learned profiles per trial, in summary order.
-    learned: Vec<Option<compliant_adapt::LearnedProfiles>>,
+    /// What the database stores of each trial beyond its summary, in summary order.
+    for_db: Vec<ForDb>,
     /// How many of the trials were kept from the run being resumed.
     kept: usize,
+}
+
+/// What the database stores of a trial beyond its summary.
+#[derive(Debug)]
+struct ForDb {
+    /// The learned parametric profiles.
+    learned: Option<compliant_adapt::LearnedProfiles>,
+    /// The law's name.
+    law: String,
+}
+
+/// The name of condition `cond`'s law (its config's `type`, which is `AdaptationLaw::name`),
+/// for a trial kept by `--resume` (a trial that runs reports it itself).
+fn law_name(exp: &Experiment, cond: usize) -> anyhow::Result<String> {
+    Ok(serde_json::to_value(&exp.configs[cond].law)?
+        .get("type")
+        .and_then(|v| v.as_str())
+        .unwrap_or_default()
+        .to_string())
 }
 
 /// Write one finished trial's files into the staging directory; returns its summary with the
@@ -306,7 +328,7 @@ fn run_into(
         if cond_skill.contains_key(&t.condition) {
             continue;
         }
-        let k = skill_key(exp, t.condition)?;
+        let k = skill_key(exp, t.condition);
         let idx = match keys.iter().position(|x| *x == k) {
             Some(i) => i,
             None => {
@@ -339,11 +361,14 @@ fn run_into(
 
     // Trials: the kept ones are copied, the others run; each finished trial's files are written
     // as soon as it ends, so an interrupt keeps them.
-    let mut done: BTreeMap<usize, (TrialSummary, Option<compliant_adapt::LearnedProfiles>)> =
-        BTreeMap::new();
+    let mut done: BTreeMap<usize, (TrialSummary, ForDb)> = BTreeMap::new();
     if let Some(k) = kept {
         for t in &k.trials {
-            done.insert(t.index, (t.clone(), copy_kept(dir, &k.dir, t)?));
+            let db = ForDb {
+                learned: copy_kept(dir, &k.dir, t)?,
+                law: law_name(exp, exp.trials[t.index].condition)?,
+            };
+            done.insert(t.index, (t.clone(), db));
         }
     }
     let n_kept = done.len();
@@ -363,26 +388,25 @@ fn run_into(
         indicatif::ProgressBar::hidden()
     };
     // `None`: not run or abandoned because of an interrupt.
-    let outcomes: Vec<Option<(TrialSummary, Option<compliant_adapt::LearnedProfiles>)>> = pool
-        .install(|| {
-            to_run
-                .par_iter()
-                .map(|t| {
-                    if crate::interrupt::requested() {
-                        return Ok(None);
-                    }
-                    let s = &skills[cond_skill[&t.condition]];
-                    let o = match run_trial(exp, t, s) {
-                        Ok(o) => o,
-                        Err(e) if crate::interrupt::is_interrupted(&e) => return Ok(None),
-                        Err(e) => return Err(e.context(trial_context(exp, t))),
-                    };
-                    let summary = write_trial(exp, dir, &o)?;
-                    bar.inc(1);
-                    Ok(Some((summary, o.learned)))
-                })
-                .collect::<anyhow::Result<Vec<_>>>()
-        })?;
+    let outcomes: Vec<Option<(TrialSummary, ForDb)>> = pool.install(|| {
+        to_run
+            .par_iter()
+            .map(|t| {
+                if crate::interrupt::requested() {
+                    return Ok(None);
+                }
+                let s = &skills[cond_skill[&t.condition]];
+                let o = match run_trial(exp, t, s) {
+                    Ok(o) => o,
+                    Err(e) if crate::interrupt::is_interrupted(&e) => return Ok(None),
+                    Err(e) => return Err(e.context(trial_context(exp, t))),
+                };
+                let summary = write_trial(exp, dir, &o)?;
+                bar.inc(1);
+                Ok(Some((summary, ForDb { learned: o.learned, law: o.law })))
+            })
+            .collect::<anyhow::Result<Vec<_>>>()
+    })?;
     bar.finish_and_clear();
     let interrupted = outcomes.iter().any(Option::is_none);
     for (s, l) in outcomes.into_iter().flatten() {
@@ -400,7 +424,7 @@ fn run_into(
         demos.insert(exp.condition(*c).name.clone(), rel);
     }
     let c0 = &exp.configs[0];
-    let (trials, learned): (Vec<_>, Vec<_>) = done.into_values().unzip();
+    let (trials, for_db): (Vec<_>, Vec<_>) = done.into_values().unzip();
     let summary = Summary {
         format_version: SUMMARY_FORMAT_VERSION,
         experiment: exp.name().to_string(),
@@ -437,7 +461,7 @@ fn run_into(
                 .map_err(|e| anyhow!("{rel}: {e}"))
         })?;
     }
-    Ok(RunParts { summary, skills, cond_skill, learned, kept: n_kept })
+    Ok(RunParts { summary, skills, cond_skill, for_db, kept: n_kept })
 }
 
 /// Store the run's skills and trials (Algorithm 1: "add the learned parametric vectors to the
@@ -451,7 +475,7 @@ fn store_in_db(
     parts: &RunParts,
 ) -> anyhow::Result<()> {
     use compliant_skilldb::{Metric as DbMetric, SkillStore, SqliteStore, Trial};
-    let RunParts { summary, skills, cond_skill, learned, .. } = parts;
+    let RunParts { summary, skills, cond_skill, for_db, .. } = parts;
     let mut store = SqliteStore::open(path).map_err(|e| anyhow!("{}: {e}", path.display()))?;
     let sweep = format!("{}-{}", exp.name(), summary.config_hash);
     // `--resume`: the trials stored before (when the run was interrupted) are not stored again.
@@ -473,32 +497,28 @@ fn store_in_db(
         }
         let c = &exp.configs[*cond];
         let s = &skills[*k];
-        let n = c.skill.basis.len();
-        let skill = compliant_skilldb::Skill {
-            format_version: compliant_skilldb::SKILL_FORMAT_VERSION,
-            name: name.clone(),
-            task: if c.task.is_empty() { exp.name().to_string() } else { c.task.clone() },
-            robot: s.robot.clone(),
+        let task = if c.task.is_empty() { exp.name() } else { c.task.as_str() };
+        let meta = SkillMeta {
+            name: &name,
+            task,
+            robot: &s.robot,
             space: s.space,
-            dofs: s.dofs.clone(),
-            phase: c.skill.encoder.phase(),
-            basis: serde_json::to_value(&c.skill.basis)?,
-            encoder: serde_json::to_value(&c.skill.encoder)?,
-            force_encoder: serde_json::to_value(&c.skill.force_encoder)?,
-            motion: s.motion.clone(),
-            force: s.force.clone().unwrap_or(compliant_encoder::ProfileParams {
-                weights: nalgebra::DMatrix::zeros(s.dofs.len(), n),
-            }),
-            fit: s.fit.clone(),
-            created: compliant_skilldb::utc_now_rfc3339(),
-            source_hash: s.source_hash.clone(),
+            source_hash: &s.source_hash,
         };
+        let skill = skill_record(
+            &meta,
+            c.skill.components(),
+            &s.dofs,
+            &s.motion,
+            s.force.as_ref(),
+            &s.fit,
+        )?;
         let tags = vec![exp.name().to_string()];
         store.add_skill(&skill, &tags).map_err(|e| anyhow!("{e}"))?;
     }
     let now = compliant_skilldb::utc_now_rfc3339();
     let mut trials = Vec::new();
-    for (t, l) in summary.trials.iter().zip(learned) {
+    for (t, db) in summary.trials.iter().zip(for_db) {
         if stored.contains(&(t.condition.clone(), t.seed)) {
             continue;
         }
@@ -506,11 +526,8 @@ fn store_in_db(
         let mut tr = Trial::new(name_of(cond_skill[&cond]), t.condition.clone(), t.seed);
         tr.sweep = Some(sweep.clone());
         tr.robot = Some(skills[cond_skill[&cond]].robot.clone());
-        tr.law = serde_json::to_value(&exp.configs[cond].law)?
-            .get("type")
-            .and_then(|v| v.as_str())
-            .map(String::from);
-        tr.learned = l.clone();
+        tr.law = Some(db.law.clone());
+        tr.learned = db.learned.clone();
         for (d, v) in t.dofs.iter().zip(&t.rmse) {
             tr.metrics.insert(format!("rmse_{d}"), DbMetric::from(*v));
         }
@@ -537,19 +554,6 @@ fn store_in_db(
     }
     store.add_trials(&trials).map_err(|e| anyhow!("{e}"))?;
     Ok(())
-}
-
-/// Figure settings carried in the summary so that `merge` draws the same figures.
-#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct FigureSettings {
-    /// Draw figures at all.
-    pub enabled: bool,
-    /// Moving-average window for forces.
-    pub force_window: usize,
-    /// Which figures.
-    pub plots: Option<Vec<String>>,
-    /// Conditions generated by sweeps (not drawn in the per-condition figures).
-    pub swept: Vec<String>,
 }
 
 pub(crate) fn write_summary(dir: &RunDir, summary: &Summary) -> anyhow::Result<()> {
