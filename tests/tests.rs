@@ -1,9 +1,11 @@
 //! Workspace-level tests of `compliant`: every shipped experiment config passes `check`, broken
 //! configs fail with their message, short versions of the paper's experiments, sharding.
 
+mod bad_input;
 mod common;
 mod configs;
 mod experiments;
+mod safety_panda;
 mod sharding;
 mod shared_basis;
 mod tick_parts;

@@ -164,6 +164,13 @@ pub trait AdaptationLaw: Send {
         None
     }
 
+    /// The regressor `x~, xd~` the law's `w` uses (eq 6), if it uses a [`ResolvedRegressor`]:
+    /// the control loop's energy tank needs it to price stiffness changes and to correct `w`
+    /// when it scales a stiffness increase down. Default: none (the tank cannot be used).
+    fn regressor(&self) -> Option<&ResolvedRegressor> {
+        None
+    }
+
     /// [`AdaptationLaw::step`] with `g = g(input.phase)` of [`AdaptationLaw::shared_basis`]
     /// already computed by the caller (the control tick evaluates the basis once per tick for
     /// the encoder, the force profile and the law). The result must equal `step(input, out)`

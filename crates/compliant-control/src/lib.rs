@@ -43,8 +43,10 @@ mod controller;
 mod fixed;
 mod linalg;
 mod record;
+mod safety;
 mod session;
 
 pub use controller::{ControlError, ControlInput, Controller, ControllerConfig};
 pub use record::{Record, RecordRow};
+pub use safety::{SafeStop, SafetyConfig, Signal, StopReason, TankConfig};
 pub use session::{ControlLoop, LoopParts, TickError, map_state};

@@ -10,11 +10,14 @@ use crate::fixed::{fixed_len, len};
 /// `t, phase, x\[M\], x_r\[M\], xd\[M\], f_ext\[M\], f_d\[M\], k_s\[M\], k_d\[M\], f\[M\], tau\[n\]`, where
 /// `x_r` is the *adapted* reference (eq 18), `f_ext` the sensed force on the robot (eq 1),
 /// `f_d` the desired force (eq 31), `k_s`, `k_d` the diagonals of `K_S`, `K_D`, `f` the
-/// feedforward force `F`, and `tau` the commanded (saturated) joint torques.
+/// feedforward force `F`, and `tau` the commanded (saturated) joint torques. With the energy
+/// tank on (`[safety.tank]`) a last column `tank` holds the tank's level \[J\] after the tick.
 #[derive(Debug, Clone)]
 pub struct Record {
     m: usize,
     n: usize,
+    /// 1 with the tank column, else 0.
+    tank: usize,
     capacity: usize,
     /// Rows written.
     rows: usize,
@@ -47,18 +50,26 @@ pub struct RecordRow<'a> {
     pub f: &'a [f64],
     /// Commanded joint torques `tau` (length `n`).
     pub tau: &'a [f64],
+    /// The energy tank's level \[J\], when the tank is on.
+    pub tank: Option<f64>,
 }
 
 impl Record {
     /// An empty record for `m` DOFs and `n` joints with room for `capacity` rows.
     pub fn new(m: usize, n: usize, capacity: usize) -> Self {
-        let width = 2 + 8 * m + n;
-        Self { m, n, capacity, rows: 0, data: vec![0.0; capacity * width] }
+        Self::with_tank(m, n, capacity, false)
     }
 
-    /// Values per row: `2 + 8 M + n`.
+    /// As [`Record::new`], with the `tank` column when `tank` is true.
+    pub fn with_tank(m: usize, n: usize, capacity: usize, tank: bool) -> Self {
+        let tank = usize::from(tank);
+        let width = 2 + 8 * m + n + tank;
+        Self { m, n, tank, capacity, rows: 0, data: vec![0.0; capacity * width] }
+    }
+
+    /// Values per row: `2 + 8 M + n`, plus 1 with the tank column.
     pub fn width(&self) -> usize {
-        2 + 8 * self.m + self.n
+        2 + 8 * self.m + self.n + self.tank
     }
 
     /// Rows written so far.
@@ -111,7 +122,8 @@ impl Record {
             k_s: seg(5),
             k_d: seg(6),
             f: seg(7),
-            tau: &r[2 + 8 * m..],
+            tau: &r[2 + 8 * m..2 + 8 * m + self.n],
+            tank: (self.tank == 1).then(|| r[w - 1]),
         })
     }
 
@@ -133,6 +145,9 @@ impl Record {
         for j in 0..self.n {
             let name = joints.get(j).cloned().unwrap_or_else(|| j.to_string());
             v.push(format!("tau_{name}"));
+        }
+        if self.tank == 1 {
+            v.push("tank".into());
         }
         v
     }
@@ -177,7 +192,7 @@ impl Record {
     /// instructions each, nine per row).
     fn push_n<const M: usize>(&mut self, t: f64, phase: f64, p: &RowParts<'_>) {
         let (m, n) = (len::<M>(self.m), self.n);
-        let w = 2 + 8 * m + n;
+        let w = 2 + 8 * m + n + self.tank;
         let row = &mut self.data[self.rows * w..(self.rows + 1) * w];
         let (head, rest) = row.split_at_mut(2);
         head[0] = t;
@@ -208,7 +223,10 @@ impl Record {
         if let Some(dst) = segs.next() {
             dst.copy_from_slice(&p.f[..m]);
         }
-        copy_short(tau, &p.tau[..n]);
+        copy_short(&mut tau[..n], &p.tau[..n]);
+        if self.tank == 1 {
+            tau[n] = p.tank;
+        }
         self.rows += 1;
     }
 }
@@ -229,6 +247,8 @@ pub(crate) struct RowParts<'a> {
     pub f: &'a [f64],
     /// `tau` (`n`).
     pub tau: &'a [f64],
+    /// The tank level (written only when the record has the tank column).
+    pub tank: f64,
 }
 
 /// `dst.copy_from_slice(src)` (same length) for the short segments of a row: lengths up to 7
@@ -282,6 +302,7 @@ mod tests {
                 k_d: &k_d,
                 f: &f,
                 tau: &tau,
+                tank: 0.0,
             };
             let mut a = Record::new(m, n, 2);
             assert!(a.push(0.5, 0.9, &parts));

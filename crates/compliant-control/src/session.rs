@@ -12,6 +12,7 @@ use nalgebra::DVector;
 use crate::controller::{ControlError, ControlInput, Controller, ControllerConfig};
 use crate::fixed::{fixed_len, len};
 use crate::record::{Record, RowParts};
+use crate::safety::{Guard, SafeStop, SafetyConfig, Signal, StopReason};
 
 /// What a [`ControlLoop`] is made of: the skill's encoders, a law and the controller config.
 pub struct LoopParts {
@@ -106,6 +107,8 @@ pub struct ControlLoop {
     ticks: u64,
     share_force: bool,
     share_law: bool,
+    /// The safety layer (`crate::safety`): limits, safe stop, energy tank.
+    guard: Guard,
 }
 
 /// Whether two components use the same basis object (data pointer identity of the `Arc`).
@@ -118,7 +121,8 @@ fn same_basis(a: Option<&Arc<dyn Basis>>, b: Option<&Arc<dyn Basis>>) -> bool {
 
 impl ControlLoop {
     /// Check sizes and preallocate everything, with room for `record_capacity` rows (one per
-    /// tick; pass the number of ticks you will run). `0` disables recording.
+    /// tick; pass the number of ticks you will run). `0` disables recording. The safety layer
+    /// runs with its defaults ([`SafetyConfig::default`]: on); see [`ControlLoop::with_safety`].
     ///
     /// # Errors
     /// [`BuildError`] if the encoder, force profile, law and controller disagree on `M`, or the
@@ -128,7 +132,42 @@ impl ControlLoop {
         spec: &RobotSpec,
         record_capacity: usize,
     ) -> Result<Self, BuildError> {
-        let controller = parts.controller.build(spec).map_err(|e| prefix("controller", e))?;
+        Self::with_safety(parts, spec, record_capacity, &SafetyConfig::default())
+    }
+
+    /// [`ControlLoop::new`] with the safety layer configured by `safety` (`[safety]`; see
+    /// `crate::safety`).
+    ///
+    /// # Errors
+    /// As [`ControlLoop::new`], plus a [`BuildError`] naming the `safety.*` key that is invalid
+    /// for this robot, and `safety.tank` when the law reports no regressor
+    /// ([`AdaptationLaw::regressor`]).
+    pub fn with_safety(
+        parts: LoopParts,
+        spec: &RobotSpec,
+        record_capacity: usize,
+        safety: &SafetyConfig,
+    ) -> Result<Self, BuildError> {
+        let m0 = parts.controller.dofs_for(spec.dofs());
+        BuildError::check_len("robot.effort_limits", spec.dofs(), spec.effort_limits.len())?;
+        let (guard, effort) = Guard::new(safety, spec, m0)?;
+        if guard.has_tank() && parts.law.regressor().is_none() {
+            return Err(BuildError::invalid(
+                "safety.tank",
+                format!(
+                    "the law `{}` does not report its regressor, which the tank needs",
+                    parts.law.name()
+                ),
+            ));
+        }
+        let limited;
+        let spec_c = if effort == spec.effort_limits {
+            spec
+        } else {
+            limited = RobotSpec { effort_limits: effort, ..spec.clone() };
+            &limited
+        };
+        let controller = parts.controller.build(spec_c).map_err(|e| prefix("controller", e))?;
         let m = controller.dofs();
         let n = spec.dofs();
         BuildError::check_len("encoder (DOFs)", m, parts.encoder.dofs())?;
@@ -157,10 +196,11 @@ impl ControlLoop {
             f_d: DVector::zeros(m),
             imp: Impedance::zeros(m),
             tau: DVector::zeros(n),
-            record: Record::new(m, n, record_capacity),
+            record: Record::with_tank(m, n, record_capacity, guard.has_tank()),
             ticks: 0,
             share_force,
             share_law,
+            guard,
         })
     }
 
@@ -197,16 +237,25 @@ impl ControlLoop {
         self.controller.reset();
         self.record.clear();
         self.ticks = 0;
+        self.guard.reset();
     }
 
     /// One control tick (see the type docs). Does not allocate.
     ///
+    /// With the safety layer on (the default), a fault does not end the tick with an error: the
+    /// loop switches to the safe behaviour, [`ControlLoop::safe_stop`] says why, and every later
+    /// tick applies the safe behaviour's torque (see `crate::safety`).
+    ///
     /// # Errors
-    /// [`TickError`]; on `RecordFull`, `Law` or `Control` nothing was sent to the robot.
+    /// [`TickError`]; on `RecordFull`, `Law` or `Control` nothing was sent to the robot. With the
+    /// safety layer on, only `RecordFull` and a backend error during the safe behaviour.
     pub fn tick(&mut self, robot: &mut dyn RobotBackend) -> Result<(), TickError> {
         let recording = self.record.capacity() > 0;
         if recording && self.record.is_full() {
             return Err(TickError::RecordFull { capacity: self.record.capacity() });
+        }
+        if self.guard.stopped().is_some() {
+            return self.safe_tick(robot);
         }
         // The robot's state and model, read once (two virtual calls) until `robot.step`.
         let (state, model) = (robot.state(), robot.model());
@@ -219,6 +268,12 @@ impl ControlLoop {
             &mut self.f_ext,
         );
         debug_assert_eq!(state.q.len(), self.n);
+        // Safety hook 1: joint positions and velocities within their stop bounds, finite.
+        if self.guard.enabled
+            && let Err(reason) = self.guard.check_state(state)
+        {
+            return self.stop_and_tick(reason, robot);
+        }
         let step = if self.ticks == 0 { 0.0 } else { self.dt };
         self.encoder.step(step, &mut self.reference);
         // g(s) of this tick's phase, evaluated once by the encoder (see the type docs).
@@ -241,12 +296,32 @@ impl ControlLoop {
             f_d: &self.f_d,
             f_ext: &self.f_ext,
         };
-        match g {
-            Some(g) if self.share_law => self.law.step_with(&input, g, &mut self.imp)?,
-            _ => self.law.step(&input, &mut self.imp)?,
+        let stepped = match g {
+            Some(g) if self.share_law => self.law.step_with(&input, g, &mut self.imp),
+            _ => self.law.step(&input, &mut self.imp),
+        };
+        if let Err(e) = stepped {
+            return self.law_failed(e, robot);
+        }
+        // Safety hook 2: gains and tracking error within bounds; the energy tank.
+        let mut tank = 0.0;
+        if self.guard.enabled {
+            let reg = self.law.regressor().map(|r| (r, &input));
+            match self.guard.check_gains(&self.x, &mut self.imp, reg) {
+                Ok(level) => tank = level,
+                Err(reason) => return self.stop_and_tick(reason, robot),
+            }
         }
         let cin = ControlInput { x: &self.x, xd: &self.xd, xdd_r: &self.reference.xdd };
-        self.controller.compute(model, state, &cin, &self.imp, &mut self.tau)?;
+        if let Err(e) = self.controller.compute(model, state, &cin, &self.imp, &mut self.tau) {
+            return self.control_failed(e, robot);
+        }
+        // Safety hook 3: kinetic energy, torque rate.
+        if self.guard.enabled
+            && let Err(reason) = self.guard.limit_torque(state, model, &mut self.tau)
+        {
+            return self.stop_and_tick(reason, robot);
+        }
         if recording {
             let imp = &self.imp;
             self.record.push(
@@ -262,6 +337,117 @@ impl ControlLoop {
                     k_d: imp.k_d.as_slice(),
                     f: imp.f.as_slice(),
                     tau: self.tau.as_slice(),
+                    tank,
+                },
+            );
+        }
+        if let Err(e) = robot.step(&self.tau) {
+            if !self.guard.enabled {
+                return Err(e.into());
+            }
+            // The torque was not applied, or the simulation failed: the next tick is safe.
+            self.guard.trip(StopReason::Backend, self.ticks + 1, robot.model());
+            self.on_stop();
+        }
+        self.ticks += 1;
+        Ok(())
+    }
+
+    /// The law failed: an error without the safety layer, else a safe stop (the law reports
+    /// non-finite inputs; which input is found here).
+    #[cold]
+    #[inline(never)]
+    fn law_failed(
+        &mut self,
+        e: compliant_adapt::LawError,
+        robot: &mut dyn RobotBackend,
+    ) -> Result<(), TickError> {
+        if !self.guard.enabled {
+            return Err(e.into());
+        }
+        let finite = |v: &DVector<f64>| v.iter().all(|x| x.is_finite());
+        let signal = if finite(&self.x) && finite(&self.xd) && finite(&self.f_ext) {
+            if finite(&self.reference.x) && finite(&self.reference.xd) && finite(&self.f_d) {
+                Signal::Gain
+            } else {
+                Signal::Reference
+            }
+        } else {
+            Signal::State
+        };
+        self.stop_and_tick(StopReason::NonFinite { signal }, robot)
+    }
+
+    /// The controller failed: an error without the safety layer, else a safe stop.
+    #[cold]
+    #[inline(never)]
+    fn control_failed(
+        &mut self,
+        e: ControlError,
+        robot: &mut dyn RobotBackend,
+    ) -> Result<(), TickError> {
+        if !self.guard.enabled {
+            return Err(e.into());
+        }
+        let reason = match e {
+            ControlError::NonFinite { .. } => StopReason::NonFinite { signal: Signal::Torque },
+            _ => StopReason::Controller,
+        };
+        self.stop_and_tick(reason, robot)
+    }
+
+    /// Switch to the safe behaviour at this tick and do this tick with it.
+    #[cold]
+    #[inline(never)]
+    fn stop_and_tick(
+        &mut self,
+        reason: StopReason,
+        robot: &mut dyn RobotBackend,
+    ) -> Result<(), TickError> {
+        self.guard.trip(reason, self.ticks, robot.model());
+        self.on_stop();
+        self.safe_tick(robot)
+    }
+
+    /// Stiffness, damping and feedforward are off in the safe behaviour (the record shows 0).
+    fn on_stop(&mut self) {
+        self.imp.k_s.fill(0.0);
+        self.imp.k_d.fill(0.0);
+        self.imp.f.fill(0.0);
+        self.imp.w.fill(0.0);
+    }
+
+    /// A tick of the safe behaviour: the torque of `Guard::safe_torque`, recorded, applied.
+    #[cold]
+    #[inline(never)]
+    fn safe_tick(&mut self, robot: &mut dyn RobotBackend) -> Result<(), TickError> {
+        let (state, model) = (robot.state(), robot.model());
+        map_state(
+            self.space,
+            state,
+            model.tool_jacobian(),
+            &mut self.x,
+            &mut self.xd,
+            &mut self.f_ext,
+        );
+        self.guard.safe_torque(state, model, self.ticks, &mut self.tau);
+        let t = state.t;
+        if self.record.capacity() > 0 {
+            let imp = &self.imp;
+            self.record.push(
+                t,
+                self.reference.phase,
+                &RowParts {
+                    x: self.x.as_slice(),
+                    x_r: imp.x_r.as_slice(),
+                    xd: self.xd.as_slice(),
+                    f_ext: self.f_ext.as_slice(),
+                    f_d: self.f_d.as_slice(),
+                    k_s: imp.k_s.as_slice(),
+                    k_d: imp.k_d.as_slice(),
+                    f: imp.f.as_slice(),
+                    tau: self.tau.as_slice(),
+                    tank: self.guard.tank_level().unwrap_or(f64::NAN),
                 },
             );
         }
@@ -270,7 +456,24 @@ impl ControlLoop {
         Ok(())
     }
 
-    /// Run `ticks` ticks, stopping at the first error.
+    /// The safe stop of this rollout, if the loop has stopped (see `crate::safety`).
+    pub fn safe_stop(&self) -> Option<SafeStop> {
+        self.guard.stopped()
+    }
+
+    /// True once a safe stop's ramp is complete: the torque is the holding torque, and a runner
+    /// may end the rollout.
+    pub fn stop_settled(&self) -> bool {
+        self.guard.settled(self.ticks)
+    }
+
+    /// The energy tank's level \[J\] after the last tick, when the tank is on.
+    pub fn tank_level(&self) -> Option<f64> {
+        self.guard.tank_level()
+    }
+
+    /// Run `ticks` ticks, stopping at the first error (a safe stop is not an error: the ticks
+    /// after it apply the safe behaviour).
     ///
     /// # Errors
     /// The first [`TickError`], with the number of ticks done in [`ControlLoop::ticks`].

@@ -3,3 +3,4 @@
 mod common;
 mod control_loop;
 mod controller;
+mod safety;

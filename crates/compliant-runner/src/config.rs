@@ -69,6 +69,10 @@ pub struct ExperimentConfig {
     /// The controller of eqs 2-6.
     #[serde(default)]
     pub controller: compliant_control::ControllerConfig,
+    /// The safety layer of the control tick: limits, safe stop, energy tank (on by default;
+    /// see `compliant_control::SafetyConfig` and docs/safety.md).
+    #[serde(default)]
+    pub safety: compliant_control::SafetyConfig,
     /// What is measured.
     #[serde(default)]
     pub metrics: MetricsConfig,
@@ -473,22 +477,9 @@ impl ExperimentFile {
     /// An error about the value at `path` in condition `i`'s merged config: finds the file and
     /// line where that value was written (the condition's override first, then the base).
     pub fn locate(&self, i: usize, path: &KeyPath, message: &str) -> ConfigError {
-        // An unknown key inside a typetag table is reported on the table; point at the key.
-        let mut path = path.clone();
-        if let Some(rest) = message.strip_prefix("unknown field `")
-            && let Some(end) = rest.find('`')
-            && path.0.last() != Some(&Seg::Key(rest[..end].to_string()))
-        {
-            path = path.key(&rest[..end]);
-        }
-        // An unknown enum value inside a typetag table (`reference_force = "sensd"`) is also
-        // reported on the table: point at the key that holds that string.
-        if let Some(rest) = message.strip_prefix("unknown variant `")
-            && let Some(end) = rest.find('`')
-            && let Some(key) = key_holding(&self.table(i), &path, &rest[..end])
-        {
-            path = path.key(&key);
-        }
+        // Inside a plugin table or an untagged value the error is reported on the table:
+        // point at the key the message names (an unknown field, a bad value).
+        let path = crate::document::refine_path(&self.table(i), path, message);
         let cond = &self.conditions[i];
         let message = &if self.conditions.len() > 1 || !cond.overrides.is_empty() {
             format!("{message} (condition `{}`)", cond.name)
@@ -544,19 +535,6 @@ impl ExperimentFile {
     pub fn base_dir(&self) -> PathBuf {
         self.docs[0].path.parent().map(Path::to_path_buf).unwrap_or_default()
     }
-}
-
-/// The key of the table at `path` in `table` whose value is the string `value` (the first in
-/// key order), if `path` leads to a table and one key holds it.
-fn key_holding(table: &Table, path: &KeyPath, value: &str) -> Option<String> {
-    let mut cur = table;
-    for seg in &path.0 {
-        cur = match seg {
-            Seg::Key(k) => cur.get(k)?.as_table()?,
-            Seg::Index(_) => return None,
-        };
-    }
-    cur.iter().find(|(_, v)| v.as_str() == Some(value)).map(|(k, _)| k.clone())
 }
 
 fn err_at(d: &Document, path: &KeyPath, message: &str) -> ConfigError {

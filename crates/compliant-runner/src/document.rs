@@ -203,6 +203,96 @@ pub fn line_of(text: &str, pos: usize) -> usize {
     text[..pos.min(text.len())].bytes().filter(|b| *b == b'\n').count() + 1
 }
 
+/// The key path an error is really about, when the deserializer lost part of it.
+///
+/// Inside a plugin table (`type = "..."`, typetag) and inside untagged values, serde buffers
+/// the table and the error's path stops at the table (`backend` for `backend.scene.hovr`).
+/// The message still names the key or the value: `unknown field `hovr``, `unknown variant
+/// `sensd``, `invalid type: string "fast", expected ...`, `invalid value: integer `-3`, ...`.
+/// This finds, below `path` in `table`, the first key with that name or holding that value
+/// (depth first, in key order) and returns its full path; otherwise `path` unchanged.
+pub fn refine_path(table: &Table, path: &KeyPath, message: &str) -> KeyPath {
+    let mut cur = Value::Table(table.clone());
+    for seg in &path.0 {
+        let next = match (seg, &cur) {
+            (Seg::Key(k), Value::Table(t)) => t.get(k).cloned(),
+            (Seg::Index(i), Value::Array(a)) => a.get(*i).cloned(),
+            _ => None,
+        };
+        match next {
+            Some(v) => cur = v,
+            None => return path.clone(),
+        }
+    }
+    let quoted = |prefix: &str, open: char, close: char| -> Option<String> {
+        let rest = message.split(prefix).nth(1)?;
+        let rest = rest.strip_prefix(open)?;
+        Some(rest[..rest.find(close)?].to_string())
+    };
+    // A key is found by name (the first); a value only when exactly one entry holds it.
+    let found = if let Some(key) = quoted("unknown field ", '`', '`') {
+        find_all(&cur, &|k, _| k == Some(key.as_str())).into_iter().next()
+    } else {
+        let unique = |hit: &dyn Fn(Option<&str>, &Value) -> bool| {
+            let mut all = find_all(&cur, hit);
+            if all.len() == 1 { all.pop() } else { None }
+        };
+        if let Some(v) = quoted("unknown variant ", '`', '`') {
+            unique(&|_, val| val.as_str() == Some(v.as_str()))
+        } else if let Some(s) = quoted(": string ", '"', '"') {
+            unique(&|_, val| val.as_str() == Some(s.as_str()))
+        } else if let Some(n) = ["integer ", "floating point ", "boolean "]
+            .iter()
+            .find_map(|p| quoted(&format!(": {p}"), '`', '`'))
+        {
+            unique(&|_, val| scalar_text(val).is_some_and(|t| t == n))
+        } else {
+            None
+        }
+    };
+    match found {
+        Some(rest) => path.join(&rest),
+        None => path.clone(),
+    }
+}
+
+/// The text serde uses for a scalar in `invalid type`/`invalid value` messages.
+fn scalar_text(v: &Value) -> Option<String> {
+    match v {
+        Value::Integer(i) => Some(i.to_string()),
+        Value::Float(f) => Some(f.to_string()),
+        Value::Boolean(b) => Some(b.to_string()),
+        _ => None,
+    }
+}
+
+/// Depth-first search of `v` for the entries `(key, value)` accepted by `hit` (`key` is `None`
+/// for array items); their paths relative to `v`, in key order.
+fn find_all(v: &Value, hit: &dyn Fn(Option<&str>, &Value) -> bool) -> Vec<KeyPath> {
+    let mut out = Vec::new();
+    let mut walk = |seg: Seg, key: Option<&str>, val: &Value| {
+        let here = KeyPath(vec![seg]);
+        if hit(key, val) {
+            out.push(here.clone());
+        }
+        out.extend(find_all(val, hit).into_iter().map(|rest| here.join(&rest)));
+    };
+    match v {
+        Value::Table(t) => {
+            for (k, val) in t {
+                walk(Seg::Key(k.clone()), Some(k), val);
+            }
+        }
+        Value::Array(a) => {
+            for (i, val) in a.iter().enumerate() {
+                walk(Seg::Index(i), None, val);
+            }
+        }
+        _ => {}
+    }
+    out
+}
+
 /// Merge `over` into `base` (see the module docs for the rule).
 pub fn merge(base: &mut Table, over: &Table) {
     for (k, v) in over {

@@ -33,6 +33,7 @@ use nalgebra::{DMatrix, DVector, Vector3};
 
 use crate::config::{ConditionSpec, DemoConfig, ExperimentConfig, ExperimentFile, TutorPath};
 use crate::document::ConfigError;
+use crate::exit::{ExitCode, ResultExt, with_code};
 use crate::outputs::{Series, TrialSummary};
 use crate::plots::moving_average;
 
@@ -153,7 +154,7 @@ impl Experiment {
             let law = c.law.build(&law_ctx).map_err(|e| loc("law", &e))?;
             let parts =
                 LoopParts { encoder, force: Some(force), law, controller: c.controller.clone() };
-            ControlLoop::new(parts, &spec, 1).map_err(|e| loc("", &e))?;
+            ControlLoop::with_safety(parts, &spec, 1, &c.safety).map_err(|e| loc("", &e))?;
             if (spec.dt - c.dt).abs() > 1e-12 {
                 return Err(self.file.locate(
                     i,
@@ -176,7 +177,61 @@ impl Experiment {
         }
         Ok(())
     }
+
+    /// Read every demonstration file the conditions name (`demo.source = "csv"`) and check it
+    /// against the condition's control space, as the demonstration phase will: a missing or
+    /// malformed CSV, or one whose DOFs are not the controller's, fails here and not in `run`.
+    ///
+    /// # Errors
+    /// The first unusable file (exit code 3), naming the file, line and column, and the
+    /// condition and key that names the file.
+    pub fn check_inputs(&self) -> anyhow::Result<()> {
+        let mut seen: Vec<(PathBuf, Vec<String>)> = Vec::new();
+        for (i, c) in self.configs.iter().enumerate() {
+            let DemoConfig::Csv { files } = &c.demo else { continue };
+            let dofs = match c.controller.space {
+                ControlSpace::Task => dof_names(ControlSpace::Task, &[]),
+                ControlSpace::Joint => {
+                    let ctx = BackendContext { seed: 0, base_dir: self.file.base_dir() };
+                    let b = c.backend.build(&ctx).map_err(|e| anyhow!(self.file.build_error(i, "backend", &e)))?;
+                    dof_names(ControlSpace::Joint, &b.spec().joints)
+                }
+            };
+            for (k, f) in files.iter().enumerate() {
+                let p = self.file.base_dir().join(f);
+                if seen.iter().any(|(q, d)| *q == p && *d == dofs) {
+                    continue;
+                }
+                let at = |e: anyhow::Error| {
+                    e.context(format!(
+                        "`demo.files[{k}]` of condition `{}`",
+                        self.condition(i).name
+                    ))
+                };
+                let d = compliant_data::load_demo(&p).exit_code(ExitCode::Data).map_err(at)?;
+                if d.dofs != dofs {
+                    return Err(at(with_code(
+                        ExitCode::Data,
+                        anyhow!(
+                            "{}: DOFs {:?} (the header's columns), but the controller's {:?} \
+                             space has {:?}",
+                            p.display(),
+                            d.dofs,
+                            c.controller.space,
+                            dofs
+                        ),
+                    )));
+                }
+                seen.push((p, dofs.clone()));
+            }
+        }
+        Ok(())
+    }
 }
+
+/// The most ticks of a trial, and samples of a generated demonstration: 4 million (about an
+/// hour at 1 kHz; the per-tick record of a 7-joint arm is then about 1 GB).
+pub const MAX_TICKS: f64 = 4.0e6;
 
 fn validate_top(file: &ExperimentFile, i: usize, c: &ExperimentConfig) -> Result<(), ConfigError> {
     use crate::document::KeyPath;
@@ -190,8 +245,17 @@ fn validate_top(file: &ExperimentFile, i: usize, c: &ExperimentConfig) -> Result
             &format!("must be a positive number of seconds, got {}", c.duration),
         );
     }
-    if c.duration / c.dt > 5.0e7 {
-        return bad("duration", "more than 5e7 ticks");
+    // Sizes are checked before anything is allocated (the per-tick record holds every tick).
+    let ticks = c.duration / c.dt;
+    if ticks > MAX_TICKS {
+        return bad(
+            "duration",
+            &format!(
+                "{} s at dt = {} s is {ticks:.3e} ticks; at most {MAX_TICKS:.0e} per trial \
+                 (about an hour at 1 kHz)",
+                c.duration, c.dt
+            ),
+        );
     }
     if c.seeds.is_empty() {
         return bad("seeds", "needs at least one seed");
@@ -206,9 +270,31 @@ fn validate_top(file: &ExperimentFile, i: usize, c: &ExperimentConfig) -> Result
         return bad("metrics.force_window", "must be at least 1");
     }
     match &c.demo {
-        DemoConfig::Tutor { count, press_force, path, .. } => {
-            if *count == 0 {
-                return bad("demo.count", "must be at least 1");
+        DemoConfig::Tutor { count, press_force, path, dt, .. } => {
+            if *count == 0 || *count > 1000 {
+                return bad("demo.count", &format!("must be in 1..=1000, got {count}"));
+            }
+            let demo_dt = dt.unwrap_or(c.dt);
+            if !(demo_dt.is_finite() && demo_dt > 0.0) {
+                return bad("demo.dt", &format!("must be a positive number of seconds, got {demo_dt}"));
+            }
+            match path {
+                TutorPath::Line { duration, .. } if duration / demo_dt > MAX_TICKS => {
+                    return bad("demo.path.duration", &format!("{duration} s is more than {MAX_TICKS:.0e} samples"));
+                }
+                TutorPath::Glyph { size, speed, .. } => {
+                    if !(size.is_finite() && *size > 0.0) {
+                        return bad("demo.path.size", &format!("must be positive, got {size}"));
+                    }
+                    if !(speed.is_finite() && *speed > 0.0) {
+                        return bad("demo.path.speed", &format!("must be positive, got {speed}"));
+                    }
+                    // A glyph's pen path is at most ~50 heights long.
+                    if 50.0 * size / speed / demo_dt > MAX_TICKS {
+                        return bad("demo.path.speed", &format!("{speed} m/s is too slow: more than {MAX_TICKS:.0e} samples"));
+                    }
+                }
+                _ => {}
             }
             if !(press_force.is_finite() && *press_force >= 0.0) {
                 return bad("demo.press_force", &format!("must be >= 0, got {press_force}"));
@@ -221,6 +307,12 @@ fn validate_top(file: &ExperimentFile, i: usize, c: &ExperimentConfig) -> Result
         }
         DemoConfig::Hold { duration } if !(duration.is_finite() && *duration > 0.0) => {
             return bad("demo.duration", &format!("must be positive, got {duration}"));
+        }
+        DemoConfig::Hold { duration } if duration / c.dt > MAX_TICKS => {
+            return bad(
+                "demo.duration",
+                &format!("{duration} s is more than {MAX_TICKS:.0e} samples at dt = {} s", c.dt),
+            );
         }
         DemoConfig::Csv { files } if files.is_empty() => {
             return bad("demo.files", "needs at least one file");
@@ -323,7 +415,7 @@ pub fn learn_skill(exp: &Experiment, i: usize) -> anyhow::Result<LearnedSkill> {
             let mut out = Vec::new();
             for f in files {
                 let p = base_dir.join(f);
-                let d = compliant_data::load_demo(&p).map_err(|e| anyhow!("{e}"))?;
+                let d = compliant_data::load_demo(&p).exit_code(ExitCode::Data)?;
                 let thr = c.metrics.contact_threshold;
                 pen.push(
                     (0..d.len())
@@ -413,15 +505,16 @@ pub fn learn_skill(exp: &Experiment, i: usize) -> anyhow::Result<LearnedSkill> {
         }
     };
     for d in &demos {
-        d.validate().map_err(|e| anyhow!("demonstration: {e}"))?;
+        d.validate().map_err(|e| anyhow!("demonstration: {e}")).exit_code(ExitCode::Data)?;
         if d.dofs != dofs {
-            bail!(
+            return Err(anyhow!(
                 "demonstration {} has DOFs {:?}, the controller's {:?} space has {:?}",
                 d.source,
                 d.dofs,
                 c.controller.space,
                 dofs
-            );
+            ))
+            .exit_code(ExitCode::Data);
         }
     }
     // The reference the reproductions are measured against: the mean of the demonstrations,
@@ -670,7 +763,8 @@ pub fn run_trial(
     let law = c.law.build(&law_ctx).map_err(|e| loc("law", &e))?;
     let ticks = (c.duration / c.dt).round() as usize;
     let parts = LoopParts { encoder, force, law, controller: c.controller.clone() };
-    let mut lp = ControlLoop::new(parts, &spec, ticks).map_err(|e| loc("", &e))?;
+    let mut lp =
+        ControlLoop::with_safety(parts, &spec, ticks, &c.safety).map_err(|e| loc("", &e))?;
     // Reproductions: `iterations` of them, each starting from the profiles the previous one
     // learned (Algorithm 1's skill refinement); the outputs are those of the last one.
     let mut tool: Vec<[f64; 3]> = Vec::with_capacity(ticks);
@@ -700,6 +794,10 @@ pub fn run_trial(
                 tool.pop();
                 break;
             }
+            // A safe stop ends the trial once the safe behaviour's ramp is complete.
+            if lp.stop_settled() {
+                break;
+            }
         }
         learned = lp.law().learned();
         if c.iterations > 1 {
@@ -714,10 +812,11 @@ pub fn run_trial(
             }
             per_iteration.push(e);
         }
-        if error.is_some() {
+        if error.is_some() || lp.safe_stop().is_some() {
             break;
         }
     }
+    let safe_stop = lp.safe_stop();
     let rec = lp.record();
     let scene = backend.report();
 
@@ -744,6 +843,7 @@ pub fn run_trial(
     let full = Series { columns: columns.clone(), rows: all_rows };
     let mut summary = metrics(exp, trial, skill, &full, scene, error);
     summary.iterations = per_iteration;
+    summary.safe_stop = safe_stop;
     Ok(TrialOutcome { summary, series: Series { columns, rows }, learned })
 }
 
@@ -831,6 +931,7 @@ fn metrics(
         means,
         csv: None,
         error,
+        safe_stop: None,
         iterations: Vec::new(),
     }
 }
@@ -852,5 +953,6 @@ pub fn trial_context(exp: &Experiment, t: &TrialSpec) -> String {
 pub fn load_checked(path: &Path) -> anyhow::Result<Experiment> {
     let exp = Experiment::load(path).map_err(|e| anyhow!(e))?;
     exp.check().map_err(|e| anyhow!(e))?;
+    exp.check_inputs()?;
     Ok(exp)
 }

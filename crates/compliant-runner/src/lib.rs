@@ -7,13 +7,16 @@
 //! `docs/extending.md`). The root `tests/` package uses the library too.
 //!
 //! Subcommands live in `cmd/`, one module each; [`main`] only dispatches. Every error is
-//! printed as one paragraph (never a backtrace) and exits with code 2.
+//! printed as one paragraph (never a backtrace) and exits with the documented code of its kind
+//! ([`exit`]: 2 usage or config, 3 input data, 4 a trial failed or safe-stopped, 130
+//! interrupted, 1 anything else).
 
 #![warn(missing_docs)]
 
 mod cmd;
 pub mod config;
 pub mod document;
+pub mod exit;
 pub mod experiment;
 pub mod outputs;
 pub mod plots;
@@ -50,8 +53,8 @@ enum Command {
     Skills(cmd::skills::Args),
 }
 
-/// Parse the command line, run the subcommand, and exit with code 2 on an error (printed as one
-/// paragraph on stderr).
+/// Parse the command line, run the subcommand, and on an error print it as one paragraph on
+/// stderr and exit with its code ([`exit::code_of`]).
 pub fn main() {
     let cli = Cli::parse();
     let result = match cli.command {
@@ -64,6 +67,6 @@ pub fn main() {
     };
     if let Err(e) = result {
         eprintln!("error: {e:#}");
-        std::process::exit(2);
+        std::process::exit(exit::code_of(&e).code());
     }
 }

@@ -18,6 +18,8 @@ use anyhow::{Context, bail};
 use compliant_robot::{Metric, SceneReport};
 use serde::{Deserialize, Serialize};
 
+use crate::exit::{ExitCode, ResultExt};
+
 /// Version of `summary.json`.
 pub const SUMMARY_FORMAT_VERSION: u32 = 1;
 
@@ -26,6 +28,10 @@ pub const SUMMARY_FORMAT_VERSION: u32 = 1;
 /// # Errors
 /// I/O errors, with the path.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> anyhow::Result<()> {
+    write_atomic_inner(path, bytes).exit_code(ExitCode::Failure)
+}
+
+fn write_atomic_inner(path: &Path, bytes: &[u8]) -> anyhow::Result<()> {
     let dir = path.parent().unwrap_or(Path::new("."));
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
     let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
@@ -70,7 +76,8 @@ impl RunDir {
             std::fs::remove_dir_all(&staging).ok();
         }
         std::fs::create_dir_all(&staging)
-            .with_context(|| format!("cannot create {}", staging.display()))?;
+            .with_context(|| format!("cannot create {}", staging.display()))
+            .exit_code(ExitCode::Failure)?;
         Ok(Self { path: path.to_path_buf(), staging, force })
     }
 
@@ -92,6 +99,10 @@ impl RunDir {
     /// # Errors
     /// I/O errors, or a run directory that appeared meanwhile without `force`.
     pub fn commit(self) -> anyhow::Result<PathBuf> {
+        self.commit_inner().exit_code(ExitCode::Failure)
+    }
+
+    fn commit_inner(self) -> anyhow::Result<PathBuf> {
         if self.path.exists() {
             if !self.force {
                 bail!("run directory {} appeared while running; not replaced", self.path.display());
@@ -138,6 +149,10 @@ pub struct TrialSummary {
     pub csv: Option<String>,
     /// Error that stopped the trial early (divergence), if any.
     pub error: Option<String>,
+    /// The safe stop of the trial (`[safety]`): why and at which tick of the last reproduction;
+    /// the trial ends when the safe behaviour's ramp is complete.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub safe_stop: Option<compliant_control::SafeStop>,
     /// With `iterations > 1`: the tool RMSE (x, y, z) \[m\] of each reproduction, each starting
     /// from the profiles the previous one learned.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
@@ -242,6 +257,9 @@ impl Summary {
             }
             if let Some(e) = &t.error {
                 row[0] = format!("{} (stopped: {e})", row[0]);
+            }
+            if let Some(s) = &t.safe_stop {
+                row[0] = format!("{} ({s})", row[0]);
             }
             out.push_str(&format!("| {} |\n", row.join(" | ")));
         }

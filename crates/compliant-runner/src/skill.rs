@@ -35,6 +35,8 @@ use compliant_encoder::{
     TrajectoryEncoder, TrajectoryEncoderConfig,
 };
 use compliant_skilldb::{SKILL_FORMAT_VERSION, Skill};
+
+use crate::exit::{ExitCode, ResultExt};
 use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
 
@@ -56,32 +58,9 @@ pub struct SkillConfig {
     pub encoder: Option<Box<dyn TrajectoryEncoderConfig>>,
     /// The desired-force encoder of eqs 31-33 (`type = "force_profile"` by default).
     pub force: Option<Box<dyn ProfileEncoderConfig>>,
-}
-
-/// 1-based line of a key path (`basis.n`) in a TOML text: the line of the table header
-/// `[basis]` followed by the first `n = ...` below it, or the header itself. Best effort (for
-/// messages only).
-fn key_line(text: &str, path: &str) -> Option<usize> {
-    let mut parts = path.split('.').filter(|p| !p.is_empty() && *p != "?");
-    let first = parts.next()?;
-    let last = path.rsplit('.').next().unwrap_or(first);
-    let lines: Vec<&str> = text.lines().collect();
-    let key_at = |from: usize, key: &str| {
-        lines[from..]
-            .iter()
-            .position(|l| {
-                let l = l.trim_start();
-                l.starts_with('[') && from > 0 && !l.starts_with(&format!("[{first}"))
-                    || l.strip_prefix(key).is_some_and(|r| r.trim_start().starts_with('='))
-            })
-            .filter(|i| !lines[from + i].trim_start().starts_with('['))
-            .map(|i| from + i + 1)
-    };
-    match lines.iter().position(|l| l.trim() == format!("[{first}]")) {
-        Some(h) if last != first => key_at(h + 1, last).or(Some(h + 1)),
-        Some(h) => Some(h + 1),
-        None => key_at(0, first),
-    }
+    /// The document it was read from (for locating build errors), if read from TOML.
+    #[serde(skip)]
+    pub source: Option<crate::document::Document>,
 }
 
 /// A component config of the default type, through typetag (so this module names no plugin).
@@ -93,22 +72,42 @@ fn default_component<T: serde::de::DeserializeOwned>(what: &str, ty: &str) -> an
 
 impl SkillConfig {
     /// Parse a skill TOML document; `origin` (a file name) prefixes error messages, which carry
-    /// the TOML line and key.
+    /// the TOML line and key (`file:line: `key.path`: message`, as experiment configs do).
     ///
     /// # Errors
-    /// Syntax errors, unknown keys, unknown component types.
+    /// Syntax errors, unknown keys, unknown component types, values of the wrong type: a
+    /// [`crate::document::ConfigError`] (exit code 2).
     pub fn from_toml(text: &str, origin: &str) -> anyhow::Result<Self> {
-        // Syntax first (toml's own error has the line), then the typed config with the key path.
-        let table: toml::Table = toml::from_str(text).map_err(|e| {
-            let line = e.span().map(|r| text[..r.start.min(text.len())].lines().count().max(1));
-            let at = line.map(|l| format!(":{l}")).unwrap_or_default();
-            anyhow!("{origin}{at}: {}", e.message().trim())
-        })?;
-        serde_path_to_error::deserialize(toml::Value::Table(table)).map_err(|e| {
-            let path = e.path().to_string();
-            let line = key_line(text, &path).map(|l| format!(":{l}")).unwrap_or_default();
-            let msg = e.inner().to_string().split_whitespace().collect::<Vec<_>>().join(" ");
-            anyhow!("{origin}{line}: `{path}`: {}", msg.trim())
+        use crate::document::{ConfigError, Document, KeyPath, refine_path};
+        let doc = Document::parse(std::path::Path::new(origin), text.to_string())?;
+        let mut cfg: Self = serde_path_to_error::deserialize(toml::Value::Table(doc.table.clone()))
+            .map_err(|e| {
+                let message = e.inner().message().split_whitespace().collect::<Vec<_>>().join(" ");
+                let path = refine_path(&doc.table, &KeyPath::from(e.path()), &message);
+                ConfigError {
+                    file: doc.path.clone(),
+                    line: doc.locate(&path).map(|(l, _)| l),
+                    path: path.to_string(),
+                    message,
+                }
+            })?;
+        cfg.source = Some(doc);
+        Ok(cfg)
+    }
+
+    /// A [`ComponentError`] of a component built from this config, located in its document.
+    fn locate(&self, e: anyhow::Error) -> anyhow::Error {
+        use crate::document::{ConfigError, KeyPath};
+        let (Some(doc), Some(c)) = (&self.source, e.downcast_ref::<ComponentError>()) else {
+            return e;
+        };
+        let (field, message) = c.field_and_reason();
+        let path = KeyPath::parse(&field);
+        anyhow::Error::new(ConfigError {
+            file: doc.path.clone(),
+            line: doc.locate(&path).map(|(l, _)| l),
+            path: field,
+            message,
         })
     }
 
@@ -196,14 +195,48 @@ pub fn build_parts(
     dofs: &[String],
 ) -> anyhow::Result<SkillParts> {
     let phase = encoder.phase();
-    let basis = basis.build(&BasisContext { phase }).map_err(|e| anyhow!("basis.{e}"))?;
+    let comp = |component: &'static str| {
+        move |error: compliant_core::BuildError| ComponentError { component, error }
+    };
+    let basis = basis.build(&BasisContext { phase }).map_err(comp("basis"))?;
     let encoder = encoder
         .build(&EncoderContext { basis: basis.clone(), dofs: dofs.to_vec() })
-        .map_err(|e| anyhow!("encoder.{e}"))?;
+        .map_err(comp("encoder"))?;
     let force = force
         .build(&ProfileContext { basis: basis.clone(), dofs: dofs.len() })
-        .map_err(|e| anyhow!("force.{e}"))?;
+        .map_err(comp("force"))?;
     Ok(SkillParts { basis, encoder, force })
+}
+
+/// A component of a skill (`basis`, `encoder`, `force`) could not be built from its config.
+/// Displays as `` `basis.n`: must be at least 1 ``.
+#[derive(Debug, thiserror::Error)]
+#[error("{}", self.display())]
+pub struct ComponentError {
+    /// The component's table.
+    pub component: &'static str,
+    /// The plugin's error.
+    pub error: compliant_core::BuildError,
+}
+
+impl ComponentError {
+    /// The full key path (`basis.n`) and what is wrong.
+    fn field_and_reason(&self) -> (String, String) {
+        use compliant_core::BuildError as B;
+        let c = self.component;
+        match &self.error {
+            B::InvalidField { field, reason } => (format!("{c}.{field}"), reason.clone()),
+            B::DimensionMismatch { field, expected, found } => {
+                (format!("{c}.{field}"), format!("expected {expected} values, got {found}"))
+            }
+            other => (c.to_string(), other.to_string()),
+        }
+    }
+
+    fn display(&self) -> String {
+        let (f, r) = self.field_and_reason();
+        format!("`{f}`: {r}")
+    }
 }
 
 /// Phases and forces of the demonstrations, time-normalized as the encoder does
@@ -283,22 +316,28 @@ pub fn fit_skill(
 ) -> anyhow::Result<FittedSkill> {
     let first = demos.first().ok_or_else(|| anyhow!("no demonstration given"))?;
     for d in demos {
-        d.validate().map_err(|e| anyhow!("demonstration {e}"))?;
+        d.validate().map_err(|e| anyhow!("demonstration {e}")).exit_code(ExitCode::Data)?;
         if d.dofs != first.dofs {
-            bail!(
+            return Err(anyhow!(
                 "demonstrations have different DOFs: {} has {:?}, {} has {:?}",
                 first.source,
                 first.dofs,
                 d.source,
                 d.dofs
-            );
+            ))
+            .exit_code(ExitCode::Data);
         }
     }
     let dofs = first.dofs.clone();
     let (basis_cfg, enc_cfg, force_cfg) =
         (config.basis_config()?, config.encoder_config()?, config.force_config()?);
-    let mut parts = build_parts(basis_cfg.as_ref(), enc_cfg.as_ref(), force_cfg.as_ref(), &dofs)?;
-    let fit = parts.encoder.fit(demos).map_err(|e| anyhow!("fitting the motion: {e}"))?;
+    let mut parts = build_parts(basis_cfg.as_ref(), enc_cfg.as_ref(), force_cfg.as_ref(), &dofs)
+        .map_err(|e| config.locate(e))?;
+    let fit = parts
+        .encoder
+        .fit(demos)
+        .map_err(|e| anyhow!("fitting the motion: {e}"))
+        .exit_code(ExitCode::Data)?;
     let motion = parts.encoder.params().map_err(|e| anyhow!("fitting the motion: {e}"))?;
     let phase = enc_cfg.phase();
     let (force, force_rmse) = match force_samples(demos, phase)? {

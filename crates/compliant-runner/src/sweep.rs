@@ -100,6 +100,7 @@ pub fn run(config: &Path, opts: &RunOptions) -> anyhow::Result<RunResult> {
     let start = Instant::now();
     let exp = Experiment::load(config).map_err(|e| anyhow!(e))?;
     exp.check().map_err(|e| anyhow!(e))?;
+    exp.check_inputs()?;
     if let Some(only) = &opts.only {
         for o in only {
             if !exp.file.conditions.iter().any(|c| &c.name == o) {
@@ -127,6 +128,7 @@ pub fn run(config: &Path, opts: &RunOptions) -> anyhow::Result<RunResult> {
             None => PathBuf::from("runs").join(name),
         }
     });
+    preflight_db(&exp, opts)?;
     let dir = RunDir::create(&out, opts.force)?;
     let result = run_into(&exp, &selected, opts, &dir, config);
     match result {
@@ -392,6 +394,23 @@ fn store_in_db(
         trials.push(tr);
     }
     store.add_trials(&trials).map_err(|e| anyhow!("{e}"))?;
+    Ok(())
+}
+
+/// Before any trial: an existing database file must be a skill database this build can write
+/// (a file that is not one fails now, before any output is written, and is left unchanged). A
+/// missing one is created only when the run stores into it.
+fn preflight_db(exp: &Experiment, opts: &RunOptions) -> anyhow::Result<()> {
+    use compliant_skilldb::SqliteStore;
+    let c0 = &exp.configs[0];
+    if opts.no_db || c0.outputs.db.as_ref().is_some_and(|p| p.as_os_str().is_empty()) {
+        return Ok(());
+    }
+    let path = compliant_skilldb::resolve_db_path(opts.db.as_deref().or(c0.outputs.db.as_deref()));
+    if path.exists() {
+        SqliteStore::open_existing(&path)
+            .with_context(|| format!("skill database {} (nothing was run)", path.display()))?;
+    }
     Ok(())
 }
 

@@ -1,5 +1,6 @@
 //! `compliant fit`: the shipped demonstrations fit and give a skill JSON that rebuilds; bad input
-//! exits with code 2 and a one-paragraph message naming the file, never a panic.
+//! exits with its documented code (2 config, 3 demonstration data) and a one-paragraph message
+//! naming the file, never a panic.
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -20,10 +21,15 @@ fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
-/// Exit code 2, one `error:` paragraph containing `needle`, no panic or backtrace.
+/// Exit code 2 (config), one `error:` paragraph containing `needle`, no panic or backtrace.
 fn assert_bad_input(o: &Output, needle: &str) {
+    assert_bad_input_code(o, needle, 2);
+}
+
+/// As [`assert_bad_input`] with exit code `code`.
+fn assert_bad_input_code(o: &Output, needle: &str, code: i32) {
     let e = stderr(o);
-    assert_eq!(o.status.code(), Some(2), "stderr: {e}");
+    assert_eq!(o.status.code(), Some(code), "stderr: {e}");
     assert!(e.starts_with("error: "), "{e}");
     assert!(e.contains(needle), "expected `{needle}` in: {e}");
     assert!(!e.contains("panicked") && !e.contains("RUST_BACKTRACE"), "{e}");
@@ -108,16 +114,16 @@ fn write(dir: &Path, name: &str, text: &str) -> String {
 }
 
 #[test]
-fn bad_csv_exits_2_naming_file_line_and_column() {
+fn bad_csv_exits_3_naming_file_line_and_column() {
     let dir = tempfile::tempdir().unwrap();
     let bad = write(dir.path(), "bad.csv", "t,x\n0,0\n1,oops\n2,2\n");
     let out = dir.path().join("s.json");
     let o = fit(&["--demo", &bad, "--out", out.to_str().unwrap()]);
-    assert_bad_input(&o, "bad.csv:3: column 2 `oops` is not a number");
+    assert_bad_input_code(&o, "bad.csv:3: column 2 `oops` is not a number", 3);
     assert!(!out.exists(), "no output on error");
     let o =
         fit(&["--demo", &dir.path().join("missing.csv").display().to_string(), "--out", "x.json"]);
-    assert_bad_input(&o, "missing.csv: cannot read");
+    assert_bad_input_code(&o, "missing.csv: cannot read", 3);
 }
 
 #[test]
@@ -129,15 +135,15 @@ fn bad_config_exits_2_naming_the_key() {
     assert!(stderr(&o).contains("skill.toml"));
     let cfg = write(dir.path(), "zero.toml", "[basis]\ntype = \"gaussian\"\nn = 0\n");
     let o = fit(&["--demo", &demo("draw_line.csv"), "--config", &cfg, "--out", "x.json"]);
-    assert_bad_input(&o, "basis.`n`");
+    assert_bad_input(&o, "zero.toml:3: `basis.n`");
 }
 
 #[test]
-fn demos_with_different_dofs_exit_2() {
+fn demos_with_different_dofs_exit_3() {
     let dir = tempfile::tempdir().unwrap();
     let a = write(dir.path(), "a.csv", "t,x\n0,0\n1,1\n2,2\n");
     let b = write(dir.path(), "b.csv", "t,y\n0,0\n1,1\n2,2\n");
     let o =
         fit(&["--demo", &a, "--demo", &b, "--out", dir.path().join("s.json").to_str().unwrap()]);
-    assert_bad_input(&o, "different DOFs");
+    assert_bad_input_code(&o, "different DOFs", 3);
 }

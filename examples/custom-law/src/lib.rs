@@ -95,6 +95,10 @@ impl AdaptationLaw for ErrorScheduled {
     fn name(&self) -> &'static str {
         "error_scheduled"
     }
+
+    fn regressor(&self) -> Option<&ResolvedRegressor> {
+        Some(&ResolvedRegressor::Error)
+    }
 }
 
 #[cfg(test)]

@@ -1389,4 +1389,8 @@ impl AdaptationLaw for Biomimetic {
     fn name(&self) -> &'static str {
         "biomimetic"
     }
+
+    fn regressor(&self) -> Option<&ResolvedRegressor> {
+        Some(&self.regressor)
+    }
 }

@@ -145,6 +145,10 @@ impl AdaptationLaw for FixedImpedance {
     fn name(&self) -> &'static str {
         "fixed_impedance"
     }
+
+    fn regressor(&self) -> Option<&ResolvedRegressor> {
+        Some(&self.regressor)
+    }
 }
 
 #[cfg(test)]

@@ -59,6 +59,9 @@ impl Default for GaussianConfig {
     }
 }
 
+/// The largest `n` a config may ask for (the paper uses 15-50; the tick's cost grows with `n`).
+pub const MAX_BASIS: usize = 10_000;
+
 impl GaussianConfig {
     /// A default configuration with `n` functions.
     pub fn with_n(n: usize) -> Self {
@@ -72,6 +75,13 @@ impl GaussianConfig {
     pub fn build_gaussian(&self, ctx: &BasisContext) -> Result<GaussianBasis, BuildError> {
         if self.n == 0 {
             return Err(BuildError::invalid("n", "must be at least 1"));
+        }
+        // Checked before anything is allocated: an absurd count is an error, not an abort.
+        if self.n > MAX_BASIS {
+            return Err(BuildError::invalid(
+                "n",
+                format!("{} basis functions; at most {MAX_BASIS} are supported", self.n),
+            ));
         }
         BuildError::check_positive("phase.alpha_s", ctx.phase.alpha_s)?;
         let n = self.n;

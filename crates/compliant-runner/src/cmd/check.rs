@@ -14,8 +14,9 @@ pub struct Args {
     pub configs: Vec<PathBuf>,
 }
 
-/// Run `compliant check`: parse every file, resolve every condition, and build every component
-/// (backend, basis, encoders, law, controller) without running.
+/// Run `compliant check`: parse every file, resolve every condition, build every component
+/// (backend, basis, encoders, law, controller, safety layer) and read every demonstration file,
+/// without running.
 ///
 /// # Errors
 /// The first problem, as `file:line: key.path: message`.
@@ -23,6 +24,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     for c in &args.configs {
         let exp = Experiment::load(c).map_err(|e| anyhow!(e))?;
         exp.check().map_err(|e| anyhow!(e))?;
+        exp.check_inputs()?;
         println!(
             "{}: ok ({} conditions, {} trials)",
             c.display(),

@@ -4,13 +4,15 @@
 //! --out skill.json` loads the demonstrations (CSV format of `compliant-data`,
 //! `docs/data-formats.md`), fits the DMP and the desired force with the skill config
 //! (`crate::skill`; every key optional), writes the skill JSON atomically (temporary file, then
-//! rename) and prints the per-DOF reproduction RMSE. Errors exit with code 2.
+//! rename) and prints the per-DOF reproduction RMSE. Errors exit with the documented codes
+//! (`crate::exit`: 2 for the command line or the skill config, 3 for a demonstration file).
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, anyhow, bail};
 
+use crate::exit::{ExitCode, ResultExt};
 use crate::skill::{SkillConfig, fit_skill};
 
 /// Arguments of `compliant fit`.
@@ -51,7 +53,7 @@ pub fn write_atomic(path: &Path, text: &str) -> anyhow::Result<()> {
     })();
     if let Err(e) = result {
         let _ = std::fs::remove_file(&tmp);
-        return Err(anyhow!("{}: cannot write: {e}", path.display()));
+        return Err(anyhow!("{}: cannot write: {e}", path.display())).exit_code(ExitCode::Failure);
     }
     Ok(())
 }
@@ -63,7 +65,7 @@ pub fn write_atomic(path: &Path, text: &str) -> anyhow::Result<()> {
 /// one message naming the file (and line, column or key where it applies).
 pub fn run(args: Args) -> anyhow::Result<()> {
     let mut config = match &args.config {
-        Some(p) => SkillConfig::load(p)?,
+        Some(p) => SkillConfig::load(p).exit_code(ExitCode::Usage)?,
         None => SkillConfig::default(),
     };
     if let Some(n) = &args.name {
@@ -71,7 +73,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     let mut demos = Vec::with_capacity(args.demos.len());
     for p in &args.demos {
-        demos.push(compliant_data::load_demo(p).map_err(|e| anyhow!("{e}"))?);
+        demos.push(compliant_data::load_demo(p).exit_code(ExitCode::Data)?);
     }
     let stem = args.demos[0]
         .file_stem()

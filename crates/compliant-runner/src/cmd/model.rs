@@ -11,6 +11,8 @@
 use std::path::Path;
 
 use anyhow::{Context, bail};
+
+use crate::exit::ResultExt;
 use compliant_dynamics::{
     Data, Model, ModelOptions, Reference, crba, frame_jacobian, frame_jdot_qd,
     frames_forward_kinematics, generalized_gravity, nonlinear_effects, rnea, robots,
@@ -91,11 +93,12 @@ fn load(args: &Args) -> anyhow::Result<(Model, Option<&'static str>)> {
         None => {
             let path = Path::new(&args.urdf);
             if !path.exists() {
-                bail!(
+                return Err(anyhow::anyhow!(
                     "'{}' is neither a file nor a built-in robot ({})",
                     args.urdf,
                     robots::BUILTIN_NAMES.join(", ")
-                );
+                ))
+                .exit_code(crate::exit::ExitCode::Data);
             }
             Model::from_urdf_file(path, &options)
                 .with_context(|| format!("loading {}", path.display()))?

@@ -3,6 +3,7 @@
 
 use std::path::PathBuf;
 
+use crate::exit::{ExitCode, with_code};
 use crate::sweep::{RunOptions, parse_shard};
 
 /// Arguments of `compliant run`.
@@ -44,7 +45,8 @@ pub struct Args {
 /// Run `compliant run`.
 ///
 /// # Errors
-/// Config errors (file, line, key path), setup and I/O errors.
+/// Config errors (file, line, key path), setup and I/O errors; after a complete run whose
+/// outputs are written, an error with exit code 4 when a trial failed or safe-stopped.
 pub fn run(args: Args) -> anyhow::Result<()> {
     let opts = RunOptions {
         out: args.out,
@@ -66,6 +68,31 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             r.wall_s,
             r.dir.display()
         );
+    }
+    let stopped: Vec<String> = r
+        .summary
+        .trials
+        .iter()
+        .filter_map(|t| {
+            let why = match (&t.error, &t.safe_stop) {
+                (Some(e), _) => e.clone(),
+                (None, Some(s)) => s.to_string(),
+                (None, None) => return None,
+            };
+            Some(format!("condition `{}` seed {}: {why}", t.condition, t.seed))
+        })
+        .collect();
+    if !stopped.is_empty() {
+        return Err(with_code(
+            ExitCode::TrialFailed,
+            anyhow::anyhow!(
+                "{} of {} trials did not finish ({}); the run is complete in {}",
+                stopped.len(),
+                r.summary.trials.len(),
+                stopped.join("; "),
+                r.dir.display()
+            ),
+        ));
     }
     Ok(())
 }

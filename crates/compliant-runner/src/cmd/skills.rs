@@ -18,6 +18,8 @@ use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, bail};
+
+use crate::exit::{ExitCode, ResultExt};
 use compliant_skilldb::{
     SkillBundle, SkillDbError, SkillQuery, SkillStore, SqliteStore, TrialOrder, TrialPolicy,
     TrialQuery, TrialRecord, resolve_db_path,
@@ -251,10 +253,17 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                     .context("reading the bundle from stdin")?
             } else {
                 std::fs::read_to_string(&file)
-                    .with_context(|| format!("reading {}", file.display()))?
+                    .with_context(|| format!("reading {}", file.display()))
+                    .exit_code(ExitCode::Data)?
             };
             let bundle =
                 SkillBundle::from_json(&text).with_context(|| format!("{}", file.display()))?;
+            // Every component config the bundle carries is built and checked against its
+            // arrays before anything is stored (a basis that disagrees with the weights, an
+            // unknown plugin type, a learned profile of the wrong size).
+            check_bundle(&bundle)
+                .with_context(|| format!("{}: skill `{}`", file.display(), bundle.skill.name))
+                .exit_code(ExitCode::Data)?;
             let mut db = open(&path)?;
             let rep = db
                 .import(&bundle, rename.as_deref())
@@ -325,6 +334,40 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// Build the bundle's skill (basis, encoder, force profile from its configs, its parameters
+/// loaded: `crate::skill::rebuild_skill`) and check the rest against it: the phase of the
+/// encoder config, and every trial's learned profiles (`M x N`).
+fn check_bundle(bundle: &SkillBundle) -> anyhow::Result<()> {
+    let s = &bundle.skill;
+    let parts = crate::skill::rebuild_skill(s)?;
+    let phase = parts.encoder.phase();
+    if phase.alpha_s.to_bits() != s.phase.alpha_s.to_bits() {
+        bail!(
+            "`phase.alpha_s` is {}, but the `encoder` config gives {}",
+            s.phase.alpha_s,
+            phase.alpha_s
+        );
+    }
+    let (m, n) = (s.dofs.len(), parts.basis.len());
+    for (i, t) in bundle.trials.iter().enumerate() {
+        if let Some(l) = &t.learned {
+            for (what, a) in
+                [("theta_KS", &l.theta_ks), ("theta_KD", &l.theta_kd), ("theta_F", &l.theta_f)]
+            {
+                if a.shape() != (m, n) {
+                    bail!(
+                        "`trials[{i}].learned.{what}` is {}x{}, but the skill has {m} DOFs and \
+                         its basis {n} functions",
+                        a.nrows(),
+                        a.ncols()
+                    );
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
 /// Open (or create) the database, with the path in the error.
 fn open(path: &Path) -> anyhow::Result<SqliteStore> {
     SqliteStore::open(path).with_context(|| format!("opening skill database {}", path.display()))
@@ -362,11 +405,16 @@ fn report(
 fn write_atomic(path: &Path, bytes: &[u8]) -> anyhow::Result<()> {
     let name = path.file_name().with_context(|| format!("{}: not a file path", path.display()))?;
     let tmp = path.with_file_name(format!(".{}.tmp{}", name.to_string_lossy(), std::process::id()));
-    std::fs::write(&tmp, bytes).with_context(|| format!("writing {}", tmp.display()))?;
-    std::fs::rename(&tmp, path).map_err(|e| {
+    if let Err(e) = std::fs::write(&tmp, bytes) {
         let _ = std::fs::remove_file(&tmp);
-        anyhow::anyhow!("renaming {} to {}: {e}", tmp.display(), path.display())
-    })
+        return Err(anyhow::anyhow!("writing {}: {e}", tmp.display())).exit_code(ExitCode::Failure);
+    }
+    std::fs::rename(&tmp, path)
+        .map_err(|e| {
+            let _ = std::fs::remove_file(&tmp);
+            anyhow::anyhow!("renaming {} to {}: {e}", tmp.display(), path.display())
+        })
+        .exit_code(ExitCode::Failure)
 }
 
 /// Trials as a table: id, skill, sweep, condition, seed, law, metrics, recorded.
