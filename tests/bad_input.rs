@@ -377,7 +377,7 @@ fn urdf_cases() -> Vec<Case> {
     vec![
         case("not XML", bad("<robot name=\"x\"><link".into()), &model, 3, &["bad.urdf"]),
         case("root is not a robot", bad("<?xml version=\"1.0\"?>\n<machine name=\"x\"/>\n".into()), &model, 3, &["bad.urdf", "<robot>"]),
-        case("unknown joint type", bad(with("type=\"revolute\"", "type=\"hinge\"")), &model, 3, &["bad.urdf", "`j1`", "hinge"]),
+        case("unknown joint type", bad(with("type=\"revolute\"", "type=\"hinge\"")), &model, 3, &["bad.urdf", "'j1'", "hinge"]),
         case("unknown child link", bad(with("<child link=\"link1\"/>", "<child link=\"nolink\"/>")), &model, 3, &["bad.urdf", "nolink"]),
         case("negative mass", bad(with("<mass value=\"1.0\"/>", "<mass value=\"-1.0\"/>")), &model, 3, &["bad.urdf", "link1"]),
         case("inertia not positive definite", bad(with("izz=\"0.01\"", "izz=\"-0.5\"")), &model, 3, &["bad.urdf", "link1"]),

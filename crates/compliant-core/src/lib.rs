@@ -19,11 +19,13 @@
 
 mod demo;
 mod error;
+mod input;
 mod perdof;
 mod phase;
 
 pub use demo::Demonstration;
 pub use error::{BuildError, DataError};
+pub use input::read_text;
 pub use perdof::PerDof;
 pub use phase::CanonicalSystem;
 

@@ -47,7 +47,8 @@ enum Col {
 /// [`DataError`] naming the file, and the 1-based line and column where they apply.
 pub fn load_demo(path: impl AsRef<Path>) -> Result<Demonstration, DataError> {
     let path = path.as_ref();
-    let text = std::fs::read_to_string(path)
+    // At most 1 GiB (a 7-DOF demonstration of about ten hours at 1 kHz).
+    let text = compliant_core::read_text(path, 1 << 30)
         .map_err(|source| DataError::Io { path: path.to_path_buf(), source })?;
     parse_demo(&text, path)
 }

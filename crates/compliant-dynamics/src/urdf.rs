@@ -155,8 +155,14 @@ impl Model {
         options: &ModelOptions,
     ) -> Result<Model, ModelError> {
         let path = path.as_ref();
-        let text = std::fs::read_to_string(path)
-            .map_err(|source| ModelError::Io { path: path.to_owned(), source })?;
+        let io = |source| ModelError::Io { path: path.to_owned(), source };
+        // Only a regular file of at most 64 MiB is read (not a device such as /dev/zero).
+        let meta = std::fs::metadata(path).map_err(io)?;
+        if !meta.is_file() || meta.len() > 64 << 20 {
+            let why = if meta.is_file() { "larger than 64 MiB" } else { "not a regular file" };
+            return Err(io(std::io::Error::new(std::io::ErrorKind::InvalidInput, why)));
+        }
+        let text = std::fs::read_to_string(path).map_err(io)?;
         Model::from_urdf_str(&text, options)
     }
 

@@ -137,7 +137,7 @@ impl Document {
     /// # Errors
     /// [`ConfigError`] for an unreadable file or a TOML syntax error (with its line).
     pub fn load(path: &Path) -> Result<Self, ConfigError> {
-        let text = std::fs::read_to_string(path).map_err(|e| ConfigError {
+        let text = compliant_core::read_text(path, 16 << 20).map_err(|e| ConfigError {
             file: path.to_path_buf(),
             line: None,
             path: String::new(),

@@ -116,7 +116,7 @@ impl SkillConfig {
     /// # Errors
     /// As [`SkillConfig::from_toml`], plus I/O errors naming the file.
     pub fn load(path: &std::path::Path) -> anyhow::Result<Self> {
-        let text = std::fs::read_to_string(path)
+        let text = compliant_core::read_text(path, 16 << 20)
             .with_context(|| format!("{}: cannot read the skill config", path.display()))?;
         Self::from_toml(&text, &path.display().to_string())
     }
@@ -424,6 +424,43 @@ pub fn rebuild_skill(skill: &Skill) -> anyhow::Result<SkillParts> {
     parts.encoder.load_params(&skill.motion).map_err(|e| anyhow!("skill `motion`: {e}"))?;
     parts.force.load_params(&skill.force).map_err(|e| anyhow!("skill `force`: {e}"))?;
     Ok(parts)
+}
+
+/// Build the bundle's skill (basis, encoder, force profile from its configs, its parameters
+/// loaded: `crate::skill::rebuild_skill`) and check the rest against it: the phase of the
+/// encoder config, and every trial's learned profiles (`M x N`).
+///
+/// # Errors
+/// The first disagreement, naming the field.
+pub fn check_bundle(bundle: &compliant_skilldb::SkillBundle) -> anyhow::Result<()> {
+    let s = &bundle.skill;
+    let parts = crate::skill::rebuild_skill(s)?;
+    let phase = parts.encoder.phase();
+    if phase.alpha_s.to_bits() != s.phase.alpha_s.to_bits() {
+        bail!(
+            "`phase.alpha_s` is {}, but the `encoder` config gives {}",
+            s.phase.alpha_s,
+            phase.alpha_s
+        );
+    }
+    let (m, n) = (s.dofs.len(), parts.basis.len());
+    for (i, t) in bundle.trials.iter().enumerate() {
+        if let Some(l) = &t.learned {
+            for (what, a) in
+                [("theta_KS", &l.theta_ks), ("theta_KD", &l.theta_kd), ("theta_F", &l.theta_f)]
+            {
+                if a.shape() != (m, n) {
+                    bail!(
+                        "`trials[{i}].learned.{what}` is {}x{}, but the skill has {m} DOFs and \
+                         its basis {n} functions",
+                        a.nrows(),
+                        a.ncols()
+                    );
+                }
+            }
+        }
+    }
+    Ok(())
 }
 
 #[cfg(test)]

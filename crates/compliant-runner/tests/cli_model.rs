@@ -1,5 +1,6 @@
 //! `compliant model`: the JSON output reproduces the pinocchio oracle (same keys), the text
-//! output shows the summary, and bad input gives a clear error and exit code 2.
+//! output shows the summary, and bad input gives a clear error and its exit code (2 usage, 3 a
+//! bad URDF).
 
 use std::path::PathBuf;
 use std::process::{Command, Output};
@@ -119,8 +120,9 @@ fn wrong_number_of_values_names_the_expected_count() {
 
 #[test]
 fn bad_inputs_give_clear_errors() {
+    // A missing or malformed URDF is input data: exit code 3 (docs/exit-codes.md).
     let out = run(&["/no/such.urdf", "--q", "0"]);
-    assert_eq!(out.status.code(), Some(2));
+    assert_eq!(out.status.code(), Some(3));
     let err = String::from_utf8(out.stderr).unwrap();
     assert!(err.contains("neither a file nor a built-in robot"), "{err}");
     let out = run(&["panda", "--frame", "hand", "--q", "0,0,0,0,0,0,0"]);
@@ -139,6 +141,7 @@ fn bad_inputs_give_clear_errors() {
     )
     .unwrap();
     let out = run(&[bad.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(3));
     let err = String::from_utf8(out.stderr).unwrap();
     assert!(err.contains("joint 'j' has unknown type 'hinge'"), "{err}");
     std::fs::remove_dir_all(&dir).ok();

@@ -1,5 +1,6 @@
 //! `compliant skills`: list, show, trials, export, import, tag, rm; the database path (flag,
-//! environment, default); bad input exits with code 2, a clear message, and no change.
+//! environment, default); bad input exits with its code (2 usage, 3 a file that is not a skill
+//! database or a malformed bundle), a clear message, and no change.
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
@@ -29,7 +30,7 @@ fn skill(name: &str) -> Skill {
         force_encoder: serde_json::json!({"type": "force_profile"}),
         motion: MotionParams {
             encoder: "dmp".into(),
-            weights: f(3, 20, 0.1),
+            weights: f(3, 15, 0.1), // N = 15, the basis's (import checks it)
             start: DVector::from_vec(vec![0.1, 0.2, 0.3]),
             goal: DVector::from_vec(vec![0.4, -0.2, 1.0 / 3.0]),
             duration: 2.5,
@@ -85,7 +86,12 @@ fn ok(o: &Output) -> String {
 
 /// Exit code 2 and the stderr text.
 fn fails(o: &Output) -> String {
-    assert_eq!(o.status.code(), Some(2), "stdout: {}", String::from_utf8_lossy(&o.stdout));
+    fails_with(o, 2)
+}
+
+/// Exit code `code` and the stderr text.
+fn fails_with(o: &Output, code: i32) -> String {
+    assert_eq!(o.status.code(), Some(code), "stdout: {}", String::from_utf8_lossy(&o.stdout));
     String::from_utf8(o.stderr.clone()).unwrap()
 }
 
@@ -113,7 +119,7 @@ fn import_list_show_export_round_trip() {
 
     let show = ok(&compliant(d, &["skills", "show", "line", "--db", "s.db"]));
     assert!(show.contains("theta_Fd       3x15"), "{show}");
-    assert!(show.contains("theta_p        3x20 (dmp)"), "{show}");
+    assert!(show.contains("theta_p        3x15 (dmp)"), "{show}");
     assert!(show.contains("latest 3 trials"), "{show}");
     let show: serde_json::Value = serde_json::from_str(&ok(&compliant(
         d,
@@ -206,7 +212,7 @@ fn rm_needs_yes_when_not_interactive_and_never_drops_trials_implicitly() {
 }
 
 #[test]
-fn bad_files_and_bundles_exit_2_and_change_nothing() {
+fn bad_files_and_bundles_exit_3_and_change_nothing() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
     let (good, _) = bundle_file(d, "k", 1);
@@ -216,7 +222,7 @@ fn bad_files_and_bundles_exit_2_and_change_nothing() {
 
     // Not a database.
     std::fs::write(d.join("notes.txt"), "hello").unwrap();
-    let err = fails(&compliant(d, &["skills", "list", "--db", "notes.txt"]));
+    let err = fails_with(&compliant(d, &["skills", "list", "--db", "notes.txt"]), 3);
     assert!(err.contains("not a skill database"), "{err}");
     assert_eq!(std::fs::read_to_string(d.join("notes.txt")).unwrap(), "hello");
 
@@ -229,14 +235,14 @@ fn bad_files_and_bundles_exit_2_and_change_nothing() {
     newer["format_version"] = 7.into();
     let mut torn = v.clone();
     torn["trials"][0]["learned"]["theta_f"] = serde_json::json!([[1.0], 1, 1]);
-    for (name, text, expect) in [
-        ("garbage.json", "{not json".to_string(), "not JSON"),
-        ("newer.json", newer.to_string(), "format version 7"),
-        ("torn.json", torn.to_string(), "theta_F"),
-        ("dup.json", std::fs::read_to_string(&good).unwrap(), "already exists"),
+    for (name, text, expect, code) in [
+        ("garbage.json", "{not json".to_string(), "not JSON", 3),
+        ("newer.json", newer.to_string(), "format version 7", 3),
+        ("torn.json", torn.to_string(), "theta_F", 3),
+        ("dup.json", std::fs::read_to_string(&good).unwrap(), "already exists", 2),
     ] {
         std::fs::write(d.join(name), text).unwrap();
-        let err = fails(&compliant(d, &["skills", "import", name, "--db", "s.db"]));
+        let err = fails_with(&compliant(d, &["skills", "import", name, "--db", "s.db"]), code);
         assert!(err.contains(expect), "{name}: {err}");
         assert_eq!(listing(), before, "{name} changed the database");
     }

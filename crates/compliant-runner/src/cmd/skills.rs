@@ -252,7 +252,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 std::io::read_to_string(std::io::stdin())
                     .context("reading the bundle from stdin")?
             } else {
-                std::fs::read_to_string(&file)
+                compliant_core::read_text(&file, 1 << 30)
                     .with_context(|| format!("reading {}", file.display()))
                     .exit_code(ExitCode::Data)?
             };
@@ -261,7 +261,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             // Every component config the bundle carries is built and checked against its
             // arrays before anything is stored (a basis that disagrees with the weights, an
             // unknown plugin type, a learned profile of the wrong size).
-            check_bundle(&bundle)
+            crate::skill::check_bundle(&bundle)
                 .with_context(|| format!("{}: skill `{}`", file.display(), bundle.skill.name))
                 .exit_code(ExitCode::Data)?;
             let mut db = open(&path)?;
@@ -329,40 +329,6 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                     "removed": name, "trials_deleted": deleted,
                 }),
             )?;
-        }
-    }
-    Ok(())
-}
-
-/// Build the bundle's skill (basis, encoder, force profile from its configs, its parameters
-/// loaded: `crate::skill::rebuild_skill`) and check the rest against it: the phase of the
-/// encoder config, and every trial's learned profiles (`M x N`).
-fn check_bundle(bundle: &SkillBundle) -> anyhow::Result<()> {
-    let s = &bundle.skill;
-    let parts = crate::skill::rebuild_skill(s)?;
-    let phase = parts.encoder.phase();
-    if phase.alpha_s.to_bits() != s.phase.alpha_s.to_bits() {
-        bail!(
-            "`phase.alpha_s` is {}, but the `encoder` config gives {}",
-            s.phase.alpha_s,
-            phase.alpha_s
-        );
-    }
-    let (m, n) = (s.dofs.len(), parts.basis.len());
-    for (i, t) in bundle.trials.iter().enumerate() {
-        if let Some(l) = &t.learned {
-            for (what, a) in
-                [("theta_KS", &l.theta_ks), ("theta_KD", &l.theta_kd), ("theta_F", &l.theta_f)]
-            {
-                if a.shape() != (m, n) {
-                    bail!(
-                        "`trials[{i}].learned.{what}` is {}x{}, but the skill has {m} DOFs and \
-                         its basis {n} functions",
-                        a.nrows(),
-                        a.ncols()
-                    );
-                }
-            }
         }
     }
     Ok(())
