@@ -1,10 +1,12 @@
 //! Workspace-level tests of `compliant`: every shipped experiment config passes `check`, broken
-//! configs fail with their message, short versions of the paper's experiments, sharding.
+//! configs fail with their message, short versions of the paper's experiments, sharding,
+//! golden outputs.
 
 mod bad_input;
 mod common;
 mod configs;
 mod experiments;
+mod golden;
 mod safety_panda;
 mod sharding;
 mod shared_basis;
