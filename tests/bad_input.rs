@@ -25,7 +25,13 @@ struct Case {
     needles: Vec<String>,
 }
 
-fn case(name: &'static str, files: Vec<(&'static str, Vec<u8>)>, args: &[&str], code: i32, needles: &[&str]) -> Case {
+fn case(
+    name: &'static str,
+    files: Vec<(&'static str, Vec<u8>)>,
+    args: &[&str],
+    code: i32,
+    needles: &[&str],
+) -> Case {
     Case {
         name,
         files,
@@ -114,10 +120,20 @@ fn run_cases(cases: Vec<Case>) -> usize {
             why.push(format!("files changed or left behind: {changed:?}"));
         }
         if !why.is_empty() {
-            failures.push(format!("{}: {}\n    stderr: {}", c.name, why.join("; "), err.trim_end()));
+            failures.push(format!(
+                "{}: {}\n    stderr: {}",
+                c.name,
+                why.join("; "),
+                err.trim_end()
+            ));
         }
     }
-    assert!(failures.is_empty(), "{} of {n} cases failed:\n{}", failures.len(), failures.join("\n"));
+    assert!(
+        failures.is_empty(),
+        "{} of {n} cases failed:\n{}",
+        failures.len(),
+        failures.join("\n")
+    );
     n
 }
 
@@ -156,7 +172,8 @@ type = "biomimetic"
 figures = false
 "#;
 
-const SKILL: &str = "name = \"line\"\n[basis]\ntype = \"gaussian\"\nn = 10\n[encoder]\ntype = \"dmp\"\n";
+const SKILL: &str =
+    "name = \"line\"\n[basis]\ntype = \"gaussian\"\nn = 10\n[encoder]\ntype = \"dmp\"\n";
 
 const URDF: &str = r#"<?xml version="1.0"?>
 <robot name="arm">
@@ -191,7 +208,7 @@ fn skill() -> compliant_skilldb::Skill {
 
 fn bundle_json() -> serde_json::Value {
     let s = skill();
-    let mut t = Trial::new("line".into(), "base".into(), 0);
+    let mut t = Trial::new("line", "base", 0);
     t.finished = "2026-01-01T00:00:00.000Z".into();
     serde_json::to_value(SkillBundle::new(s, vec!["paper".into()], vec![t])).unwrap()
 }
@@ -233,11 +250,41 @@ fn experiment_cases() -> Vec<Case> {
     let check = ["check", "bad.toml"];
     let draw_line = root().join("examples/experiments/draw_line.toml");
     vec![
-        case("syntax error", bad(exp_with("duration = 0.3", "duration = = 0.3")), &check, 2, &["bad.toml:3:"]),
-        case("unknown key", bad(format!("durration = 1.0\n{EXPERIMENT}")), &check, 2, &["bad.toml:1:", "`durration`", "unknown field"]),
-        case("wrong type", bad(exp_with("duration = 0.3", "duration = \"long\"")), &check, 2, &["bad.toml:3:", "`duration`", "invalid type"]),
-        case("negative dt", bad(exp_with("dt = 0.001", "dt = -0.001")), &check, 2, &["bad.toml:2:", "`dt`"]),
-        case("unknown plugin", bad(exp_with("type = \"biomimetic\"", "type = \"biomimetc\"")), &check, 2, &["bad.toml:26:", "`law.type`", "biomimetc"]),
+        case(
+            "syntax error",
+            bad(exp_with("duration = 0.3", "duration = = 0.3")),
+            &check,
+            2,
+            &["bad.toml:3:"],
+        ),
+        case(
+            "unknown key",
+            bad(format!("durration = 1.0\n{EXPERIMENT}")),
+            &check,
+            2,
+            &["bad.toml:1:", "`durration`", "unknown field"],
+        ),
+        case(
+            "wrong type",
+            bad(exp_with("duration = 0.3", "duration = \"long\"")),
+            &check,
+            2,
+            &["bad.toml:3:", "`duration`", "invalid type"],
+        ),
+        case(
+            "negative dt",
+            bad(exp_with("dt = 0.001", "dt = -0.001")),
+            &check,
+            2,
+            &["bad.toml:2:", "`dt`"],
+        ),
+        case(
+            "unknown plugin",
+            bad(exp_with("type = \"biomimetic\"", "type = \"biomimetc\"")),
+            &check,
+            2,
+            &["bad.toml:26:", "`law.type`", "biomimetc"],
+        ),
         case(
             "unknown key inside a tagged enum",
             bad(exp_with("files = [\"demo.csv\"]", "files = [\"demo.csv\"]\nfilez = 1")),
@@ -247,7 +294,10 @@ fn experiment_cases() -> Vec<Case> {
         ),
         case(
             "unknown key inside a plugin's nested table",
-            bad(format!("extends = {:?}\n\n[backend.scene]\nhovr = 0.1\n", draw_line.display().to_string())),
+            bad(format!(
+                "extends = {:?}\n\n[backend.scene]\nhovr = 0.1\n",
+                draw_line.display().to_string()
+            )),
             &check,
             2,
             &["bad.toml:4:", "`backend.scene.hovr`", "unknown field `hovr`"],
@@ -259,18 +309,51 @@ fn experiment_cases() -> Vec<Case> {
             2,
             &["bad.toml:27:", "`law.q_s`", "expected a number or a list of numbers"],
         ),
-        case("absurd tick count", bad(exp_with("duration = 0.3", "duration = 1e9")), &check, 2, &["bad.toml:3:", "`duration`"]),
-        case("absurd basis size", bad(exp_with("n = 10", "n = 1000000000")), &check, 2, &["bad.toml:16:", "`skill.basis.n`"]),
+        case(
+            "absurd tick count",
+            bad(exp_with("duration = 0.3", "duration = 1e9")),
+            &check,
+            2,
+            &["bad.toml:3:", "`duration`"],
+        ),
+        case(
+            "absurd basis size",
+            bad(exp_with("n = 10", "n = 1000000000")),
+            &check,
+            2,
+            &["bad.toml:16:", "`skill.basis.n`"],
+        ),
         case(
             "absurd demonstration length",
-            bad(exp_with("source = \"csv\"\nfiles = [\"demo.csv\"]", "source = \"hold\"\nduration = 1e12")),
+            bad(exp_with(
+                "source = \"csv\"\nfiles = [\"demo.csv\"]",
+                "source = \"hold\"\nduration = 1e12",
+            )),
             &check,
             2,
             &["bad.toml:", "`demo.duration`"],
         ),
-        case("no seeds", bad(exp_with("seeds = [0]", "seeds = []")), &check, 2, &["bad.toml:4:", "`seeds`"]),
-        case("extends a missing file", bad(format!("extends = \"missing.toml\"\n{EXPERIMENT}")), &check, 2, &["missing.toml", "cannot read"]),
-        case("bad safety value", bad(format!("{EXPERIMENT}\n[safety]\nposition_margin = -1.0\n")), &check, 2, &["bad.toml:34:", "`safety.position_margin`"]),
+        case(
+            "no seeds",
+            bad(exp_with("seeds = [0]", "seeds = []")),
+            &check,
+            2,
+            &["bad.toml:4:", "`seeds`"],
+        ),
+        case(
+            "extends a missing file",
+            bad(format!("extends = \"missing.toml\"\n{EXPERIMENT}")),
+            &check,
+            2,
+            &["missing.toml", "cannot read"],
+        ),
+        case(
+            "bad safety value",
+            bad(format!("{EXPERIMENT}\n[safety]\nposition_margin = -1.0\n")),
+            &check,
+            2,
+            &["bad.toml:32:", "`safety.position_margin`"],
+        ),
         case(
             "per-DOF list of the wrong length",
             bad(exp_with("space = \"task\"", "space = \"task\"\ngamma = [1.0, 2.0]")),
@@ -280,10 +363,12 @@ fn experiment_cases() -> Vec<Case> {
         ),
         case(
             "bad value in a condition",
-            bad(format!("{EXPERIMENT}\n[[conditions]]\nname = \"bad\"\nlaw = {{ type = \"biomimetic\", q_s = -3.0 }}\n")),
+            bad(format!(
+                "{EXPERIMENT}\n[[conditions]]\nname = \"bad\"\nlaw = {{ type = \"biomimetic\", q_s = -3.0 }}\n"
+            )),
             &check,
             2,
-            &["bad.toml:36:", "`law.q_s`", "condition `bad`"],
+            &["bad.toml:33:", "`law.q_s`", "condition `bad`"],
         ),
         case(
             "run with a bad config writes nothing",
@@ -300,17 +385,77 @@ fn skill_config_cases() -> Vec<Case> {
     let fit = ["fit", "--demo", "demo.csv", "--config", "bad.toml", "--out", "s.json"];
     vec![
         case("syntax error", bad("name = \"x\"\n[basis\n"), &fit, 2, &["bad.toml:2:"]),
-        case("unknown key", bad("nmae = \"x\"\n"), &fit, 2, &["bad.toml:1:", "`nmae`", "unknown field"]),
-        case("unknown basis type", bad("[basis]\ntype = \"wavelet\"\n"), &fit, 2, &["bad.toml:2:", "`basis.type`", "wavelet"]),
-        case("zero basis functions", bad("[basis]\ntype = \"gaussian\"\nn = 0\n"), &fit, 2, &["bad.toml:3:", "`basis.n`"]),
-        case("absurd basis size", bad("[basis]\ntype = \"gaussian\"\nn = 1000000000\n"), &fit, 2, &["bad.toml:3:", "`basis.n`"]),
-        case("wrong type", bad("space = 3\n"), &fit, 2, &["bad.toml:1:", "`space`", "invalid type"]),
-        case("unknown space", bad("space = \"diagonal\"\n"), &fit, 2, &["bad.toml:1:", "`space`", "unknown variant"]),
-        case("unknown encoder key", bad("[encoder]\ntype = \"dmp\"\nalpha_zz = 3.0\n"), &fit, 2, &["bad.toml:3:", "`encoder.alpha_zz`"]),
-        case("unknown force key", bad("[force]\ntype = \"force_profile\"\nbogus = 1\n"), &fit, 2, &["bad.toml:3:", "`force.bogus`"]),
-        case("encoder value of the wrong type", bad("[encoder]\ntype = \"dmp\"\nalpha_z = \"x\"\n"), &fit, 2, &["bad.toml:3:", "`encoder.alpha_z`"]),
+        case(
+            "unknown key",
+            bad("nmae = \"x\"\n"),
+            &fit,
+            2,
+            &["bad.toml:1:", "`nmae`", "unknown field"],
+        ),
+        case(
+            "unknown basis type",
+            bad("[basis]\ntype = \"wavelet\"\n"),
+            &fit,
+            2,
+            &["bad.toml:2:", "`basis.type`", "wavelet"],
+        ),
+        case(
+            "zero basis functions",
+            bad("[basis]\ntype = \"gaussian\"\nn = 0\n"),
+            &fit,
+            2,
+            &["bad.toml:3:", "`basis.n`"],
+        ),
+        case(
+            "absurd basis size",
+            bad("[basis]\ntype = \"gaussian\"\nn = 1000000000\n"),
+            &fit,
+            2,
+            &["bad.toml:3:", "`basis.n`"],
+        ),
+        case(
+            "wrong type",
+            bad("space = 3\n"),
+            &fit,
+            2,
+            &["bad.toml:1:", "`space`", "invalid type"],
+        ),
+        case(
+            "unknown space",
+            bad("space = \"diagonal\"\n"),
+            &fit,
+            2,
+            &["bad.toml:1:", "`space`", "unknown variant"],
+        ),
+        case(
+            "unknown encoder key",
+            bad("[encoder]\ntype = \"dmp\"\nalpha_zz = 3.0\n"),
+            &fit,
+            2,
+            &["bad.toml:3:", "`encoder.alpha_zz`"],
+        ),
+        case(
+            "unknown force key",
+            bad("[force]\ntype = \"force_profile\"\nbogus = 1\n"),
+            &fit,
+            2,
+            &["bad.toml:3:", "`force.bogus`"],
+        ),
+        case(
+            "encoder value of the wrong type",
+            bad("[encoder]\ntype = \"dmp\"\nalpha_z = \"x\"\n"),
+            &fit,
+            2,
+            &["bad.toml:3:", "`encoder.alpha_z`"],
+        ),
         case("name of the wrong type", bad("name = 3\n"), &fit, 2, &["bad.toml:1:", "`name`"]),
-        case("missing config file", vec![], &["fit", "--demo", "demo.csv", "--config", "nothing.toml", "--out", "s.json"], 2, &["nothing.toml", "cannot read"]),
+        case(
+            "missing config file",
+            vec![],
+            &["fit", "--demo", "demo.csv", "--config", "nothing.toml", "--out", "s.json"],
+            2,
+            &["nothing.toml", "cannot read"],
+        ),
     ]
 }
 
@@ -326,17 +471,59 @@ fn csv_cases() -> Vec<Case> {
         s
     };
     vec![
-        case("missing file", vec![], &["fit", "--demo", "missing.csv", "--out", "s.json"], 3, &["missing.csv", "cannot read"]),
+        case(
+            "missing file",
+            vec![],
+            &["fit", "--demo", "missing.csv", "--out", "s.json"],
+            3,
+            &["missing.csv", "cannot read"],
+        ),
         case("empty file", bad(""), &fit, 3, &["bad.csv", "no header"]),
-        case("unknown column", bad(&rows("").replace("t,x", "t,bogus")), &fit, 3, &["bad.csv:1:", "column 2", "bogus"]),
-        case("not a number", bad(&rows("0.002,oops\n")), &fit, 3, &["bad.csv:4:", "column 2", "not a number"]),
+        case(
+            "unknown column",
+            bad(&rows("").replace("t,x", "t,bogus")),
+            &fit,
+            3,
+            &["bad.csv:1:", "column 2", "bogus"],
+        ),
+        case(
+            "not a number",
+            bad(&rows("0.002,oops\n")),
+            &fit,
+            3,
+            &["bad.csv:4:", "column 2", "not a number"],
+        ),
         case("NaN", bad(&rows("0.002,NaN\n")), &fit, 3, &["bad.csv:4:", "not finite"]),
         case("infinity", bad(&rows("0.002,inf\n")), &fit, 3, &["bad.csv:4:", "not finite"]),
-        case("time going back", bad(&rows("0.0005,0.2\n")), &fit, 3, &["bad.csv:4:", "does not increase"]),
+        case(
+            "time going back",
+            bad(&rows("0.0005,0.2\n")),
+            &fit,
+            3,
+            &["bad.csv:4:", "does not increase"],
+        ),
         case("too few rows", bad("t,x\n0,0\n"), &fit, 3, &["bad.csv", "data rows"]),
-        case("wrong column count", bad(&rows("0.002,1,2\n")), &fit, 3, &["bad.csv:4:", "3 columns, the header has 2"]),
-        case("not UTF-8", vec![("bad.csv", b"t,x\n0,\xff\xfe\n".to_vec())], &fit, 3, &["bad.csv", "cannot read"]),
-        case("duplicate column", bad(&rows("").replace("t,x", "t,x,x").replace(",0\n", ",0,0\n")), &fit, 3, &["bad.csv:1:", "column 3"]),
+        case(
+            "wrong column count",
+            bad(&rows("0.002,1,2\n")),
+            &fit,
+            3,
+            &["bad.csv:4:", "3 columns, the header has 2"],
+        ),
+        case(
+            "not UTF-8",
+            vec![("bad.csv", b"t,x\n0,\xff\xfe\n".to_vec())],
+            &fit,
+            3,
+            &["bad.csv", "cannot read"],
+        ),
+        case(
+            "duplicate column",
+            bad(&rows("").replace("t,x", "t,x,x").replace(",0\n", ",0,0\n")),
+            &fit,
+            3,
+            &["bad.csv:1:", "column 3"],
+        ),
         case(
             "check reads a missing demonstration file",
             vec![text("bad.toml", exp_with("files = [\"demo.csv\"]", "files = [\"missing.csv\"]"))],
@@ -376,16 +563,76 @@ fn urdf_cases() -> Vec<Case> {
     };
     vec![
         case("not XML", bad("<robot name=\"x\"><link".into()), &model, 3, &["bad.urdf"]),
-        case("root is not a robot", bad("<?xml version=\"1.0\"?>\n<machine name=\"x\"/>\n".into()), &model, 3, &["bad.urdf", "<robot>"]),
-        case("unknown joint type", bad(with("type=\"revolute\"", "type=\"hinge\"")), &model, 3, &["bad.urdf", "'j1'", "hinge"]),
-        case("unknown child link", bad(with("<child link=\"link1\"/>", "<child link=\"nolink\"/>")), &model, 3, &["bad.urdf", "nolink"]),
-        case("negative mass", bad(with("<mass value=\"1.0\"/>", "<mass value=\"-1.0\"/>")), &model, 3, &["bad.urdf", "link1"]),
-        case("inertia not positive definite", bad(with("izz=\"0.01\"", "izz=\"-0.5\"")), &model, 3, &["bad.urdf", "link1"]),
-        case("zero axis", bad(with("<axis xyz=\"0 0 1\"/>", "<axis xyz=\"0 0 0\"/>")), &model, 3, &["bad.urdf", "j1"]),
-        case("duplicate link", bad(with("<link name=\"base\"/>", "<link name=\"base\"/><link name=\"base\"/>")), &model, 3, &["bad.urdf", "base"]),
-        case("no links", bad("<?xml version=\"1.0\"?>\n<robot name=\"x\"></robot>\n".into()), &model, 3, &["bad.urdf"]),
-        case("limits reversed", bad(with("lower=\"-1\" upper=\"1\"", "lower=\"1\" upper=\"-1\"")), &model, 3, &["bad.urdf", "j1"]),
-        case("non-numeric origin", bad(with("<origin xyz=\"0 0 0.1\"/><axis", "<origin xyz=\"0 zero 0.1\"/><axis")), &model, 3, &["bad.urdf"]),
+        case(
+            "root is not a robot",
+            bad("<?xml version=\"1.0\"?>\n<machine name=\"x\"/>\n".into()),
+            &model,
+            3,
+            &["bad.urdf", "<robot>"],
+        ),
+        case(
+            "unknown joint type",
+            bad(with("type=\"revolute\"", "type=\"hinge\"")),
+            &model,
+            3,
+            &["bad.urdf", "'j1'", "hinge"],
+        ),
+        case(
+            "unknown child link",
+            bad(with("<child link=\"link1\"/>", "<child link=\"nolink\"/>")),
+            &model,
+            3,
+            &["bad.urdf", "nolink"],
+        ),
+        case(
+            "negative mass",
+            bad(with("<mass value=\"1.0\"/>", "<mass value=\"-1.0\"/>")),
+            &model,
+            3,
+            &["bad.urdf", "link1"],
+        ),
+        case(
+            "inertia not positive definite",
+            bad(with("izz=\"0.01\"", "izz=\"-0.5\"")),
+            &model,
+            3,
+            &["bad.urdf", "link1"],
+        ),
+        case(
+            "zero axis",
+            bad(with("<axis xyz=\"0 0 1\"/>", "<axis xyz=\"0 0 0\"/>")),
+            &model,
+            3,
+            &["bad.urdf", "j1"],
+        ),
+        case(
+            "duplicate link",
+            bad(with("<link name=\"base\"/>", "<link name=\"base\"/><link name=\"base\"/>")),
+            &model,
+            3,
+            &["bad.urdf", "base"],
+        ),
+        case(
+            "no links",
+            bad("<?xml version=\"1.0\"?>\n<robot name=\"x\"></robot>\n".into()),
+            &model,
+            3,
+            &["bad.urdf"],
+        ),
+        case(
+            "limits reversed",
+            bad(with("lower=\"-1\" upper=\"1\"", "lower=\"1\" upper=\"-1\"")),
+            &model,
+            3,
+            &["bad.urdf", "j1"],
+        ),
+        case(
+            "non-numeric origin",
+            bad(with("<origin xyz=\"0 0 0.1\"/><axis", "<origin xyz=\"0 zero 0.1\"/><axis")),
+            &model,
+            3,
+            &["bad.urdf"],
+        ),
         case(
             "a link with two parents",
             bad(with(
@@ -405,9 +652,27 @@ fn bundle_cases() -> Vec<Case> {
     let bad = |b: Vec<u8>| vec![("bad.json", b)];
     vec![
         case("not JSON", bad(b"{ \"format\": ".to_vec()), &import, 3, &["bad.json", "not JSON"]),
-        case("not an object", bad(b"[1, 2]".to_vec()), &import, 3, &["bad.json", "not a JSON object"]),
-        case("another format", bad(bundle_with(|b| b["format"] = "zip".into())), &import, 3, &["bad.json", "`format`"]),
-        case("a newer version", bad(bundle_with(|b| b["format_version"] = 2.into())), &import, 3, &["bad.json", "version 2"]),
+        case(
+            "not an object",
+            bad(b"[1, 2]".to_vec()),
+            &import,
+            3,
+            &["bad.json", "not a JSON object"],
+        ),
+        case(
+            "another format",
+            bad(bundle_with(|b| b["format"] = "zip".into())),
+            &import,
+            3,
+            &["bad.json", "`format`"],
+        ),
+        case(
+            "a newer version",
+            bad(bundle_with(|b| b["format_version"] = 2.into())),
+            &import,
+            3,
+            &["bad.json", "version 2"],
+        ),
         case(
             "missing skill",
             bad(bundle_with(|b| {
@@ -417,13 +682,19 @@ fn bundle_cases() -> Vec<Case> {
             3,
             &["bad.json", "missing field `skill`"],
         ),
-        case("unknown field", bad(bundle_with(|b| b["extra"] = 1.into())), &import, 3, &["bad.json", "unknown field `extra`"]),
+        case(
+            "unknown field",
+            bad(bundle_with(|b| b["extra"] = 1.into())),
+            &import,
+            3,
+            &["bad.json", "unknown field `extra`"],
+        ),
         case(
             "theta_p of the wrong shape",
             bad(bundle_with(|b| b["skill"]["motion"]["weights"][1] = 2.into())),
             &import,
             3,
-            &["bad.json", "theta_p"],
+            &["bad.json", "Expected 20 components, found 30", "line"],
         ),
         case(
             "basis disagrees with the weights",
@@ -498,14 +769,26 @@ fn database_cases() -> Vec<Case> {
             a(list("x.db")),
             vec!["x.db", "not a skill database"],
         ),
-        ("a foreign SQLite database", vec![("x.db", foreign_db())], a(list("x.db")), vec!["x.db", "another application"]),
+        (
+            "a foreign SQLite database",
+            vec![("x.db", foreign_db())],
+            a(list("x.db")),
+            vec!["x.db", "another application"],
+        ),
         ("a newer schema", vec![("x.db", newer_db())], a(list("x.db")), vec!["x.db", "newer"]),
         ("a truncated database", vec![("x.db", truncated_db())], a(list("x.db")), vec!["x.db"]),
-        ("an SQLite header and garbage", vec![("x.db", garbage_db())], a(list("x.db")), vec!["x.db"]),
+        (
+            "an SQLite header and garbage",
+            vec![("x.db", garbage_db())],
+            a(list("x.db")),
+            vec!["x.db"],
+        ),
         (
             "fit into a non-database",
             vec![text("x.db", "not sqlite at all, but long enough to have a header.......\n")],
-            a(["fit", "--demo", "demo.csv", "--out", "s.json", "--db", "x.db"].map(String::from).to_vec()),
+            a(["fit", "--demo", "demo.csv", "--out", "s.json", "--db", "x.db"]
+                .map(String::from)
+                .to_vec()),
             vec!["x.db", "not a skill database"],
         ),
         (

@@ -69,7 +69,8 @@ pub mod fuzz {
         }
         let Ok(mut db) = SqliteStore::open(scratch().join("fuzz.db")) else { return };
         if let Ok(rep) = db.import(&bundle, None) {
-            db.remove_skill(&rep.skill, TrialPolicy::DeleteTrials).expect("remove what was imported");
+            db.remove_skill(&rep.skill, TrialPolicy::DeleteTrials)
+                .expect("remove what was imported");
         }
     }
 }

@@ -106,8 +106,7 @@ fn nan_in_the_sensed_state_of_a_panda_trial_is_a_rate_limited_safe_stop() {
     let csv = std::fs::read_to_string(r.dir.join(t.csv.as_ref().expect("csv"))).unwrap();
     let mut lines = csv.lines();
     let head: Vec<&str> = lines.next().unwrap().split(',').collect();
-    let cols: Vec<usize> =
-        (0..head.len()).filter(|&i| head[i].starts_with("tau_")).collect();
+    let cols: Vec<usize> = (0..head.len()).filter(|&i| head[i].starts_with("tau_")).collect();
     assert_eq!(cols.len(), 7, "{head:?}");
     let rows: Vec<Vec<f64>> = lines
         .map(|l| {

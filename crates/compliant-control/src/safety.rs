@@ -7,8 +7,8 @@
 //!   joint; libfranka's limit is 1000 N m/s), and, when the energy tank is on, the stiffness
 //!   increases it can pay for.
 //! - **Checks that stop**: a joint position within `position_margin` of its limit, a joint
-//!   velocity above `(1 - velocity_margin)` of its limit (robot limits from the URDF, tightened
-//!   by the config), a non-finite sensed state, reference, gain or torque, a stiffness, damping or
+//!   velocity above `(1 - velocity_margin)` of its limit (robot limits from the URDF; the config
+//!   can tighten the velocity and torque limits and replace the position limits), a non-finite sensed state, reference, gain or torque, a stiffness, damping or
 //!   feedforward outside its bounds, a tracking error or kinetic energy above its bound (when
 //!   configured), a controller failure (singular model), a backend fault. Any of them switches the
 //!   loop to the **safe behaviour** and records a [`SafeStop`] `{ reason, tick }`.
@@ -51,7 +51,7 @@ use serde::{Deserialize, Serialize};
 /// torque_rate_limit = 1000.0   # N m/s per joint (libfranka's limit), or a list
 /// torque_limit = [87, 87, 87, 87, 12, 12, 12]   # N m, tightens the URDF's effort limits
 /// velocity_limit = 2.0         # rad/s, tightens the URDF's velocity limits
-/// position_margin = 0.02       # rad (or m): stop this close to a joint limit
+/// position_margin = 0.005      # rad (or m): stop this close to a joint limit
 /// velocity_margin = 0.1        # stop above 90 % of a joint's velocity limit
 /// k_s_max = 10000.0            # N/m or N m/rad, per DOF or a list
 /// k_d_max = 1000.0
@@ -80,10 +80,13 @@ pub struct SafetyConfig {
     /// Joint velocity limits \[rad/s or m/s\]; the smaller of this and the robot's applies.
     /// Default: the robot's.
     pub velocity_limit: Option<PerDof>,
-    /// Joint position limits `[[lower, upper], ...]`, one pair per joint; the intersection with
-    /// the robot's applies. Default: the robot's.
+    /// Joint position limits `[[lower, upper], ...]`, one pair per joint. They *replace* the
+    /// robot's (so a pose past a URDF limit can be allowed on purpose, stated in the config).
+    /// Default: the robot's.
     pub position_limits: Option<Vec<[f64; 2]>>,
-    /// Stop when a joint comes within this distance of a position limit \[rad or m\]. Default 0.02.
+    /// Stop when a joint comes within this distance of a position limit \[rad or m\]. Default
+    /// 0.005 (the shipped Panda pose has joint 4 half a degree, 0.0087 rad, inside its limit);
+    /// on a real arm choose one that covers the braking distance.
     pub position_margin: f64,
     /// Stop when a joint's speed exceeds `(1 - velocity_margin)` times its limit. Default 0.1.
     pub velocity_margin: f64,
@@ -116,7 +119,7 @@ impl Default for SafetyConfig {
             torque_limit: None,
             velocity_limit: None,
             position_limits: None,
-            position_margin: 0.02,
+            position_margin: 0.005,
             velocity_margin: 0.1,
             k_s_max: PerDof::Scalar(1.0e4),
             k_d_max: PerDof::Scalar(1.0e3),
@@ -230,7 +233,9 @@ impl std::fmt::Display for StopReason {
                 write!(f, "non-finite {what}")
             }
             StopReason::PositionLimit { joint } => write!(f, "joint {joint} at its position limit"),
-            StopReason::VelocityLimit { joint } => write!(f, "joint {joint} over its velocity limit"),
+            StopReason::VelocityLimit { joint } => {
+                write!(f, "joint {joint} over its velocity limit")
+            }
             StopReason::StiffnessOutOfRange { dof } => write!(f, "K_S of DOF {dof} out of range"),
             StopReason::DampingOutOfRange { dof } => write!(f, "K_D of DOF {dof} out of range"),
             StopReason::FeedforwardOutOfRange { dof } => write!(f, "F of DOF {dof} out of range"),
@@ -390,7 +395,10 @@ impl Guard {
         }
         let rate = cfg.torque_rate_limit.expand(&f("torque_rate_limit"), n)?;
         if let Some(r) = rate.iter().find(|r| **r <= 0.0) {
-            return Err(BuildError::invalid(f("torque_rate_limit"), format!("must be > 0, got {r}")));
+            return Err(BuildError::invalid(
+                f("torque_rate_limit"),
+                format!("must be > 0, got {r}"),
+            ));
         }
         let mut vmax = spec.velocity_limits.clone();
         if let Some(v) = &cfg.velocity_limit {
@@ -411,7 +419,7 @@ impl Guard {
                         format!("must be [lower, upper] with lower < upper, got [{lo}, {hi}]"),
                     ));
                 }
-                lims[j] = (lims[j].0.max(*lo), lims[j].1.min(*hi));
+                lims[j] = (*lo, *hi);
             }
         }
         BuildError::check_non_negative(&f("position_margin"), cfg.position_margin)?;
@@ -461,7 +469,10 @@ impl Guard {
                 if !(t.initial >= t.min && t.initial <= t.max) {
                     return Err(BuildError::invalid(
                         "safety.tank.initial",
-                        format!("must be in [min, max] = [{}, {}], got {}", t.min, t.max, t.initial),
+                        format!(
+                            "must be in [min, max] = [{}, {}], got {}",
+                            t.min, t.max, t.initial
+                        ),
                     ));
                 }
                 Some(Tank {
@@ -647,8 +658,9 @@ impl Guard {
     }
 
     /// The kinetic energy bound (when set) and the torque-rate limit, in place on `tau` (already
-    /// saturated by the controller). The first tick of a rollout starts from `G(q)` (the arm held
-    /// against gravity before the rollout), or from `tau` itself when `G` is not finite.
+    /// saturated by the controller). The first tick of a rollout has no previous command: its
+    /// torque is the reference the limit starts from (a real arm's driver limits the switch-on
+    /// itself, as libfranka does).
     #[inline]
     pub(crate) fn limit_torque(
         &mut self,
@@ -670,9 +682,10 @@ impl Guard {
             }
         }
         if !self.have_prev {
-            self.start_from(model, tau.as_slice());
+            self.start_from(tau.as_slice());
         }
-        let (t, prev, step) = (&mut tau.as_mut_slice()[..n], &mut self.prev[..n], &self.rate_step[..n]);
+        let (t, prev, step) =
+            (&mut tau.as_mut_slice()[..n], &mut self.prev[..n], &self.rate_step[..n]);
         for j in 0..n {
             let (lo, hi, v) = (prev[j] - step[j], prev[j] + step[j], t[j]);
             let v = if v < lo {
@@ -690,12 +703,8 @@ impl Guard {
 
     #[cold]
     #[inline(never)]
-    fn start_from(&mut self, model: &dyn ArmModel, tau: &[f64]) {
-        let g = model.gravity().as_slice();
-        let src = if g.len() == self.n && g.iter().all(|v| v.is_finite()) { g } else { tau };
-        for j in 0..self.n {
-            self.prev[j] = src[j].clamp(-self.effort[j], self.effort[j]);
-        }
+    fn start_from(&mut self, tau: &[f64]) {
+        self.prev.copy_from_slice(&tau[..self.n]);
         self.have_prev = true;
     }
 

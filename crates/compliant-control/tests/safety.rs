@@ -126,7 +126,10 @@ fn nan_in_the_sensed_state_is_a_safe_stop_with_finite_rate_limited_torque() {
     let mut lp = ControlLoop::new(p, robot.spec(), 1500).unwrap();
     lp.begin_demonstrated().unwrap();
     let stop = run(&mut lp, &mut robot, 1500).expect("a safe stop");
-    assert_eq!(stop, SafeStop { reason: StopReason::NonFinite { signal: Signal::State }, tick: 500 });
+    assert_eq!(
+        stop,
+        SafeStop { reason: StopReason::NonFinite { signal: Signal::State }, tick: 500 }
+    );
     assert!(lp.stop_settled());
     let rec = lp.record();
     assert_eq!(rec.len(), 1500);
@@ -169,13 +172,17 @@ fn torque_limit_caps_the_torque() {
     assert!(peak(&SafetyConfig::default()) > 50.0);
 }
 
-/// Torque rate: a reference step asks for a torque jump; with the limit the torque moves by at
-/// most `rate dt` per tick (the limit is reached), without the safety layer it jumps.
+/// Torque rate: a stiffness step at 0.1 s while the mass is 5 cm off the reference asks for a
+/// 25 N torque jump; with the limit the torque moves by at most `rate dt` per tick (the limit
+/// is reached), without the safety layer it jumps.
 #[test]
-fn torque_rate_limit_holds_on_a_reference_step() {
+fn torque_rate_limit_holds_on_a_stiffness_step() {
     let run_with = |cfg: &SafetyConfig| {
         let mut robot = MockRobot::point_mass(1, 1.0, 1e-3);
-        let p = parts(1, 0.05, spring(1, 500.0, 20.0), joint());
+        robot.set_state(&DVector::from_element(1, -0.05), &DVector::zeros(1));
+        let law = Box::new(Step { k: 500.0, at: 0.1, t: 0.0 });
+        let cfg_c = ControllerConfig { gamma: PerDof::Scalar(1e-3), alpha_track: 1e-3, ..joint() };
+        let p = parts(1, 0.0, law, cfg_c);
         let mut lp = ControlLoop::with_safety(p, robot.spec(), 300, cfg).unwrap();
         lp.begin_demonstrated().unwrap();
         assert_eq!(run(&mut lp, &mut robot, 300), None);
@@ -200,7 +207,12 @@ fn velocity_limit_stops_and_the_damping_brakes() {
     };
     let mut robot = MockRobot::point_mass(2, 1.0, 1e-3);
     let traj = MockTrajectory::constant(vec![0.0; 2], 2.0).with_wave(vec![0.0, 0.3], 5.0, 0.0);
-    let p = LoopParts { encoder: Box::new(traj), force: None, law: spring(2, 100.0, 5.0), controller: joint() };
+    let p = LoopParts {
+        encoder: Box::new(traj),
+        force: None,
+        law: spring(2, 100.0, 5.0),
+        controller: joint(),
+    };
     let mut lp = ControlLoop::with_safety(p, robot.spec(), 2000, &cfg).unwrap();
     lp.begin_demonstrated().unwrap();
     let stop = run(&mut lp, &mut robot, 2000).expect("a stop");
@@ -247,6 +259,33 @@ fn position_limit_stops_before_the_limit() {
     assert_eq!(run(&mut lp, &mut robot, 1).map(|s| s.tick), Some(0));
 }
 
+/// A law whose stiffness steps from 0 to `k` at time `at`.
+struct Step {
+    k: f64,
+    at: f64,
+    t: f64,
+}
+
+impl AdaptationLaw for Step {
+    fn dofs(&self) -> usize {
+        1
+    }
+    fn step(&mut self, input: &LawInput<'_>, out: &mut Impedance) -> Result<(), LawError> {
+        out.k_s[(0, 0)] = if self.t >= self.at { self.k } else { 0.0 };
+        self.t += input.dt;
+        out.x_r[0] = input.x_r[0];
+        out.xd_r[0] = input.xd_r[0];
+        ResolvedRegressor::Error.feedback(input, out);
+        Ok(())
+    }
+    fn reset(&mut self) {
+        self.t = 0.0;
+    }
+    fn name(&self) -> &'static str {
+        "step"
+    }
+}
+
 /// A law whose stiffness, damping or feedforward ramp up (or go negative) over time.
 struct Ramp {
     k: f64,
@@ -290,9 +329,17 @@ fn gain_bounds_stop_at_the_crossing() {
     };
     let cases: [(Ramp, StopReason, u64); 5] = [
         // rates per second: K_S 1000/s crosses 100 after 0.1 s (tick 99: t = 0.1 after 100 steps).
-        (Ramp { k: 1000.0, d: 0.0, f: 0.0, t: 0.0 }, StopReason::StiffnessOutOfRange { dof: 0 }, 100),
+        (
+            Ramp { k: 1000.0, d: 0.0, f: 0.0, t: 0.0 },
+            StopReason::StiffnessOutOfRange { dof: 0 },
+            100,
+        ),
         (Ramp { k: 0.0, d: 100.0, f: 0.0, t: 0.0 }, StopReason::DampingOutOfRange { dof: 0 }, 100),
-        (Ramp { k: 0.0, d: 0.0, f: 20.0, t: 0.0 }, StopReason::FeedforwardOutOfRange { dof: 0 }, 100),
+        (
+            Ramp { k: 0.0, d: 0.0, f: 20.0, t: 0.0 },
+            StopReason::FeedforwardOutOfRange { dof: 0 },
+            100,
+        ),
         (Ramp { k: -1.0, d: 0.0, f: 0.0, t: 0.0 }, StopReason::StiffnessOutOfRange { dof: 0 }, 0),
         (Ramp { k: 0.0, d: -1.0, f: 0.0, t: 0.0 }, StopReason::DampingOutOfRange { dof: 0 }, 0),
     ];
@@ -336,7 +383,12 @@ fn kinetic_energy_bound_stops() {
     let mut robot = MockRobot::point_mass(1, 2.0, 1e-3);
     // 1/2 * 2 * v^2 = 0.5 at v = 0.707: a wave of amplitude 0.2 at 5 rad/s reaches 1 m/s.
     let traj = MockTrajectory::constant(vec![0.0], 2.0).with_wave(vec![0.2], 5.0, 0.0);
-    let p = LoopParts { encoder: Box::new(traj), force: None, law: spring(1, 100.0, 5.0), controller: joint() };
+    let p = LoopParts {
+        encoder: Box::new(traj),
+        force: None,
+        law: spring(1, 100.0, 5.0),
+        controller: joint(),
+    };
     let mut lp = ControlLoop::with_safety(p, robot.spec(), 1000, &cfg).unwrap();
     lp.begin_demonstrated().unwrap();
     robot.set_state(&DVector::zeros(1), &DVector::from_element(1, 1.0));
@@ -375,19 +427,47 @@ fn singular_model_is_a_safe_stop() {
 fn bad_safety_config_is_a_build_error_naming_the_key() {
     let robot = MockRobot::point_mass(2, 1.0, 1e-3);
     let cases: Vec<(SafetyConfig, &str)> = vec![
-        (SafetyConfig { torque_rate_limit: PerDof::Scalar(0.0), ..Default::default() }, "safety.torque_rate_limit"),
-        (SafetyConfig { torque_limit: Some(PerDof::List(vec![1.0])), ..Default::default() }, "safety.torque_limit"),
+        (
+            SafetyConfig { torque_rate_limit: PerDof::Scalar(0.0), ..Default::default() },
+            "safety.torque_rate_limit",
+        ),
+        (
+            SafetyConfig { torque_limit: Some(PerDof::List(vec![1.0])), ..Default::default() },
+            "safety.torque_limit",
+        ),
         (SafetyConfig { velocity_margin: 1.0, ..Default::default() }, "safety.velocity_margin"),
         (SafetyConfig { position_margin: -1.0, ..Default::default() }, "safety.position_margin"),
         (
-            SafetyConfig { position_limits: Some(vec![[0.0, 0.1], [0.0, 0.1]]), position_margin: 0.06, ..Default::default() },
+            SafetyConfig {
+                position_limits: Some(vec![[0.0, 0.1], [0.0, 0.1]]),
+                position_margin: 0.06,
+                ..Default::default()
+            },
             "safety.position_margin",
         ),
-        (SafetyConfig { position_limits: Some(vec![[0.2, 0.1], [0.0, 1.0]]), ..Default::default() }, "safety.position_limits[0]"),
-        (SafetyConfig { k_s_max: PerDof::Scalar(f64::NAN), ..Default::default() }, "safety.k_s_max"),
-        (SafetyConfig { max_tracking_error: Some(0.0), ..Default::default() }, "safety.max_tracking_error"),
+        (
+            SafetyConfig {
+                position_limits: Some(vec![[0.2, 0.1], [0.0, 1.0]]),
+                ..Default::default()
+            },
+            "safety.position_limits[0]",
+        ),
+        (
+            SafetyConfig { k_s_max: PerDof::Scalar(f64::NAN), ..Default::default() },
+            "safety.k_s_max",
+        ),
+        (
+            SafetyConfig { max_tracking_error: Some(0.0), ..Default::default() },
+            "safety.max_tracking_error",
+        ),
         (SafetyConfig { stop_ramp: f64::INFINITY, ..Default::default() }, "safety.stop_ramp"),
-        (SafetyConfig { tank: Some(TankConfig { initial: 2.0, max: 1.0, min: 0.0 }), ..Default::default() }, "safety.tank.initial"),
+        (
+            SafetyConfig {
+                tank: Some(TankConfig { initial: 2.0, max: 1.0, min: 0.0 }),
+                ..Default::default()
+            },
+            "safety.tank.initial",
+        ),
     ];
     for (cfg, key) in cases {
         let p = parts(2, 0.0, spring(2, 1.0, 1.0), joint());
@@ -396,10 +476,15 @@ fn bad_safety_config_is_a_build_error_naming_the_key() {
     }
     // The tank needs a law that reports its regressor.
     let cfg = SafetyConfig { tank: Some(TankConfig::default()), ..Default::default() };
-    let e = ControlLoop::with_safety(parts(2, 0.0, spring(2, 1.0, 1.0), joint()), robot.spec(), 1, &cfg)
-        .err()
-        .unwrap()
-        .to_string();
+    let e = ControlLoop::with_safety(
+        parts(2, 0.0, spring(2, 1.0, 1.0), joint()),
+        robot.spec(),
+        1,
+        &cfg,
+    )
+    .err()
+    .unwrap()
+    .to_string();
     assert!(e.contains("safety.tank") && e.contains("regressor"), "{e}");
 }
 
@@ -460,7 +545,9 @@ fn energy_tank_keeps_an_adversarial_stiffness_schedule_passive() {
         let h: Vec<f64> = lp
             .record()
             .rows()
-            .map(|r| 0.5 * m * r.xd[0] * r.xd[0] + 0.5 * (spring_const + r.k_s[0]) * r.x[0] * r.x[0])
+            .map(|r| {
+                0.5 * m * r.xd[0] * r.xd[0] + 0.5 * (spring_const + r.k_s[0]) * r.x[0] * r.x[0]
+            })
             .collect();
         let levels: Vec<Option<f64>> = lp.record().rows().map(|r| r.tank).collect();
         (h, levels)
@@ -476,8 +563,16 @@ fn energy_tank_keeps_an_adversarial_stiffness_schedule_passive() {
     let h0 = h[0];
     let peak = h.iter().copied().fold(0.0, f64::max);
     // Discrete time: the semi-implicit Euler step of the mock adds O(dt) to the energy balance.
-    assert!(peak <= (h0 + tank.initial) * 1.01, "peak {peak} vs H(0) + s(0) = {}", h0 + tank.initial);
-    assert!(h.last().unwrap() <= &h0, "the guarded pump ends below its start: {} vs {h0}", h.last().unwrap());
+    assert!(
+        peak <= (h0 + tank.initial) * 1.01,
+        "peak {peak} vs H(0) + s(0) = {}",
+        h0 + tank.initial
+    );
+    assert!(
+        h.last().unwrap() <= &h0,
+        "the guarded pump ends below its start: {} vs {h0}",
+        h.last().unwrap()
+    );
     let levels: Vec<f64> = levels.into_iter().map(|l| l.expect("tank column")).collect();
     assert!(levels.iter().all(|l| (tank.min..=tank.max).contains(l)), "levels in [min, max]");
     assert!(levels.iter().any(|l| *l < 1e-9), "the tank runs empty: the guard is active");
@@ -496,7 +591,11 @@ fn safety_ticks_do_not_allocate() {
     let mut robot = Faulty::new(MockRobot::point_mass(3, 1.0, 1e-3));
     robot.nan_from = Some(300);
     let p = LoopParts {
-        encoder: Box::new(MockTrajectory::constant(vec![0.0; 3], 2.0).with_wave(vec![0.05; 3], 3.0, 0.0)),
+        encoder: Box::new(MockTrajectory::constant(vec![0.0; 3], 2.0).with_wave(
+            vec![0.05; 3],
+            3.0,
+            0.0,
+        )),
         force: None,
         law: Box::new(compliant_adapt_fixed_like()),
         controller: joint(),

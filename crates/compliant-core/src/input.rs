@@ -20,7 +20,10 @@ pub fn read_text(path: &Path, max_bytes: u64) -> std::io::Result<String> {
         return Err(Error::new(ErrorKind::InvalidInput, "not a regular file"));
     }
     let too_big = || {
-        Error::new(ErrorKind::InvalidInput, format!("larger than {max_bytes} bytes, the limit for this input"))
+        Error::new(
+            ErrorKind::InvalidInput,
+            format!("larger than {max_bytes} bytes, the limit for this input"),
+        )
     };
     if meta.len() > max_bytes {
         return Err(too_big());

@@ -114,8 +114,7 @@ pub fn code_of(e: &anyhow::Error) -> ExitCode {
         if cause.is::<crate::document::ConfigError>() {
             return ExitCode::Usage;
         }
-        if cause.is::<compliant_core::DataError>() || cause.is::<compliant_dynamics::ModelError>()
-        {
+        if cause.is::<compliant_core::DataError>() || cause.is::<compliant_dynamics::ModelError>() {
             return ExitCode::Data;
         }
         if let Some(db) = cause.downcast_ref::<Db>() {

@@ -193,7 +193,10 @@ impl Experiment {
                 ControlSpace::Task => dof_names(ControlSpace::Task, &[]),
                 ControlSpace::Joint => {
                     let ctx = BackendContext { seed: 0, base_dir: self.file.base_dir() };
-                    let b = c.backend.build(&ctx).map_err(|e| anyhow!(self.file.build_error(i, "backend", &e)))?;
+                    let b = c
+                        .backend
+                        .build(&ctx)
+                        .map_err(|e| anyhow!(self.file.build_error(i, "backend", &e)))?;
                     dof_names(ControlSpace::Joint, &b.spec().joints)
                 }
             };
@@ -276,11 +279,17 @@ fn validate_top(file: &ExperimentFile, i: usize, c: &ExperimentConfig) -> Result
             }
             let demo_dt = dt.unwrap_or(c.dt);
             if !(demo_dt.is_finite() && demo_dt > 0.0) {
-                return bad("demo.dt", &format!("must be a positive number of seconds, got {demo_dt}"));
+                return bad(
+                    "demo.dt",
+                    &format!("must be a positive number of seconds, got {demo_dt}"),
+                );
             }
             match path {
                 TutorPath::Line { duration, .. } if duration / demo_dt > MAX_TICKS => {
-                    return bad("demo.path.duration", &format!("{duration} s is more than {MAX_TICKS:.0e} samples"));
+                    return bad(
+                        "demo.path.duration",
+                        &format!("{duration} s is more than {MAX_TICKS:.0e} samples"),
+                    );
                 }
                 TutorPath::Glyph { size, speed, .. } => {
                     if !(size.is_finite() && *size > 0.0) {
@@ -291,7 +300,10 @@ fn validate_top(file: &ExperimentFile, i: usize, c: &ExperimentConfig) -> Result
                     }
                     // A glyph's pen path is at most ~50 heights long.
                     if 50.0 * size / speed / demo_dt > MAX_TICKS {
-                        return bad("demo.path.speed", &format!("{speed} m/s is too slow: more than {MAX_TICKS:.0e} samples"));
+                        return bad(
+                            "demo.path.speed",
+                            &format!("{speed} m/s is too slow: more than {MAX_TICKS:.0e} samples"),
+                        );
                     }
                 }
                 _ => {}

@@ -256,8 +256,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                     .with_context(|| format!("reading {}", file.display()))
                     .exit_code(ExitCode::Data)?
             };
-            let bundle =
-                SkillBundle::from_json(&text).with_context(|| format!("{}", file.display()))?;
+            let bundle = SkillBundle::from_json(&text)
+                .with_context(|| format!("{}", file.display()))
+                .exit_code(ExitCode::Data)?;
             // Every component config the bundle carries is built and checked against its
             // arrays before anything is stored (a basis that disagrees with the weights, an
             // unknown plugin type, a learned profile of the wrong size).
