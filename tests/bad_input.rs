@@ -535,7 +535,7 @@ fn csv_cases() -> Vec<Case> {
             "check reads a demonstration with other DOFs",
             vec![
                 text("bad.toml", exp_with("files = [\"demo.csv\"]", "files = [\"two.csv\"]")),
-                text("two.csv", rows("").replace("t,x", "t,x")),
+                text("two.csv", rows("")),
             ],
             &["check", "bad.toml"],
             3,

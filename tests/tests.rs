@@ -6,6 +6,7 @@ mod bad_input;
 mod common;
 mod configs;
 mod experiments;
+mod fuzz_corpus;
 mod golden;
 mod safety_panda;
 mod sharding;

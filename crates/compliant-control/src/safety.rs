@@ -36,6 +36,9 @@
 //!
 //! Nothing here allocates in the tick; every buffer is sized in `Guard::new`.
 
+// `!(v <= max)` is deliberate throughout: it is true for a NaN, `v > max` is not.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 use compliant_adapt::{Impedance, LawInput, ResolvedRegressor};
 use compliant_core::{BuildError, PerDof};
 use compliant_robot::{ArmModel, RobotSpec, RobotState};

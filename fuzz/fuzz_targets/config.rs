@@ -1,0 +1,6 @@
+//! Fuzz target `config`: `compliant_tests::fuzz::config` on arbitrary bytes (must not panic).
+#![no_main]
+
+use libfuzzer_sys::fuzz_target;
+
+fuzz_target!(|data: &[u8]| compliant_tests::fuzz::config(data));
