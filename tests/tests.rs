@@ -10,5 +10,6 @@ mod fuzz_corpus;
 mod golden;
 mod safety_panda;
 mod sharding;
+mod soak;
 mod shared_basis;
 mod tick_parts;
