@@ -6,25 +6,34 @@
 //! command line: `fn main() { compliant_runner::main() }` (see `examples/custom-law` and
 //! `docs/extending.md`). The root `tests/` package uses the library too.
 //!
-//! Subcommands live in `cmd/`, one module each; [`main`] only dispatches. Every error is
-//! printed as one paragraph (never a backtrace) and exits with the documented code of its kind
-//! ([`exit`]: 2 usage or config, 3 input data, 4 a trial failed or safe-stopped, 130
-//! interrupted, 1 anything else).
+//! Subcommands live in `cmd/`, one module each; [`main`] only dispatches. How a run flows
+//! through the other modules: [`experiment`]'s module docs. Every error is printed as one
+//! paragraph (never a backtrace) and exits with the documented code of its kind ([`exit`]: 2
+//! usage or config, 3 input data, 4 a trial failed or safe-stopped, 130 interrupted, 1 an
+//! output could not be written).
 
 #![warn(missing_docs)]
 
 mod cmd;
 pub mod config;
+pub mod demo;
 pub mod document;
 pub mod exit;
 pub mod experiment;
+pub mod hash;
+pub mod learn;
+pub mod metrics;
 pub mod outputs;
 pub mod plots;
 mod registry;
+pub mod rig;
+pub mod scales;
+pub mod signal;
 pub mod skill;
 pub mod sweep;
 #[cfg(test)]
 mod tests;
+pub mod trial;
 
 use clap::{Parser, Subcommand};
 
