@@ -8,8 +8,9 @@
 //!
 //! Subcommands live in `cmd/`, one module each; [`main`] only dispatches. How a run flows
 //! through the other modules: [`experiment`]'s module docs. Every error is printed as one
-//! paragraph (never a backtrace) and exits with the code of [`exit`] (2 unless the error says
-//! otherwise).
+//! paragraph (never a backtrace) and exits with the documented code of its kind ([`exit`]: 2
+//! usage or config, 3 input data, 4 a trial failed or safe-stopped, 130 interrupted, 1 an
+//! output could not be written).
 
 #![warn(missing_docs)]
 
@@ -67,8 +68,8 @@ enum Command {
     Skills(cmd::skills::Args),
 }
 
-/// Parse the command line, run the subcommand, and exit with [`exit::code_of`] the error on an
-/// error (printed as one paragraph on stderr).
+/// Parse the command line, run the subcommand, and on an error print it as one paragraph on
+/// stderr and exit with its code ([`exit::code_of`]).
 pub fn main() {
     let cli = Cli::parse();
     let result = match cli.command {

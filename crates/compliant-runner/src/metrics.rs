@@ -100,6 +100,7 @@ pub fn summarize(
         means,
         csv: None,
         error,
+        safe_stop: None,
         iterations: Vec::new(),
     }
 }

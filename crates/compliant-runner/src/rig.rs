@@ -104,7 +104,8 @@ pub fn build(
     };
     let law = c.law.build(&law_ctx).map_err(|e| loc("law", &e))?;
     let parts = LoopParts { encoder: parts.encoder, force, law, controller: c.controller.clone() };
-    let control = ControlLoop::new(parts, &spec, ticks).map_err(|e| loc("", &e))?;
+    let control =
+        ControlLoop::with_safety(parts, &spec, ticks, &c.safety).map_err(|e| loc("", &e))?;
     if (spec.dt - c.dt).abs() > 1e-12 {
         return Err(exp
             .file

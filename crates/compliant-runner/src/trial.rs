@@ -27,8 +27,9 @@ pub struct TrialOutcome {
 /// Run one trial.
 ///
 /// # Errors
-/// Build errors (located in the config) and setup errors. A divergence during the run is not an
-/// error: the trial stops and its summary says why.
+/// Build errors (located in the config) and setup errors. A divergence or a safe stop during the
+/// run is not an error: the trial stops (after the safe behaviour's ramp) and its summary says
+/// why (`error`, `safe_stop`).
 pub fn run_trial(
     exp: &Experiment,
     trial: &TrialSpec,
@@ -69,6 +70,10 @@ pub fn run_trial(
                 tool.pop();
                 break;
             }
+            // A safe stop ends the trial once the safe behaviour's ramp is complete.
+            if lp.stop_settled() {
+                break;
+            }
         }
         learned = lp.law().learned();
         if c.iterations > 1 {
@@ -83,10 +88,11 @@ pub fn run_trial(
             }
             per_iteration.push(e);
         }
-        if error.is_some() {
+        if error.is_some() || lp.safe_stop().is_some() {
             break;
         }
     }
+    let safe_stop = lp.safe_stop();
     let rec = lp.record();
     let scene = backend.report();
 
@@ -114,6 +120,7 @@ pub fn run_trial(
     let mut summary =
         crate::metrics::summarize(trial, name, &c.metrics, skill, &full, scene, error);
     summary.iterations = per_iteration;
+    summary.safe_stop = safe_stop;
     let law = lp.law().name().to_string();
     Ok(TrialOutcome { summary, series: Series { columns, rows }, learned, law })
 }

@@ -18,6 +18,8 @@ use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, bail};
+
+use crate::exit::{ExitCode, ResultExt};
 use compliant_skilldb::{
     SkillBundle, SkillDbError, SkillQuery, SkillStore, SqliteStore, TrialOrder, TrialPolicy,
     TrialQuery, TrialRecord, resolve_db_path,
@@ -250,11 +252,19 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 std::io::read_to_string(std::io::stdin())
                     .context("reading the bundle from stdin")?
             } else {
-                std::fs::read_to_string(&file)
-                    .with_context(|| format!("reading {}", file.display()))?
+                compliant_core::read_text(&file, 1 << 30)
+                    .with_context(|| format!("reading {}", file.display()))
+                    .exit_code(ExitCode::Data)?
             };
-            let bundle =
-                SkillBundle::from_json(&text).with_context(|| format!("{}", file.display()))?;
+            let bundle = SkillBundle::from_json(&text)
+                .with_context(|| format!("{}", file.display()))
+                .exit_code(ExitCode::Data)?;
+            // Every component config the bundle carries is built and checked against its
+            // arrays before anything is stored (a basis that disagrees with the weights, an
+            // unknown plugin type, a learned profile of the wrong size).
+            crate::skill::check_bundle(&bundle)
+                .with_context(|| format!("{}: skill `{}`", file.display(), bundle.skill.name))
+                .exit_code(ExitCode::Data)?;
             let mut db = open(&path)?;
             let rep = db
                 .import(&bundle, rename.as_deref())
@@ -362,11 +372,16 @@ fn report(
 fn write_atomic(path: &Path, bytes: &[u8]) -> anyhow::Result<()> {
     let name = path.file_name().with_context(|| format!("{}: not a file path", path.display()))?;
     let tmp = path.with_file_name(format!(".{}.tmp{}", name.to_string_lossy(), std::process::id()));
-    std::fs::write(&tmp, bytes).with_context(|| format!("writing {}", tmp.display()))?;
-    std::fs::rename(&tmp, path).map_err(|e| {
+    if let Err(e) = std::fs::write(&tmp, bytes) {
         let _ = std::fs::remove_file(&tmp);
-        anyhow::anyhow!("renaming {} to {}: {e}", tmp.display(), path.display())
-    })
+        return Err(anyhow::anyhow!("writing {}: {e}", tmp.display())).exit_code(ExitCode::Failure);
+    }
+    std::fs::rename(&tmp, path)
+        .map_err(|e| {
+            let _ = std::fs::remove_file(&tmp);
+            anyhow::anyhow!("renaming {} to {}: {e}", tmp.display(), path.display())
+        })
+        .exit_code(ExitCode::Failure)
 }
 
 /// Trials as a table: id, skill, sweep, condition, seed, law, metrics, recorded.
