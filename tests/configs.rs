@@ -74,3 +74,42 @@ fn dimension_mismatch_is_caught_by_build() {
         "{e}"
     );
 }
+
+#[test]
+fn alpha_track_written_twice_with_two_values_is_rejected_naming_both_keys() {
+    let e = error_of("alpha_track_twice.toml");
+    assert!(
+        e.starts_with(
+            "alpha_track_twice.toml:9: `law.alpha_track`: is 30 but `controller.alpha_track` is 20"
+        ),
+        "{e}"
+    );
+    assert!(e.contains("alpha_track_twice.toml:6)"), "the controller's key is located too: {e}");
+    // `compliant run` refuses it too, before any trial (nothing is written).
+    let dir = tempfile::tempdir().expect("tempdir");
+    let out = dir.path().join("run");
+    let p = root().join("tests/configs/broken/alpha_track_twice.toml");
+    let r = compliant_runner::sweep::run(&p, &crate::common::opts(&out));
+    let e = format!("{:#}", r.expect_err("a run must refuse it"));
+    assert!(e.contains("`law.alpha_track`") && e.contains("`controller.alpha_track`"), "{e}");
+    assert!(!out.exists(), "no run directory");
+    // The same value in both places is accepted (the shipped configs of before issue 13), and
+    // a law.alpha_track that differs from the controller's default (30) is not.
+    let same = dir.path().join("same.toml");
+    let base = root().join("examples/experiments/quick_pointmass.toml");
+    let with = |extra: &str| format!("extends = \"{}\"\n{extra}", base.display());
+    std::fs::write(&same, with("[controller]\nalpha_track = 20.0\n[law]\nalpha_track = 20\n"))
+        .expect("write");
+    Experiment::load(&same).expect("equal values").check().expect("equal values");
+    let no_ctl = dir.path().join("no_controller_alpha.toml");
+    std::fs::write(
+        &no_ctl,
+        "duration = 1.0\n[backend]\ntype = \"point_mass\"\n[demo]\nsource = \"hold\"\n\
+         duration = 1.0\n[skill.basis]\ntype = \"gaussian\"\n[skill.encoder]\ntype = \"dmp\"\n\
+         [skill.force_encoder]\ntype = \"force_profile\"\n[law]\ntype = \"biomimetic\"\n\
+         alpha_track = 50.0\n",
+    )
+    .expect("write");
+    let e = Experiment::load(&no_ctl).expect_err("50 against the default 30").to_string();
+    assert!(e.contains("is 50 but `controller.alpha_track` is 30 (its default)"), "{e}");
+}

@@ -64,6 +64,7 @@ impl Experiment {
         let mut configs = Vec::new();
         let mut trials = Vec::new();
         for i in 0..file.conditions.len() {
+            alpha_written_once(&file, i)?;
             let c = file.resolve(i)?;
             validate_top(&file, i, &c)?;
             for &seed in &c.seeds {
@@ -136,6 +137,45 @@ fn validate_top(file: &ExperimentFile, i: usize, c: &ExperimentConfig) -> Result
         _ => {}
     }
     Ok(())
+}
+
+/// The paper's single `alpha` (eqs 4-5 and 11) is the controller's `controller.alpha_track`;
+/// the law gets it from there (`LawContext`). A `law.alpha_track` left from the configs that
+/// wrote it twice is accepted only when it equals the controller's (its default, 30, when
+/// `[controller]` does not set it): with another value the controller and the law would use two
+/// alphas without a word. Checked on the merged table, before the typed config, so the message
+/// names both keys whatever the law's own fields are.
+fn alpha_written_once(file: &ExperimentFile, i: usize) -> Result<(), ConfigError> {
+    use crate::document::KeyPath;
+    let table = file.table(i);
+    let number = |t: &str| {
+        let v = table.get(t)?.as_table()?.get("alpha_track")?;
+        v.as_float().or_else(|| v.as_integer().map(|n| n as f64))
+    };
+    let Some(law) = number("law") else { return Ok(()) };
+    let (controller, written) = match number("controller") {
+        Some(a) => (a, true),
+        None => (compliant_control::ControllerConfig::default().alpha_track, false),
+    };
+    if law == controller {
+        return Ok(());
+    }
+    let ctl = KeyPath::parse("controller.alpha_track");
+    let at = if written {
+        let e = file.locate(i, &ctl, "");
+        let line = e.line.map(|l| format!(":{l}")).unwrap_or_default();
+        format!("{}{line}", e.file.display())
+    } else {
+        "its default".to_string()
+    };
+    Err(file.locate(
+        i,
+        &KeyPath::parse("law.alpha_track"),
+        &format!(
+            "is {law} but `controller.alpha_track` is {controller} ({at}): alpha is written once, \
+             in [controller], and the law uses the controller's; remove `law.alpha_track`"
+        ),
+    ))
 }
 
 /// DOF names of a control space: `x, y, z` in task space, the joint names in joint space.

@@ -50,3 +50,12 @@ fn merge_of_nothing_useful_fails_cleanly() {
     let e = String::from_utf8_lossy(&out.stderr);
     assert!(e.contains("summary.json"), "{e}");
 }
+
+#[test]
+fn check_rejects_two_alphas_with_both_keys() {
+    let p = root().join("tests/configs/broken/alpha_track_twice.toml");
+    let out = bin().arg("check").arg(&p).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let e = String::from_utf8_lossy(&out.stderr);
+    assert!(e.contains("`law.alpha_track`: is 30 but `controller.alpha_track` is 20"), "{e}");
+}
