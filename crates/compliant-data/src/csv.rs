@@ -220,8 +220,8 @@ pub fn format_demo(demo: &Demonstration) -> String {
     s
 }
 
-/// Write a demonstration as CSV to `path` (through a temporary file and a rename, so a failed
-/// write leaves no partial file).
+/// Write a demonstration as CSV to `path` atomically ([`crate::atomic`]: a failed write leaves
+/// no partial file and the old one as it was).
 ///
 /// # Errors
 /// [`DataError::Io`] when the file cannot be written, [`DataError::Invalid`] when a DOF name is
@@ -234,9 +234,6 @@ pub fn write_demo(path: impl AsRef<Path>, demo: &Demonstration) -> Result<(), Da
             reason: format!("DOF `{d}` is not a known column name ({})", KNOWN_DOFS.join(", ")),
         });
     }
-    let io = |source| DataError::Io { path: path.to_path_buf(), source };
-    let file_name = path.file_name().map(|f| f.to_string_lossy().into_owned()).unwrap_or_default();
-    let tmp = path.with_file_name(format!(".{file_name}.tmp"));
-    std::fs::write(&tmp, format_demo(demo)).map_err(io)?;
-    std::fs::rename(&tmp, path).map_err(io)
+    crate::atomic::write_atomic(path, format_demo(demo).as_bytes())
+        .map_err(|source| DataError::Io { path: path.to_path_buf(), source })
 }

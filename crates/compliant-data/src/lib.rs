@@ -9,13 +9,18 @@
 //! - [`strokes`]: the writing glyphs of the paper's Sec. V-C (and a straight line for Sec. V-B)
 //!   built from public stroke data embedded in the crate (`data/`, with licence and credit files),
 //!   timed by [`path`] with a human-like speed profile and pen-up transitions.
+//!
+//! [`atomic`] is the project's one atomic file writer (temporary file, fsync, rename, fsync of
+//! the directory), used by every tool that writes a file.
 
 #![warn(missing_docs)]
 
+pub mod atomic;
 pub mod csv;
 pub mod path;
 pub mod strokes;
 
+pub use atomic::{write_atomic, write_atomic_path, write_atomic_with};
 pub use csv::{MIN_ROWS, format_demo, load_demo, parse_demo, write_demo};
 pub use path::TimingOptions;
 pub use strokes::{GLYPHS, GlyphOptions, glyph_demo, glyph_strokes, line_demo};

@@ -1,17 +1,16 @@
-//! Run directories, atomic writes, the per-trial time series and the run summary.
+//! Run directories, the per-trial time series and the run summary.
 //!
 //! # Design
 //! A run is written into a staging directory `.<name>.partial-<pid>` beside the final one, every
-//! file through [`write_atomic`] (temporary file, then rename), and the staging directory is
-//! renamed to the run directory only when everything is written: an interrupted run never
-//! leaves a half-written run directory, and an existing run directory is replaced only with
-//! `--force`.
+//! file through [`compliant_data::write_atomic`] (temporary file, fsync, rename), and the staging
+//! directory is renamed to the run directory only when everything is written: an interrupted
+//! run never leaves a half-written run directory, and an existing run directory is replaced
+//! only with `--force`.
 //!
 //! The summary ([`Summary`]) holds no wall-clock times (those go to `timing.json`), so two runs
 //! of one config and seed, or a merge of shards and the unsharded run, give identical files.
 
 use std::collections::BTreeMap;
-use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, bail};
@@ -20,25 +19,6 @@ use serde::{Deserialize, Serialize};
 
 /// Version of `summary.json`.
 pub const SUMMARY_FORMAT_VERSION: u32 = 1;
-
-/// Write `bytes` to `path` atomically: a temporary file in the same directory, then rename.
-///
-/// # Errors
-/// I/O errors, with the path.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> anyhow::Result<()> {
-    let dir = path.parent().unwrap_or(Path::new("."));
-    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
-    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-    let tmp = dir.join(format!(".{name}.tmp-{}", std::process::id()));
-    {
-        let mut f = std::fs::File::create(&tmp)
-            .with_context(|| format!("cannot write {}", tmp.display()))?;
-        f.write_all(bytes).with_context(|| format!("cannot write {}", tmp.display()))?;
-        f.sync_all().ok();
-    }
-    std::fs::rename(&tmp, path).with_context(|| format!("cannot rename to {}", path.display()))?;
-    Ok(())
-}
 
 /// A run directory being written.
 #[derive(Debug)]
@@ -84,7 +64,11 @@ impl RunDir {
     /// # Errors
     /// I/O errors.
     pub fn write(&self, rel: &str, bytes: &[u8]) -> anyhow::Result<()> {
-        write_atomic(&self.file(rel), bytes)
+        let path = self.file(rel);
+        let dir = path.parent().unwrap_or(&self.staging);
+        std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+        compliant_data::write_atomic(&path, bytes)
+            .with_context(|| format!("cannot write {}", path.display()))
     }
 
     /// Move the finished run into place (replacing an old one only with `force`).
@@ -101,6 +85,9 @@ impl RunDir {
         }
         std::fs::rename(&self.staging, &self.path)
             .with_context(|| format!("cannot move the run to {}", self.path.display()))?;
+        let parent = self.path.parent().filter(|p| !p.as_os_str().is_empty());
+        compliant_data::atomic::sync_dir(parent.unwrap_or(Path::new(".")))
+            .with_context(|| format!("cannot flush the directory of {}", self.path.display()))?;
         Ok(self.path.clone())
     }
 

@@ -10,7 +10,7 @@ use anyhow::{Context, anyhow};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use crate::outputs::{Series, write_atomic};
+use crate::outputs::Series;
 use crate::signal::moving_average;
 
 /// One line of a panel.
@@ -85,18 +85,19 @@ pub fn save(fig: &Figure, stem: &Path) -> anyhow::Result<()> {
         draw(fig, &root).map_err(|e| anyhow!("drawing {}: {e}", stem.display()))?;
         root.present().map_err(|e| anyhow!("drawing {}: {e}", stem.display()))?;
     }
-    write_atomic(&stem.with_extension("svg"), svg.as_bytes())?;
-    // The bitmap backend encodes from the file extension: draw to a temporary `.png` beside
-    // the target, then rename (atomic like every other output).
+    let svg_path = stem.with_extension("svg");
+    compliant_data::write_atomic(&svg_path, svg.as_bytes())
+        .with_context(|| format!("cannot write {}", svg_path.display()))?;
+    // The bitmap backend encodes from the file extension: it draws into a temporary `.png`
+    // beside the target, which then replaces it (atomic like every other output).
     let png = stem.with_extension("png");
-    let name = stem.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-    let tmp = stem.with_file_name(format!(".{name}.tmp-{}.png", std::process::id()));
-    {
-        let root = BitMapBackend::new(&tmp, size).into_drawing_area();
-        draw(fig, &root).map_err(|e| anyhow!("drawing {}: {e}", png.display()))?;
-        root.present().map_err(|e| anyhow!("drawing {}: {e}", png.display()))?;
-    }
-    std::fs::rename(&tmp, &png).with_context(|| format!("cannot rename to {}", png.display()))
+    compliant_data::write_atomic_path(&png, ".png", |tmp| {
+        let root = BitMapBackend::new(tmp, size).into_drawing_area();
+        draw(fig, &root)
+            .and_then(|()| root.present().map_err(|e| e.to_string()))
+            .map_err(std::io::Error::other)
+    })
+    .map_err(|e| anyhow!("drawing {}: {e}", png.display()))
 }
 
 fn draw<DB: DrawingBackend>(fig: &Figure, root: &DrawingArea<DB, Shift>) -> Result<(), String> {

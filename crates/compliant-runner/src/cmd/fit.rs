@@ -3,10 +3,10 @@
 //! `compliant fit --demo FILE.csv [--demo more.csv] [--config skill.toml] [--name NAME]
 //! --out skill.json` loads the demonstrations (CSV format of `compliant-data`,
 //! `docs/data-formats.md`), fits the DMP and the desired force with the skill config
-//! (`crate::skill`; every key optional), writes the skill JSON atomically (temporary file, then
-//! rename) and prints the per-DOF reproduction RMSE. Errors exit with code 2.
+//! (`crate::skill`; every key optional), writes the skill JSON atomically
+//! ([`compliant_data::write_atomic`]) and prints the per-DOF reproduction RMSE. Errors exit
+//! with code 2.
 
-use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, anyhow, bail};
@@ -35,25 +35,6 @@ pub struct Args {
     /// different skill of the same name is refused (choose another --name).
     #[arg(long, value_name = "PATH")]
     pub db: Option<PathBuf>,
-}
-
-/// Write `text` to `path` through a temporary file in the same directory and a rename, so a
-/// reader never sees a partial file.
-pub fn write_atomic(path: &Path, text: &str) -> anyhow::Result<()> {
-    let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    let file = path.file_name().ok_or_else(|| anyhow!("{}: not a file path", path.display()))?;
-    let tmp = dir.join(format!(".{}.{}.tmp", file.to_string_lossy(), std::process::id()));
-    let result = (|| -> std::io::Result<()> {
-        let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(text.as_bytes())?;
-        f.sync_all()?;
-        std::fs::rename(&tmp, path)
-    })();
-    if let Err(e) = result {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(anyhow!("{}: cannot write: {e}", path.display()));
-    }
-    Ok(())
 }
 
 /// Run `compliant fit`.
@@ -88,7 +69,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         Some(db) => Some((db, store_in_db(db, skill)?)),
         None => None,
     };
-    write_atomic(&args.out, &json)?;
+    compliant_data::write_atomic(&args.out, json.as_bytes())
+        .map_err(|e| anyhow!("{}: cannot write: {e}", args.out.display()))?;
 
     let total: usize = demos.iter().map(|d| d.len()).sum();
     println!(

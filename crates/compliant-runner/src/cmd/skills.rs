@@ -228,7 +228,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             if file == Path::new("-") {
                 out.write_all(text.as_bytes())?;
             } else {
-                write_atomic(&file, text.as_bytes())?;
+                compliant_data::write_atomic(&file, text.as_bytes())
+                    .with_context(|| format!("cannot write {}", file.display()))?;
                 let msg = format!(
                     "exported skill `{name}` ({} trials, {} tags) to {}",
                     bundle.trials.len(),
@@ -355,18 +356,6 @@ fn report(
         writeln!(out, "{msg}")?;
     }
     Ok(())
-}
-
-/// Write `bytes` to a temporary file next to `path`, then rename it over `path`, so that no
-/// partial file is ever left.
-fn write_atomic(path: &Path, bytes: &[u8]) -> anyhow::Result<()> {
-    let name = path.file_name().with_context(|| format!("{}: not a file path", path.display()))?;
-    let tmp = path.with_file_name(format!(".{}.tmp{}", name.to_string_lossy(), std::process::id()));
-    std::fs::write(&tmp, bytes).with_context(|| format!("writing {}", tmp.display()))?;
-    std::fs::rename(&tmp, path).map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        anyhow::anyhow!("renaming {} to {}: {e}", tmp.display(), path.display())
-    })
 }
 
 /// Trials as a table: id, skill, sweep, condition, seed, law, metrics, recorded.
