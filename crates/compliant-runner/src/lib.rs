@@ -24,6 +24,7 @@ pub mod outputs;
 pub mod plots;
 mod registry;
 pub mod rig;
+pub mod scales;
 pub mod signal;
 pub mod skill;
 pub mod sweep;
