@@ -23,7 +23,7 @@ use std::collections::BTreeMap;
 use std::fmt::Debug;
 
 pub use compliant_core::{BuildError, ControlSpace, Demonstration};
-use nalgebra::{DMatrix, DVector, Matrix6xX, UnitQuaternion, Vector3, Vector6};
+use nalgebra::{DMatrix, DVector, Matrix3, Matrix6xX, UnitQuaternion, Vector3, Vector6};
 use serde::{Deserialize, Serialize};
 
 /// Static description of a backend's robot.
@@ -249,6 +249,201 @@ impl Push {
     }
 }
 
+/// A time window `[start, end)` \[s\] from the start of the reproduction.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Window {
+    /// First time the window is open \[s\].
+    pub start: f64,
+    /// First time it is closed again \[s\] (`f64::INFINITY` is allowed in code; in TOML, omit
+    /// the window instead).
+    pub end: f64,
+}
+
+impl Window {
+    /// `start <= t < end`.
+    #[inline]
+    pub fn contains(&self, t: f64) -> bool {
+        t >= self.start && t < self.end
+    }
+}
+
+/// A force field the scene applies at the tool, as in the human motor-learning experiments the
+/// biomimetic law comes from (docs/adaptation.md, "Force fields"). Both kinds are linear in the
+/// tool's state, so a backend can integrate them exactly, and both can be limited to a time
+/// window.
+///
+/// A backend that implements fields adds to its [`SceneReport`]: `field_rms_force_n` (RMS over
+/// the run of the norm of the fields' force on the tool \[N\]) and `control_rms_force_n` (RMS of
+/// the norm of the commanded tool force beyond gravity \[N\]: what the controller spent, the
+/// effort measure of issue 12).
+///
+/// TOML (a backend's `fields = [...]` list):
+/// ```toml
+/// fields = [
+///   # Burdet et al. (Nature 2001): pushes away from the line y = 0.1 m, along y only.
+///   { kind = "divergent", stiffness = 1000.0, axis = [0.0, 1.0, 0.0], through = [0.0, 0.1, 0.0] },
+///   # A velocity-dependent (curl) field during 0.5-1.5 s: f_y = 15 v_x.
+///   { kind = "velocity", b = [[0.0, 0.0, 0.0], [15.0, 0.0, 0.0], [0.0, 0.0, 0.0]],
+///     window = { start = 0.5, end = 1.5 } },
+/// ]
+/// ```
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum ForceField {
+    /// `f = k (a . (x - p)) a`: a force along the unit axis `a` proportional to the tool's
+    /// distance, along `a`, from the plane through `p` normal to `a` (for a movement along a
+    /// line through `p` perpendicular to `a`: the distance from that line). `k > 0` is a
+    /// divergent (destabilizing) field: `k` above the controller's stiffness along `a` makes the
+    /// line unstable. In eq 7's sign this is `K_S* = k a a^T` about `p`.
+    Divergent {
+        /// `k` \[N/m\].
+        stiffness: f64,
+        /// The field's direction `a` (normalized when used; must not be zero).
+        axis: [f64; 3],
+        /// A point `p` \[m, world\] on the field's zero set.
+        #[serde(default)]
+        through: [f64; 3],
+        /// Active only within this window (default: always).
+        #[serde(default)]
+        window: Option<Window>,
+    },
+    /// `f = B v`, `v` the tool's linear velocity \[m/s, world\], `B` given by rows \[N s/m\]. A
+    /// skew `B` is the curl field of the force-field adaptation literature (it does no work on
+    /// the tool); a diagonal `B > 0` is negative damping. In eq 7's sign `K_D* = B`.
+    Velocity {
+        /// `B`, three rows of three values \[N s/m\].
+        b: [[f64; 3]; 3],
+        /// Active only within this window (default: always).
+        #[serde(default)]
+        window: Option<Window>,
+    },
+}
+
+impl ForceField {
+    /// The window, if the field has one.
+    pub fn window(&self) -> Option<&Window> {
+        match self {
+            ForceField::Divergent { window, .. } | ForceField::Velocity { window, .. } => {
+                window.as_ref()
+            }
+        }
+    }
+
+    /// Whether the field acts at time `t` \[s\].
+    #[inline]
+    pub fn active(&self, t: f64) -> bool {
+        self.window().is_none_or(|w| w.contains(t))
+    }
+
+    /// `df/dx` while active: `k a a^T` (divergent) or zero.
+    pub fn stiffness(&self) -> Matrix3<f64> {
+        match self {
+            ForceField::Divergent { stiffness, axis, .. } => {
+                let a = unit(axis);
+                a * a.transpose() * *stiffness
+            }
+            ForceField::Velocity { .. } => Matrix3::zeros(),
+        }
+    }
+
+    /// `df/dv` while active: `B` (velocity) or zero.
+    pub fn damping(&self) -> Matrix3<f64> {
+        match self {
+            ForceField::Divergent { .. } => Matrix3::zeros(),
+            ForceField::Velocity { b, .. } => Matrix3::from_fn(|i, j| b[i][j]),
+        }
+    }
+
+    /// The force at `x = 0, v = 0` while active: `-k a a^T p` (divergent) or zero, so that
+    /// `f = offset + stiffness x + damping v`.
+    pub fn offset(&self) -> Vector3<f64> {
+        match self {
+            ForceField::Divergent { through, .. } => -(self.stiffness() * Vector3::from(*through)),
+            ForceField::Velocity { .. } => Vector3::zeros(),
+        }
+    }
+
+    /// The field's force on the tool at time `t`, position `x` and velocity `v` (zero outside
+    /// its window).
+    pub fn force(&self, t: f64, x: &Vector3<f64>, v: &Vector3<f64>) -> Vector3<f64> {
+        if !self.active(t) {
+            return Vector3::zeros();
+        }
+        match self {
+            ForceField::Divergent { stiffness, axis, through, .. } => {
+                let a = unit(axis);
+                a * (*stiffness * a.dot(&(x - Vector3::from(*through))))
+            }
+            ForceField::Velocity { b, .. } => Matrix3::from_fn(|i, j| b[i][j]) * v,
+        }
+    }
+
+    /// Check the fields; `field` is the config key path (e.g. `backend.fields[0]`).
+    ///
+    /// # Errors
+    /// [`BuildError::InvalidField`] for a non-finite value, a zero axis, or a window that is
+    /// empty, negative or not finite at its start.
+    pub fn validate(&self, field: &str) -> Result<(), BuildError> {
+        let finite = |name: &str, v: &[f64]| {
+            if v.iter().all(|x| x.is_finite()) {
+                Ok(())
+            } else {
+                Err(BuildError::invalid(format!("{field}.{name}"), "must be finite"))
+            }
+        };
+        match self {
+            ForceField::Divergent { stiffness, axis, through, .. } => {
+                finite("stiffness", &[*stiffness])?;
+                finite("axis", axis)?;
+                finite("through", through)?;
+                if Vector3::from(*axis).norm() < 1e-12 {
+                    return Err(BuildError::invalid(
+                        format!("{field}.axis"),
+                        "must not be the zero vector",
+                    ));
+                }
+            }
+            ForceField::Velocity { b, .. } => {
+                for (i, r) in b.iter().enumerate() {
+                    finite(&format!("b[{i}]"), r)?;
+                }
+            }
+        }
+        if let Some(w) = self.window() {
+            if !(w.start.is_finite() && w.start >= 0.0) {
+                return Err(BuildError::invalid(
+                    format!("{field}.window.start"),
+                    format!("must be a finite time >= 0 s, got {}", w.start),
+                ));
+            }
+            if w.end.is_nan() || w.end <= w.start {
+                return Err(BuildError::invalid(
+                    format!("{field}.window.end"),
+                    format!("must be after window.start ({} s), got {}", w.start, w.end),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// Sum of the forces of `fields` at `(t, x, v)`.
+    pub fn total(
+        fields: &[ForceField],
+        t: f64,
+        x: &Vector3<f64>,
+        v: &Vector3<f64>,
+    ) -> Vector3<f64> {
+        fields.iter().fold(Vector3::zeros(), |acc, f| acc + f.force(t, x, v))
+    }
+}
+
+fn unit(a: &[f64; 3]) -> Vector3<f64> {
+    let v = Vector3::from(*a);
+    let n = v.norm();
+    if n > 0.0 { v / n } else { v }
+}
+
 /// A scene's own outcome metric.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(untagged)]
@@ -333,4 +528,81 @@ pub trait RobotBackendConfig: Debug + Send + Sync {
     /// # Errors
     /// [`BuildError`] naming the offending field.
     fn build(&self, ctx: &BackendContext) -> Result<Box<dyn RobotBackend>, BuildError>;
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[derive(Deserialize)]
+    struct Fields {
+        fields: Vec<ForceField>,
+    }
+
+    /// The divergent field is `k a a^T (x - p)` with `a` normalized: along the axis only,
+    /// proportional to the distance from the plane through `p`, zero on it; the affine split
+    /// (`offset + stiffness x + damping v`) gives the same force.
+    #[test]
+    fn divergent_field_pushes_away_from_the_line_along_its_axis_only() {
+        let f = ForceField::Divergent {
+            stiffness: 1000.0,
+            axis: [0.0, 2.0, 0.0],
+            through: [0.3, 0.1, -0.2],
+            window: None,
+        };
+        let v = Vector3::new(0.5, -0.3, 0.1);
+        let on = f.force(0.0, &Vector3::new(0.7, 0.1, 0.4), &v);
+        assert_eq!(on, Vector3::zeros());
+        let off = f.force(0.0, &Vector3::new(0.7, 0.11, 0.4), &v);
+        assert!((off - Vector3::new(0.0, 10.0, 0.0)).norm() < 1e-9, "{off}");
+        let x = Vector3::new(-0.2, 0.05, 0.9);
+        let affine = f.offset() + f.stiffness() * x + f.damping() * v;
+        assert!((affine - f.force(0.0, &x, &v)).norm() < 1e-12);
+        assert!((affine - Vector3::new(0.0, -50.0, 0.0)).norm() < 1e-9);
+    }
+
+    /// `f = B v` over the window only; a skew (curl) field does no work.
+    #[test]
+    fn velocity_field_is_b_v_inside_its_window() {
+        let f: Fields = toml::from_str(
+            "fields = [{ kind = \"velocity\", b = [[0.0, -15.0, 0.0], [15.0, 0.0, 0.0], \
+             [0.0, 0.0, 0.0]], window = { start = 0.5, end = 1.5 } }]",
+        )
+        .unwrap();
+        let f = &f.fields[0];
+        let (x, v) = (Vector3::zeros(), Vector3::new(0.4, 0.2, 0.0));
+        assert_eq!(f.force(0.49, &x, &v), Vector3::zeros());
+        assert_eq!(f.force(1.5, &x, &v), Vector3::zeros());
+        let inside = f.force(0.5, &x, &v);
+        assert!((inside - Vector3::new(-3.0, 6.0, 0.0)).norm() < 1e-12);
+        assert!(inside.dot(&v).abs() < 1e-12);
+        assert_eq!(f.damping() * v, inside);
+        assert_eq!(f.stiffness(), Matrix3::zeros());
+    }
+
+    /// Bad fields are errors naming the key.
+    #[test]
+    fn bad_fields_name_the_key() {
+        let zero = ForceField::Divergent {
+            stiffness: 1.0,
+            axis: [0.0; 3],
+            through: [0.0; 3],
+            window: None,
+        };
+        let e = zero.validate("backend.fields[1]").unwrap_err().to_string();
+        assert!(e.contains("backend.fields[1].axis"), "{e}");
+        let w = ForceField::Velocity {
+            b: [[0.0; 3]; 3],
+            window: Some(Window { start: 1.0, end: 0.5 }),
+        };
+        let e = w.validate("fields[0]").unwrap_err().to_string();
+        assert!(e.contains("fields[0].window.end"), "{e}");
+        let nan =
+            ForceField::Velocity { b: [[0.0, f64::NAN, 0.0], [0.0; 3], [0.0; 3]], window: None };
+        assert!(nan.validate("f").unwrap_err().to_string().contains("f.b[0]"));
+        let bad: Result<Fields, _> = toml::from_str(
+            "fields = [{ kind = \"divergent\", stiffness = 1.0, axis = [0.0, 1.0, 0.0], gain = 2.0 }]",
+        );
+        assert!(bad.is_err());
+    }
 }
