@@ -509,6 +509,19 @@ pub trait RobotBackend: Send {
 
     /// Short name of the implementation.
     fn name(&self) -> &'static str;
+
+    /// Names of the backend's own per-tick signals (for example `ball_x` of a ball in flight,
+    /// `field_y` of an applied force field), fixed when the backend is built. The runner calls
+    /// this once and records [`RobotBackend::signals`] beside the controller's columns.
+    fn signal_names(&self) -> Vec<String> {
+        Vec::new()
+    }
+
+    /// Current values of the signals named by [`RobotBackend::signal_names`], in that order,
+    /// for the state after the last step (or reset). On the control path: no allocation.
+    fn signals(&self) -> &[f64] {
+        &[]
+    }
 }
 
 /// What a backend needs to be built.

@@ -8,9 +8,10 @@ use compliant_dynamics::{
     robots,
 };
 use compliant_robot::{
-    ArmModel, BackendError, DemoRequest, Push, RobotBackend, RobotSpec, RobotState, SceneReport,
+    ArmModel, BackendError, DemoRequest, ForceField, Metric, Push, RobotBackend, RobotSpec,
+    RobotState, SceneReport,
 };
-use nalgebra::{DMatrix, DVector, Isometry3, Matrix6xX, Vector3, Vector6};
+use nalgebra::{DMatrix, DVector, Isometry3, Matrix6, Matrix6xX, Vector3, Vector6};
 use rapier3d_f64::prelude::*;
 
 use crate::config::{ArmConfig, SceneConfig};
@@ -131,6 +132,42 @@ pub struct RapierBackend {
     pub(crate) qd_buf: Vec<f64>,
     pub(crate) tau_buf: Vec<f64>,
     pub(crate) steps: u64,
+    pub(crate) fields: FieldState,
+    /// Names of the per-tick signals ([`RobotBackend::signal_names`]).
+    pub(crate) signal_names: Vec<String>,
+    /// Their values at the current state.
+    pub(crate) signals: Vec<f64>,
+}
+
+/// The force fields' running state: the force at the current state (what acts during the next
+/// step) and the sums behind the report's RMS values.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct FieldState {
+    /// Field force at the current state \[N\], world.
+    pub force: Vector3<f64>,
+    /// Sum over steps of `|f_field|^2`.
+    pub field_sq: f64,
+    /// Sum over steps of `|f_control|^2` (commanded tool force beyond gravity).
+    pub control_sq: f64,
+    /// Steps summed.
+    pub steps: u64,
+}
+
+/// Linear part of the tool wrench `w = (J J^T)^-1 J (tau - g)` whose `J^T w` is the
+/// least-squares fit of the joint torques beyond gravity: the "control force beyond gravity" of
+/// issue 12. Fixed-size 6 x 6 algebra, no allocation; zero at a singular `J J^T`.
+fn control_force(j: &Matrix6xX<f64>, tau: &[f64], g: &DVector<f64>) -> Vector3<f64> {
+    let mut jjt = Matrix6::zeros();
+    let mut jt = Vector6::zeros();
+    for c in 0..j.ncols() {
+        let col = j.fixed_view::<6, 1>(0, c);
+        jjt += col * col.transpose();
+        jt += col * (tau[c] - g[c]);
+    }
+    match jjt.cholesky() {
+        Some(ch) => ch.solve(&jt).fixed_rows::<3>(0).into_owned(),
+        None => Vector3::zeros(),
+    }
 }
 
 impl std::fmt::Debug for RapierBackend {
@@ -232,6 +269,14 @@ impl RapierBackend {
         let dynamics = ArmDynamics { model: model.clone(), data, frame };
         let sensor = Sensor::new(&cfg.sensor, cfg.dt, seed);
         let (arm, scene) = Self::build_world(&model, &q0, cfg, frame, tool_body, &tool_in_body);
+        let mut signal_names: Vec<String> = Vec::new();
+        if matches!(cfg.scene, SceneConfig::CatchBall(_)) {
+            signal_names.extend(["ball_x", "ball_y", "ball_z"].map(String::from));
+        }
+        if !cfg.fields.is_empty() {
+            signal_names.extend(["field_x", "field_y", "field_z"].map(String::from));
+        }
+        let signals = vec![0.0; signal_names.len()];
         let mut b = RapierBackend {
             robot,
             cfg: cfg.clone(),
@@ -249,6 +294,9 @@ impl RapierBackend {
             qd_buf: vec![0.0; n],
             tau_buf: vec![0.0; n],
             steps: 0,
+            fields: FieldState::default(),
+            signal_names,
+            signals,
         };
         b.refresh(false);
         Ok(b)
@@ -337,12 +385,13 @@ impl RapierBackend {
 
     /// Position of the ball \[m\] (catch scene only).
     pub fn ball_position(&self) -> Option<Vector3<f64>> {
-        match &self.scene {
-            SceneState::Catch(c) => {
-                Some(crate::world::nv(self.arm.world.bodies[c.ball].translation()))
-            }
-            _ => None,
-        }
+        self.scene.ball_position(&self.arm.world)
+    }
+
+    /// The force fields' force on the tool at the current state \[N\], world (what acts during
+    /// the next step; zero without fields).
+    pub fn field_force(&self) -> Vector3<f64> {
+        self.fields.force
     }
 
     /// Compression of the cup liner \[m\] (positive when pressed; catch scene with a liner
@@ -400,6 +449,22 @@ impl RapierBackend {
             st.wrench = self.sensor.measure(&st.wrench_true);
             self.scene.after_step(&self.arm.world, st.t, &x);
         }
+        let mut k = 0;
+        if let Some(ball) = self.scene.ball_position(&self.arm.world) {
+            self.signals[..3].copy_from_slice(ball.as_slice());
+            k = 3;
+        }
+        if !self.cfg.fields.is_empty() {
+            let st = &self.state;
+            let f = ForceField::total(
+                &self.cfg.fields,
+                st.t,
+                &st.tool_position,
+                &st.tool_linear_velocity,
+            );
+            self.fields.force = f;
+            self.signals[k..k + 3].copy_from_slice(f.as_slice());
+        }
         true
     }
 }
@@ -432,7 +497,17 @@ impl RobotBackend for RapierBackend {
             self.state.tau_applied[j] = self.tau_buf[j];
         }
         self.arm.apply_torques(&self.dynamics.model, &self.tau_buf);
-        let push = Push::total(&self.cfg.pushes, self.state.t);
+        let mut push = Push::total(&self.cfg.pushes, self.state.t);
+        if !self.cfg.fields.is_empty() {
+            // The field at the step's start (explicit; refresh computed it for this state).
+            let fs = &mut self.fields;
+            push += fs.force;
+            let data = &self.dynamics.data;
+            let fc = control_force(&data.jacobian, &self.tau_buf, &data.gravity);
+            fs.field_sq += fs.force.norm_squared();
+            fs.control_sq += fc.norm_squared();
+            fs.steps += 1;
+        }
         if push != Vector3::zeros() {
             let h = self.arm.bodies[self.tool_body];
             let p = gv(&self.state.tool_position);
@@ -461,13 +536,29 @@ impl RobotBackend for RapierBackend {
         self.scene = scene;
         self.sensor = Sensor::new(&self.cfg.sensor, self.cfg.dt, self.seed);
         self.steps = 0;
+        self.fields = FieldState::default();
         let n = self.spec.dofs();
         self.state = RobotState::zeros(n);
         self.refresh(false);
     }
 
     fn report(&self) -> SceneReport {
-        self.scene.report()
+        let mut r = self.scene.report();
+        if !self.cfg.fields.is_empty() {
+            let fs = &self.fields;
+            let n = fs.steps.max(1) as f64;
+            r.insert("field_rms_force_n".into(), Metric::Value((fs.field_sq / n).sqrt()));
+            r.insert("control_rms_force_n".into(), Metric::Value((fs.control_sq / n).sqrt()));
+        }
+        r
+    }
+
+    fn signal_names(&self) -> Vec<String> {
+        self.signal_names.clone()
+    }
+
+    fn signals(&self) -> &[f64] {
+        &self.signals
     }
 
     fn demonstrate(&mut self, request: &DemoRequest) -> Result<Demonstration, BackendError> {

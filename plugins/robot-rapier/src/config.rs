@@ -2,7 +2,7 @@
 //! of their scenes.
 
 use compliant_core::{BuildError, PerDof};
-use compliant_robot::{BackendContext, Push, RobotBackend, RobotBackendConfig};
+use compliant_robot::{BackendContext, ForceField, Push, RobotBackend, RobotBackendConfig};
 use serde::{Deserialize, Serialize};
 
 use crate::backend::{RapierBackend, Robot};
@@ -59,6 +59,11 @@ pub struct ArmConfig {
     pub sensor: SensorConfig,
     /// Force pulses on the tool point (paper V-B conditions D and E). Default none.
     pub pushes: Vec<Push>,
+    /// Force fields at the tool point (issue 12: the divergent field of Burdet et al. 2001 and
+    /// the velocity-dependent field), applied as an external force on the tool's body every
+    /// step from the state at the step's start; not part of the sensed wrench (like `pushes`).
+    /// Default none.
+    pub fields: Vec<ForceField>,
     /// The scene. Default empty.
     pub scene: SceneConfig,
 }
@@ -76,6 +81,7 @@ impl Default for ArmConfig {
             arm_collisions: true,
             sensor: SensorConfig::default(),
             pushes: Vec::new(),
+            fields: Vec::new(),
             scene: SceneConfig::Empty,
         }
     }
@@ -104,6 +110,9 @@ impl ArmConfig {
         self.sensor.validate("sensor")?;
         for (i, p) in self.pushes.iter().enumerate() {
             p.validate(&format!("pushes[{i}]"))?;
+        }
+        for (i, f) in self.fields.iter().enumerate() {
+            f.validate(&format!("fields[{i}]"))?;
         }
         Ok(())
     }

@@ -898,6 +898,14 @@ impl SceneState {
         r
     }
 
+    /// The ball's centre (world) now; `None` without a ball.
+    pub fn ball_position(&self, world: &PhysicsWorld) -> Option<Vector3<f64>> {
+        match self {
+            SceneState::Catch(c) => Some(nv(world.bodies[c.ball].translation())),
+            _ => None,
+        }
+    }
+
     /// The board's outward normal (world) now, for the tutor; `None` without a board.
     pub fn board_normal(&self, world: &PhysicsWorld) -> Option<Vector3<f64>> {
         match self {

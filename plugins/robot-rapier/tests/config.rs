@@ -23,6 +23,7 @@ fn shipped_kinds_load_and_build() {
         "type = \"rapier_sawyer\"\n[scene]\nkind = \"whiteboard\"\nheight_offset = 0.05\ntilt_deg = 10.0",
         "type = \"rapier_sawyer\"\n[scene]\nkind = \"whiteboard\"\n[scene.mount]\nkind = \"compliant\"\nnormal_stiffness = 2000.0\nnormal_damping = 50.0\ntorsion_stiffness = 50.0\ntorsion_damping = 1.0\ntorsion_axis = [0.0, 1.0, 0.0]\nboard_mass = 2.0",
         "type = \"rapier_sawyer\"\npushes = [{ start = 1.0, duration = 0.5, force = [0.0, 10.0, 0.0] }]",
+        "type = \"rapier_sawyer\"\nfields = [{ kind = \"divergent\", stiffness = 800.0, axis = [0.0, 1.0, 0.0], through = [0.6, 0.1, 0.2], window = { start = 0.5, end = 1.5 } }, { kind = \"velocity\", b = [[0.0, -15.0, 0.0], [15.0, 0.0, 0.0], [0.0, 0.0, 0.0]] }]",
     ] {
         let cfg = parse(text).unwrap_or_else(|e| panic!("{text}: {e}"));
         let b = cfg.build(&BackendContext::default()).unwrap_or_else(|e| panic!("{text}: {e}"));
@@ -72,6 +73,13 @@ fn bad_values_are_errors() {
         "type = \"rapier_sawyer\"\n[scene]\nkind = \"whiteboard\"\ncenter = [3.0, 0.0, 0.0]",
     );
     assert!(e.contains("scene.start") && e.contains("IK"), "{e}");
+    let e = build_err(
+        "type = \"rapier_sawyer\"\nfields = [{ kind = \"divergent\", stiffness = 100.0, axis = [0.0, 0.0, 0.0] }]",
+    );
+    assert!(e.contains("fields[0].axis"), "{e}");
+    let e = parse("type = \"rapier_sawyer\"\nfields = [{ kind = \"divergent\", stiffnes = 1.0, axis = [0.0, 1.0, 0.0] }]")
+        .unwrap_err();
+    assert!(e.contains("stiffnes"), "{e}");
 }
 
 /// Backends are `Send` (the runner moves them to worker threads).

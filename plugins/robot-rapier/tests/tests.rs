@@ -5,4 +5,5 @@ mod common;
 mod config;
 mod contact;
 mod determinism;
+mod field;
 mod plant;
