@@ -441,7 +441,6 @@ pub fn learn_skill(exp: &Experiment, i: usize) -> anyhow::Result<LearnedSkill> {
     columns.extend(dofs.iter().map(|d| format!("x_{d}")));
     columns.extend(dofs.iter().map(|d| format!("f_ext_{d}")));
     columns.extend(["tool_x", "tool_y", "tool_z", "pen_down"].map(String::from));
-    columns.extend(signal_names);
     let m = dofs.len();
     let per_demo: Vec<(Vec<f64>, Vec<Vec<f64>>)> = demos
         .iter()
