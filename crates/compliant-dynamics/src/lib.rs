@@ -79,5 +79,5 @@ pub use kinematics::{
 };
 pub use model::{
     Body, Collision, Frame, FrameKind, Geometry, Joint, JointKind, JointLimits, LockedJoint, Mimic,
-    Model, ModelOptions, Payload, ToolFrame,
+    Model, ModelOptions, Origin, Payload, ToolFrame,
 };

@@ -239,8 +239,34 @@ pub struct ModelOptions {
     pub armature: BTreeMap<String, f64>,
     /// Viscous friction \[Nm s/rad or N s/m\] per movable joint name; joints not listed get 0.
     pub damping: BTreeMap<String, f64>,
-    /// Gravity acceleration in the root-link frame \[m/s^2\].
+    /// Gravity acceleration in the model's frame \[m/s^2\] (the world; the root link's frame
+    /// when `base` is the identity).
     pub gravity: [f64; 3],
+    /// Placement of the URDF root link in the model's (world) frame: a fixed joint between the
+    /// world and the robot's base. Every pose, Jacobian and the gravity vector are then in world
+    /// axes. Default: the identity (the model frame is the root link's).
+    pub base: Origin,
+}
+
+/// A placement in URDF `<origin>` form.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Origin {
+    /// Position \[m\].
+    pub xyz: [f64; 3],
+    /// Orientation, URDF roll-pitch-yaw \[rad\] (`R = Rz(y) Ry(p) Rx(r)`).
+    pub rpy: [f64; 3],
+}
+
+impl Origin {
+    /// As an isometry.
+    pub fn to_isometry(&self) -> Isometry3<f64> {
+        let [r, p, y] = self.rpy;
+        Isometry3::from_parts(
+            nalgebra::Translation3::from(Vector3::from(self.xyz)),
+            nalgebra::UnitQuaternion::from_euler_angles(r, p, y),
+        )
+    }
 }
 
 impl Default for ModelOptions {
@@ -252,6 +278,7 @@ impl Default for ModelOptions {
             armature: BTreeMap::new(),
             damping: BTreeMap::new(),
             gravity: default_gravity(),
+            base: Origin::default(),
         }
     }
 }

@@ -1,7 +1,9 @@
 //! Robot descriptions shipped with the crate (embedded with `include_str!`, so binaries need no
 //! files): the Franka Panda ("FER") from `frankaemika/franka_description` and the Rethink Sawyer
-//! from `RethinkRobotics/sawyer_robot`, both Apache-2.0. Provenance, licences and notices are in
-//! `crates/compliant-dynamics/robots/` (`README.md`, `*/SOURCE.md`, `*/LICENSE*`, `*/NOTICE*`).
+//! from `RethinkRobotics/sawyer_robot`, both Apache-2.0, and the Universal Robots UR5e from
+//! `UniversalRobots/Universal_Robots_ROS2_Description`, BSD-3-Clause. Provenance, licences and
+//! notices are in `crates/compliant-dynamics/robots/` (`README.md`, `*/SOURCE.md`, `*/LICENSE*`,
+//! `*/NOTICE*`).
 
 use crate::error::ModelError;
 use crate::model::{Model, ModelOptions};
@@ -30,8 +32,16 @@ pub fn sawyer_urdf() -> &'static str {
     include_str!("../robots/sawyer/sawyer_no_pedestal.urdf")
 }
 
-/// Names accepted by [`builtin_urdf`]: `panda`, `panda_hand`, `panda_hand_sc`, `sawyer`.
-pub const BUILTIN_NAMES: [&str; 4] = ["panda", "panda_hand", "panda_hand_sc", "sawyer"];
+/// Universal Robots UR5e (`ur5e.urdf`): root `world`, 6 revolute joints `shoulder_pan_joint`,
+/// `shoulder_lift_joint`, `elbow_joint`, `wrist_1_joint`, `wrist_2_joint`, `wrist_3_joint`,
+/// flange frame `tool0`. Masses and centres of mass are Universal Robots' published figures; the
+/// inertia tensors are upstream's cylinder approximations (`robots/ur5e/SOURCE.md`).
+pub fn ur5e_urdf() -> &'static str {
+    include_str!("../robots/ur5e/ur5e.urdf")
+}
+
+/// Names accepted by [`builtin_urdf`]: `panda`, `panda_hand`, `panda_hand_sc`, `sawyer`, `ur5e`.
+pub const BUILTIN_NAMES: [&str; 5] = ["panda", "panda_hand", "panda_hand_sc", "sawyer", "ur5e"];
 
 /// The URDF text of a built-in robot by name (see [`BUILTIN_NAMES`]).
 pub fn builtin_urdf(name: &str) -> Option<&'static str> {
@@ -40,17 +50,19 @@ pub fn builtin_urdf(name: &str) -> Option<&'static str> {
         "panda_hand" => Some(panda_hand_urdf()),
         "panda_hand_sc" => Some(panda_hand_sc_urdf()),
         "sawyer" => Some(sawyer_urdf()),
+        "ur5e" => Some(ur5e_urdf()),
         _ => None,
     }
 }
 
 /// End (flange) frame of a built-in robot: `fer_link8` for the bare Panda, `fer_hand_tcp` with
-/// the hand, `right_hand` for the Sawyer.
+/// the hand, `right_hand` for the Sawyer, `tool0` for the UR5e.
 pub fn builtin_end_frame(name: &str) -> Option<&'static str> {
     match name {
         "panda" => Some("fer_link8"),
         "panda_hand" | "panda_hand_sc" => Some("fer_hand_tcp"),
         "sawyer" => Some("right_hand"),
+        "ur5e" => Some("tool0"),
         _ => None,
     }
 }
@@ -77,6 +89,14 @@ pub fn panda() -> Result<Model, ModelError> {
 /// Never for the shipped file.
 pub fn sawyer() -> Result<Model, ModelError> {
     Model::from_urdf_str(sawyer_urdf(), &sawyer_options())
+}
+
+/// The UR5e model with default options (6 DOF).
+///
+/// # Errors
+/// Never for the shipped file.
+pub fn ur5e() -> Result<Model, ModelError> {
+    Model::from_urdf_str(ur5e_urdf(), &ModelOptions::default())
 }
 
 /// Armature \[kg m^2\] and viscous damping \[Nm s/rad\] for simulating the Panda arm, per joint

@@ -267,6 +267,22 @@ fn build(
         });
     }
 
+    let [bx, by, bz] = options.base.xyz;
+    let [br, bp, byaw] = options.base.rpy;
+    if !options.base.xyz.iter().chain(options.base.rpy.iter()).all(|v| v.is_finite()) {
+        return Err(ModelError::InvalidOption {
+            option: "base",
+            name: "model".into(),
+            reason: "xyz and rpy must be finite",
+        });
+    }
+    // The root link's placement in the model's (world) frame, body 0: every placement below
+    // hangs on it, so the base pose is a fixed joint between the world and the URDF root.
+    let base = Se3 {
+        rotation: Rotation3::from_euler_angles(br, bp, byaw).into_inner(),
+        translation: Vector3::new(bx, by, bz),
+    };
+
     let mut out_joints: Vec<Joint> = Vec::new();
     let mut bodies: Vec<Body> = Vec::new();
     let mut inertias: Vec<Inertia> = Vec::new();
@@ -296,7 +312,7 @@ fn build(
         visited[li] = true;
         let link = &links[li];
         let (body, placement) = match parent_joint[li] {
-            None => (0, Se3::identity()),
+            None => (0, base),
             Some(ji) => {
                 let j = &joints[ji];
                 let lock = options.locked_joints.get(&j.name).copied();

@@ -2,9 +2,9 @@
 //! states of both robots (independent of the pinocchio oracle).
 
 use compliant_dynamics::{
-    DEFAULT_MIN_EIGEN_RATIO, Data, Model, ModelOptions, Payload, Reference, ToolFrame, cholesky,
-    compute_all_terms, coriolis_qd, crba, forward_dynamics, frame_jacobian, frame_jdot_qd,
-    frames_forward_kinematics, generalized_gravity, nonlinear_effects,
+    DEFAULT_MIN_EIGEN_RATIO, Data, Model, ModelOptions, Origin, Payload, Reference, ToolFrame,
+    cholesky, compute_all_terms, coriolis_qd, crba, forward_dynamics, frame_jacobian,
+    frame_jdot_qd, frames_forward_kinematics, generalized_gravity, nonlinear_effects,
     operational_space_inertia_pose, operational_space_inertia_position, rnea, robots,
 };
 use nalgebra::{DMatrix, DVector, Matrix3, Rotation3, Vector3};
@@ -51,6 +51,7 @@ pub fn models() -> Vec<(&'static str, Model)> {
             Model::from_urdf_str(robots::panda_hand_urdf(), &ModelOptions::default()).unwrap(),
         ),
         ("panda_armature", Model::from_urdf_str(robots::panda_urdf(), &armature).unwrap()),
+        ("ur5e", robots::ur5e().unwrap()),
     ]
 }
 
@@ -408,6 +409,53 @@ fn compute_all_terms_agrees_with_the_separate_algorithms() {
             let c = coriolis_qd(&model, &mut e, &q, &qd).clone();
             for j in 0..model.nv() {
                 assert!(rel(d.coriolis[j], c[j]) < 1e-12);
+            }
+        }
+    }
+}
+
+/// A base placement `B` is a fixed joint between the world and the URDF root: every frame moves
+/// to `B * X` (to 1e-12), the Jacobian's rows turn with `R_B`, `M` is unchanged, and the gravity
+/// torques under world gravity `g` equal those of the unplaced model under `R_B^T g` (the same
+/// gravity seen from the robot's base).
+#[test]
+fn base_placement_moves_every_frame_and_turns_gravity() {
+    for urdf in [robots::ur5e_urdf(), robots::sawyer_urdf()] {
+        let base = Origin { xyz: [0.3, -0.2, 0.75], rpy: [0.4, -0.3, 1.2] };
+        let placed_opts = ModelOptions { base, ..ModelOptions::default() };
+        let placed = Model::from_urdf_str(urdf, &placed_opts).unwrap();
+        let b = base.to_isometry();
+        let g_world = Vector3::new(0.0, 0.0, -9.81);
+        let g_root = b.rotation.inverse() * g_world;
+        let plain_opts = ModelOptions { gravity: g_root.into(), ..ModelOptions::default() };
+        let plain = Model::from_urdf_str(urdf, &plain_opts).unwrap();
+        let (mut dp, mut d0) = (Data::new(&placed), Data::new(&plain));
+        let mut rng = Lcg::new(9);
+        let frame = placed.frames().len() - 1;
+        for _ in 0..10 {
+            let (q, _, _) = rng.state(&placed);
+            frames_forward_kinematics(&placed, &mut dp, &q);
+            frames_forward_kinematics(&plain, &mut d0, &q);
+            for f in 0..placed.frames().len() {
+                let want = b * d0.frame_placements[f].to_isometry();
+                let got = dp.frame_placements[f].to_isometry();
+                assert!((got.translation.vector - want.translation.vector).norm() < 1e-12);
+                assert!(got.rotation.angle_to(&want.rotation) < 1e-12);
+            }
+            let gp = generalized_gravity(&placed, &mut dp, &q).clone();
+            let g0 = generalized_gravity(&plain, &mut d0, &q).clone();
+            assert!((&gp - &g0).amax() < 1e-10, "{gp} vs {g0}");
+            let mp = crba(&placed, &mut dp, &q).clone();
+            let m0 = crba(&plain, &mut d0, &q).clone();
+            assert!((&mp - &m0).amax() < 1e-12);
+            let jp = frame_jacobian(&placed, &mut dp, &q, frame, Reference::WorldAligned).clone();
+            let j0 = frame_jacobian(&plain, &mut d0, &q, frame, Reference::WorldAligned).clone();
+            let r = b.rotation.to_rotation_matrix().into_inner();
+            for c in 0..placed.nv() {
+                let lin: Vector3<f64> = r * j0.fixed_view::<3, 1>(0, c);
+                let ang: Vector3<f64> = r * j0.fixed_view::<3, 1>(3, c);
+                assert!((jp.fixed_view::<3, 1>(0, c) - lin).norm() < 1e-12);
+                assert!((jp.fixed_view::<3, 1>(3, c) - ang).norm() < 1e-12);
             }
         }
     }

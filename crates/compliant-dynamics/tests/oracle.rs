@@ -87,3 +87,8 @@ fn panda_matches_pinocchio_on_25_samples() {
 fn sawyer_matches_pinocchio_on_25_samples() {
     check_robot("sawyer_dynamics.json", robots::sawyer_urdf());
 }
+
+#[test]
+fn ur5e_matches_pinocchio_on_25_samples() {
+    check_robot("ur5e_dynamics.json", robots::ur5e_urdf());
+}

@@ -95,6 +95,11 @@ fn sawyer_gravity_mass_matrix_and_flange_match_source_md() {
 }
 
 #[test]
+fn ur5e_gravity_mass_matrix_and_tool0_match_source_md() {
+    assert_eq!(check("ur5e_reference_values.json", "ur5e/ur5e.urdf", robots::ur5e_urdf()), 2);
+}
+
+#[test]
 fn source_md_headline_gravity_torques() {
     // Quoted verbatim from shared/robots/panda/SOURCE.md and sawyer/SOURCE.md (1e-6 rounding).
     let panda = robots::panda().unwrap();

@@ -4,8 +4,7 @@ use std::sync::Arc;
 
 use compliant_core::{BuildError, Demonstration};
 use compliant_dynamics::{
-    Data, Model, ModelOptions, compute_all_terms, frame_placement, frames_forward_kinematics,
-    robots,
+    Data, Model, compute_all_terms, frame_placement, frames_forward_kinematics,
 };
 use compliant_robot::{
     ArmModel, BackendError, DemoRequest, ForceField, Metric, Push, RobotBackend, RobotSpec,
@@ -14,60 +13,12 @@ use compliant_robot::{
 use nalgebra::{DMatrix, DVector, Isometry3, Matrix6, Matrix6xX, Vector3, Vector6};
 use rapier3d_f64::prelude::*;
 
+use crate::arm::{ArmDescription, Robot};
 use crate::config::{ArmConfig, SceneConfig};
-use crate::scene::{self, SceneState};
+use crate::scene::{self, Scene};
 use crate::sensor::Sensor;
+use crate::tutor::{self, TutorConfig, TutorSetup};
 use crate::world::{ArmWorld, WorldSettings, gv};
-
-/// Which arm.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Robot {
-    /// Franka Panda with the Franka Hand (`fer_arm_hand_sc.urdf`, fingers locked at 0).
-    Panda,
-    /// Rethink Sawyer (`sawyer_no_pedestal.urdf`, `head_pan` locked at 0).
-    Sawyer,
-}
-
-/// The paper's catch pose `[0, -90, 0, 0, 0, 90, 45]` deg (Sec. V-A) with joint 4 moved to
-/// -4.5 deg, inside its limit `[-176, -4]` deg, and joint 6 to 94.5 deg so that the hand (and
-/// cup) axis stays exactly vertical (joints 2, 4 and 6 are parallel in this pose).
-pub const CATCH_POSE_DEG: [f64; 7] = [0.0, -90.0, 0.0, -4.5, 0.0, 94.5, 45.0];
-/// Panda "ready" pose \[deg\].
-pub const PANDA_READY_DEG: [f64; 7] = [0.0, -45.0, 0.0, -135.0, 0.0, 90.0, 45.0];
-/// Sawyer "neutral" pose (`named_poses.yaml`) \[rad\].
-pub const SAWYER_NEUTRAL_RAD: [f64; 7] = [0.0, -1.18, 0.0, 2.18, 0.0, 0.57, 3.3161];
-
-impl Robot {
-    fn name(self) -> &'static str {
-        match self {
-            Robot::Panda => "panda",
-            Robot::Sawyer => "sawyer",
-        }
-    }
-    fn urdf(self) -> &'static str {
-        match self {
-            Robot::Panda => robots::panda_hand_sc_urdf(),
-            Robot::Sawyer => robots::sawyer_urdf(),
-        }
-    }
-    fn flange(self) -> &'static str {
-        match self {
-            Robot::Panda => "fer_hand_tcp",
-            Robot::Sawyer => "right_hand",
-        }
-    }
-    fn base_options(self) -> ModelOptions {
-        match self {
-            Robot::Panda => {
-                let mut o = ModelOptions::default();
-                o.locked_joints.insert("fer_finger_joint1".into(), 0.0);
-                o.locked_joints.insert("fer_finger_joint2".into(), 0.0);
-                o
-            }
-            Robot::Sawyer => robots::sawyer_options(),
-        }
-    }
-}
 
 /// Model quantities of the arm at the backend's current state (updated after every step).
 #[derive(Debug, Clone)]
@@ -113,30 +64,32 @@ impl ArmModel for ArmDynamics {
     }
 }
 
-/// A rapier-simulated arm in a scene. Built by [`crate::RapierPandaConfig`] or
-/// [`crate::RapierSawyerConfig`].
+/// A rapier-simulated arm in a scene. Built by [`crate::RapierPandaConfig`],
+/// [`crate::RapierSawyerConfig`] or [`crate::RapierUrdfConfig`].
 pub struct RapierBackend {
-    pub(crate) robot: Robot,
-    pub(crate) cfg: ArmConfig,
-    pub(crate) seed: u64,
-    pub(crate) dynamics: ArmDynamics,
-    pub(crate) spec: RobotSpec,
-    pub(crate) state: RobotState,
-    pub(crate) arm: ArmWorld,
-    pub(crate) scene: SceneState,
-    pub(crate) sensor: Sensor,
-    pub(crate) q0: Vec<f64>,
-    pub(crate) tool_body: usize,
-    pub(crate) tool_in_body: Isometry3<f64>,
-    pub(crate) q_buf: Vec<f64>,
-    pub(crate) qd_buf: Vec<f64>,
-    pub(crate) tau_buf: Vec<f64>,
-    pub(crate) steps: u64,
-    pub(crate) fields: FieldState,
+    /// Robot name, backend name, where the model came from.
+    name: String,
+    backend: &'static str,
+    cfg: ArmConfig,
+    seed: u64,
+    dynamics: ArmDynamics,
+    spec: RobotSpec,
+    state: RobotState,
+    arm: ArmWorld,
+    scene: Box<dyn Scene>,
+    sensor: Sensor,
+    q0: Vec<f64>,
+    tool_body: usize,
+    tool_in_body: Isometry3<f64>,
+    q_buf: Vec<f64>,
+    qd_buf: Vec<f64>,
+    tau_buf: Vec<f64>,
+    steps: u64,
+    fields: FieldState,
     /// Names of the per-tick signals ([`RobotBackend::signal_names`]).
-    pub(crate) signal_names: Vec<String>,
+    signal_names: Vec<String>,
     /// Their values at the current state.
-    pub(crate) signals: Vec<f64>,
+    signals: Vec<f64>,
 }
 
 /// The force fields' running state: the force at the current state (what acts during the next
@@ -173,7 +126,7 @@ fn control_force(j: &Matrix6xX<f64>, tau: &[f64], g: &DVector<f64>) -> Vector3<f
 impl std::fmt::Debug for RapierBackend {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("RapierBackend")
-            .field("robot", &self.robot)
+            .field("robot", &self.name)
             .field("t", &self.state.t)
             .finish_non_exhaustive()
     }
@@ -184,42 +137,86 @@ fn model_error(what: &str, e: impl std::fmt::Display) -> BuildError {
 }
 
 impl RapierBackend {
-    /// Build `robot` with `cfg`; `seed` drives sensor noise and tutor variation.
+    /// Build the preset `robot` with `cfg`; `seed` drives sensor noise and tutor variation.
     ///
     /// # Errors
     /// [`BuildError`] naming the offending field.
     pub fn new(robot: Robot, cfg: &ArmConfig, seed: u64) -> Result<Self, BuildError> {
         cfg.validate()?;
+        let desc = ArmDescription::preset(robot, cfg)?;
+        Self::from_description(desc, cfg, seed)
+    }
+
+    /// Build the arm `desc` with `cfg` (validated by the caller).
+    pub(crate) fn from_description(
+        desc: ArmDescription,
+        cfg: &ArmConfig,
+        seed: u64,
+    ) -> Result<Self, BuildError> {
         scene::validate(&cfg.scene)?;
-        let what = format!("built-in {} model", robot.name());
-        let mut opts = robot.base_options();
-        let bare = Model::from_urdf_str(robot.urdf(), &opts).map_err(|e| model_error(&what, e))?;
+        let what = desc.source.as_str();
+        let mut opts = desc.options.clone();
+        let bare = Model::from_urdf_str(&desc.urdf, &opts).map_err(|e| model_error(what, e))?;
         let n = bare.nv();
+        if n == 0 {
+            return Err(BuildError::invalid(
+                "urdf",
+                format!("{what}: the arm has no movable joint"),
+            ));
+        }
+        for j in opts.locked_joints.keys() {
+            if !bare.locked_joints().iter().any(|l| &l.name == j) {
+                return Err(BuildError::invalid(
+                    format!("locked_joints.{j}"),
+                    format!("{what} has no movable joint `{j}`"),
+                ));
+            }
+        }
+        if bare.frame_id(&desc.flange).is_none() {
+            return Err(BuildError::invalid(
+                "tool_frame",
+                format!("{what} has no frame `{}`", desc.flange),
+            ));
+        }
         let arm = cfg.armature.expand_non_negative("armature", n)?;
         let damp = cfg.damping.expand_non_negative("damping", n)?;
         for (j, joint) in bare.joints().iter().enumerate() {
             opts.armature.insert(joint.name.clone(), arm[j]);
             opts.damping.insert(joint.name.clone(), damp[j]);
         }
-        let tool_name = scene::add_tool(&cfg.scene, robot.flange(), &mut opts);
+        let tool_name = scene::add_tool(&cfg.scene, &desc.flange, &mut opts);
         let model =
-            Arc::new(Model::from_urdf_str(robot.urdf(), &opts).map_err(|e| model_error(&what, e))?);
-        let frame = model.require_frame(&tool_name).map_err(|e| model_error(&what, e))?;
+            Arc::new(Model::from_urdf_str(&desc.urdf, &opts).map_err(|e| model_error(what, e))?);
+        let frame = model.require_frame(&tool_name).map_err(|e| model_error(what, e))?;
         let mut data = Data::new(&model);
 
+        // The home pose: the preset's, or all zeros moved into the limits.
+        let home: Vec<f64> = match &desc.home {
+            Some(h) => h.clone(),
+            None => model
+                .joints()
+                .iter()
+                .map(|j| 0.0f64.clamp(j.limits.lower, j.limits.upper))
+                .collect(),
+        };
         let q0: Vec<f64> = match &cfg.q0_deg {
             Some(q) => {
                 BuildError::check_len("q0_deg", n, q.len())?;
                 q.iter().map(|d| d.to_radians()).collect()
             }
-            None => match (&cfg.scene, robot) {
-                (SceneConfig::CatchBall(_), _) if robot == Robot::Panda => {
-                    CATCH_POSE_DEG.iter().map(|d| d.to_radians()).collect()
-                }
-                (SceneConfig::Whiteboard(w), _) => {
+            None => match &cfg.scene {
+                SceneConfig::CatchBall(_) => desc.catch_pose.clone().unwrap_or(home),
+                SceneConfig::Whiteboard(w) => {
+                    let mut seeds = desc.ik_seeds.clone();
+                    if seeds.is_empty() {
+                        seeds.push(home);
+                    }
+                    for (i, s) in seeds.iter().enumerate() {
+                        BuildError::check_len(&format!("ik_seeds_deg[{i}]"), n, s.len())?;
+                    }
                     let n_out = w.surface_normal().into_inner();
                     let target = w.start_point() + n_out * w.hover;
-                    crate::ik::solve(&model, &mut data, frame, &target, &(-n_out), robot)
+                    crate::ik::solve(&model, &mut data, frame, &target, &(-n_out), &seeds)
                         .ok_or_else(|| {
                             BuildError::invalid(
                                 "scene.start",
@@ -231,8 +228,7 @@ impl RapierBackend {
                             )
                         })?
                 }
-                (_, Robot::Panda) => PANDA_READY_DEG.iter().map(|d| d.to_radians()).collect(),
-                (_, Robot::Sawyer) => SAWYER_NEUTRAL_RAD.to_vec(),
+                SceneConfig::Empty => home,
             },
         };
         for (j, joint) in model.joints().iter().enumerate() {
@@ -251,8 +247,9 @@ impl RapierBackend {
             }
         }
 
+        let name = if desc.name.is_empty() { model.name().to_owned() } else { desc.name };
         let spec = RobotSpec {
-            name: robot.name().to_owned(),
+            name: name.clone(),
             joints: model.joints().iter().map(|j| j.name.clone()).collect(),
             position_limits: model
                 .joints()
@@ -278,7 +275,8 @@ impl RapierBackend {
         }
         let signals = vec![0.0; signal_names.len()];
         let mut b = RapierBackend {
-            robot,
+            name,
+            backend: desc.backend,
             cfg: cfg.clone(),
             seed,
             dynamics,
@@ -309,7 +307,7 @@ impl RapierBackend {
         frame: usize,
         tool_body: usize,
         tool_in_body: &Isometry3<f64>,
-    ) -> (ArmWorld, SceneState) {
+    ) -> (ArmWorld, Box<dyn Scene>) {
         let settings = WorldSettings {
             dt: cfg.dt,
             substeps: cfg.substeps,
@@ -397,25 +395,12 @@ impl RapierBackend {
     /// Compression of the cup liner \[m\] (positive when pressed; catch scene with a liner
     /// only), as of the last step.
     pub fn liner_compression(&self) -> Option<f64> {
-        match &self.scene {
-            SceneState::Catch(c) if c.liner.is_some() => Some(c.liner_compression),
-            _ => None,
-        }
+        self.scene.liner_compression()
     }
 
     /// Pose of the board's surface (whiteboard scene only).
     pub fn board_pose(&self) -> Option<Isometry3<f64>> {
-        match &self.scene {
-            SceneState::Board(b) => {
-                Some(crate::world::npose(self.arm.world.bodies[b.board].position()))
-            }
-            _ => None,
-        }
-    }
-
-    /// Outward normal of the board now (whiteboard scene only).
-    pub(crate) fn board_normal(&self) -> Option<Vector3<f64>> {
-        self.scene.board_normal(&self.arm.world)
+        self.scene.board_pose(&self.arm.world)
     }
 
     /// Read the plant, update the model quantities, the tool kinematics and the wrench.
@@ -438,7 +423,7 @@ impl RapierBackend {
         st.tool_linear_velocity = twist.fixed_rows::<3>(0).into_owned();
         st.tool_angular_velocity = twist.fixed_rows::<3>(3).into_owned();
         if after_step {
-            let (f, t) = scene::contact_wrench(
+            let (f, t) = crate::contact::contact_wrench(
                 &self.arm.world,
                 self.scene.tool_colliders(),
                 &st.tool_position,
@@ -562,13 +547,24 @@ impl RobotBackend for RapierBackend {
     }
 
     fn demonstrate(&mut self, request: &DemoRequest) -> Result<Demonstration, BackendError> {
-        crate::tutor::demonstrate(self, request)
+        tutor::check(request)?;
+        let cfg = match &self.cfg.scene {
+            SceneConfig::Whiteboard(w) => w.tutor.clone(),
+            _ => TutorConfig::default(),
+        };
+        self.reset();
+        let setup = TutorSetup {
+            cfg,
+            posture: self.q0.clone(),
+            seed: self.seed,
+            normal: self.scene.surface_normal(&self.arm.world),
+        };
+        let demo = tutor::demonstrate(self, &setup, request)?;
+        self.reset();
+        Ok(demo)
     }
 
     fn name(&self) -> &'static str {
-        match self.robot {
-            Robot::Panda => "rapier_panda",
-            Robot::Sawyer => "rapier_sawyer",
-        }
+        self.backend
     }
 }

@@ -1,11 +1,15 @@
-//! Configuration of the rapier backends (`type = "rapier_panda"`, `type = "rapier_sawyer"`) and
-//! of their scenes.
+//! Configuration of the rapier backends (`type = "rapier_panda"`, `type = "rapier_sawyer"`,
+//! `type = "rapier_urdf"`) and of their scenes.
+
+use std::collections::BTreeMap;
 
 use compliant_core::{BuildError, PerDof};
+use compliant_dynamics::Origin;
 use compliant_robot::{BackendContext, ForceField, Push, RobotBackend, RobotBackendConfig};
 use serde::{Deserialize, Serialize};
 
-use crate::backend::{RapierBackend, Robot};
+use crate::arm::{ArmDescription, Robot};
+use crate::backend::RapierBackend;
 use crate::scene::{CatchBallConfig, WhiteboardConfig};
 use crate::sensor::SensorConfig;
 
@@ -22,11 +26,31 @@ pub enum SceneConfig {
     Whiteboard(Box<WhiteboardConfig>),
 }
 
-/// Everything both rapier robots share. Each field's default is documented; robot-dependent
+/// Everything the rapier robots share. Each field's default is documented; robot-dependent
 /// defaults (`q0_deg`) are resolved in `build`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ArmConfig {
+    /// The arm's URDF (`rapier_urdf` only, required): a file path, relative to the experiment
+    /// file's directory, or `builtin:<name>` for a description shipped with
+    /// `compliant-dynamics` (`builtin:ur5e`). Effort, velocity and position limits, masses and
+    /// inertias come from it.
+    pub urdf: Option<String>,
+    /// The URDF frame the scene's tool (pen, cup) hangs on and that free space and force fields
+    /// act at (`rapier_urdf`: required, e.g. `tool0`; presets: default `fer_hand_tcp`, `right_hand`).
+    pub tool_frame: Option<String>,
+    /// Robot name in outputs and the skill database (`rapier_urdf` only; default the URDF's
+    /// `<robot name>`).
+    pub name: Option<String>,
+    /// Placement of the URDF's root link in the world (`xyz` \[m\], `rpy` \[rad\]). Default the
+    /// identity. Gravity stays along world -z.
+    pub base: Origin,
+    /// Joints held fixed at a position \[rad or m\] (added to a preset's: the Panda's fingers, the
+    /// Sawyer's `head_pan`).
+    pub locked_joints: BTreeMap<String, f64>,
+    /// Start poses \[deg\] for the whiteboard's inverse kinematics, tried in order (default: the
+    /// preset's; `rapier_urdf`: the start pose `q0` of the empty scene).
+    pub ik_seeds_deg: Vec<Vec<f64>>,
     /// Control and simulation period \[s\]. Default 0.001 (paper Sec. V-A: "time step 1.0 ms").
     pub dt: f64,
     /// rapier solver substeps per step (`IntegrationParameters::num_solver_iterations`).
@@ -71,6 +95,12 @@ pub struct ArmConfig {
 impl Default for ArmConfig {
     fn default() -> Self {
         Self {
+            urdf: None,
+            tool_frame: None,
+            name: None,
+            base: Origin::default(),
+            locked_joints: BTreeMap::new(),
+            ik_seeds_deg: Vec::new(),
             dt: 0.001,
             substeps: 1,
             q0_deg: None,
@@ -107,6 +137,21 @@ impl ArmConfig {
             ));
         }
         BuildError::check_positive("effort_limit_scale", self.effort_limit_scale)?;
+        for (k, v) in [("base.xyz", self.base.xyz), ("base.rpy", self.base.rpy)] {
+            if v.iter().any(|x| !x.is_finite()) {
+                return Err(BuildError::invalid(k, "must be finite"));
+            }
+        }
+        for (j, q) in &self.locked_joints {
+            if !q.is_finite() {
+                return Err(BuildError::invalid(format!("locked_joints.{j}"), "must be finite"));
+            }
+        }
+        for (i, s) in self.ik_seeds_deg.iter().enumerate() {
+            if s.iter().any(|x| !x.is_finite()) {
+                return Err(BuildError::invalid(format!("ik_seeds_deg[{i}]"), "must be finite"));
+            }
+        }
         self.sensor.validate("sensor")?;
         for (i, p) in self.pushes.iter().enumerate() {
             p.validate(&format!("pushes[{i}]"))?;
@@ -147,6 +192,32 @@ impl RapierSawyerConfig {
     /// [`BuildError`] naming the offending field.
     pub fn build_backend(&self, ctx: &BackendContext) -> Result<RapierBackend, BuildError> {
         RapierBackend::new(Robot::Sawyer, &self.0, ctx.seed)
+    }
+}
+
+/// Any URDF arm simulated in rapier: `type = "rapier_urdf"`, with `urdf` and `tool_frame`
+/// required. Fields are those of [`ArmConfig`]; `rapier_panda` and `rapier_sawyer` are presets
+/// of it (their URDF, flange, locked joints and start poses filled in).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[serde(transparent)]
+pub struct RapierUrdfConfig(pub ArmConfig);
+
+impl RapierUrdfConfig {
+    /// Build the concrete backend; relative `urdf` paths are resolved against `ctx.base_dir`.
+    ///
+    /// # Errors
+    /// [`BuildError`] naming the offending field.
+    pub fn build_backend(&self, ctx: &BackendContext) -> Result<RapierBackend, BuildError> {
+        self.0.validate()?;
+        let desc = ArmDescription::from_config(&self.0, &ctx.base_dir)?;
+        RapierBackend::from_description(desc, &self.0, ctx.seed)
+    }
+}
+
+#[typetag::serde(name = "rapier_urdf")]
+impl RobotBackendConfig for RapierUrdfConfig {
+    fn build(&self, ctx: &BackendContext) -> Result<Box<dyn RobotBackend>, BuildError> {
+        Ok(Box::new(self.build_backend(ctx)?))
     }
 }
 

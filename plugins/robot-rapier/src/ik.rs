@@ -6,35 +6,23 @@ use compliant_dynamics::{
 };
 use nalgebra::{DVector, Matrix6, Vector3, Vector6};
 
-use crate::backend::{Robot, SAWYER_NEUTRAL_RAD};
-
-/// Joint positions putting frame `frame` at `target` with its z axis along `z_dir`, or `None`
-/// if no seed converges to 0.1 mm and 1 mrad within the joint limits.
+/// Joint positions putting frame `frame` at `target` with its z axis along `z_dir`, starting
+/// from each of `seeds` in turn, or `None` if no seed converges to 0.1 mm and 1 mrad within the
+/// joint limits.
 pub(crate) fn solve(
     model: &Model,
     data: &mut Data,
     frame: usize,
     target: &Vector3<f64>,
     z_dir: &Vector3<f64>,
-    robot: Robot,
+    seeds: &[Vec<f64>],
 ) -> Option<Vec<f64>> {
     let z_dir = z_dir.normalize();
-    let seeds: Vec<Vec<f64>> = match robot {
-        Robot::Sawyer => vec![
-            SAWYER_NEUTRAL_RAD.to_vec(),
-            vec![0.0, -0.6, 0.0, 1.6, 0.0, -1.0, 3.3161],
-            vec![0.5, -0.8, 0.0, 1.8, 0.0, 0.5, 3.3161],
-            vec![-0.5, -0.8, 0.0, 1.8, 0.0, 0.5, 3.3161],
-        ],
-        Robot::Panda => {
-            vec![crate::backend::PANDA_READY_DEG.iter().map(|d| d.to_radians()).collect()]
-        }
-    };
     let n = model.nv();
     let lo = model.lower_limits();
     let hi = model.upper_limits();
     for seed in seeds {
-        let mut q = DVector::from_vec(seed);
+        let mut q = DVector::from_column_slice(seed);
         for _ in 0..300 {
             forward_kinematics(model, data, q.as_slice());
             let x = frame_placement(model, data, frame);

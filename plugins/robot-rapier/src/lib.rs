@@ -1,4 +1,5 @@
-//! rapier-simulated Panda and Sawyer backends with contact scenes and a simulated tutor.
+//! rapier-simulated arms (any URDF: `rapier_urdf`; presets `rapier_panda`, `rapier_sawyer`) with
+//! contact scenes, force fields and a simulated tutor.
 //!
 //! # Design
 //! - **One model, two uses.** The arm is built as a rapier reduced-coordinate multibody from
@@ -17,9 +18,14 @@
 //! - **Determinism.** The world is rebuilt from the config on [`RobotBackend::reset`](compliant_robot::RobotBackend::reset); rapier is
 //!   run single-threaded; noise and tutor variation come from ChaCha8 seeded by the run seed:
 //!   same config and seed, bit-identical trajectories.
-//! - **Scenes** ([`SceneConfig`]): `catch_ball` ([`CatchBallConfig`], a cup with a compliant
-//!   liner, [`CupLiner`]) and `whiteboard` ([`WhiteboardConfig`]), documented with their
-//!   physical parameters in `docs/scenes.md`.
+//! - **Any arm.** `rapier_urdf` builds the plant and the controller's model from a URDF file
+//!   (or a description shipped with `compliant-dynamics`, e.g. `builtin:ur5e`) with a tool
+//!   frame, base pose and locked joints; `rapier_panda` and `rapier_sawyer` are presets of it.
+//! - **Scenes** ([`SceneConfig`], one module per scene behind one internal trait): `empty` (free
+//!   space), `catch_ball` ([`CatchBallConfig`], a cup with a compliant liner, [`CupLiner`]) and
+//!   `whiteboard` ([`WhiteboardConfig`]), documented with their physical parameters in
+//!   `docs/scenes.md`; force fields (`compliant_robot::ForceField`) at the tool in any scene.
+//! - **Tutor.** The simulated tutor drives the backend through the `RobotBackend` trait only.
 //!
 //! # Example
 //! ```
@@ -32,18 +38,19 @@
 //! ```
 #![warn(missing_docs)]
 
+mod arm;
 mod backend;
 mod config;
+mod contact;
 mod ik;
 mod scene;
 mod sensor;
 mod tutor;
 mod world;
 
-pub use backend::{
-    ArmDynamics, CATCH_POSE_DEG, PANDA_READY_DEG, RapierBackend, Robot, SAWYER_NEUTRAL_RAD,
-};
-pub use config::{ArmConfig, RapierPandaConfig, RapierSawyerConfig, SceneConfig};
+pub use arm::{CATCH_POSE_DEG, PANDA_READY_DEG, Robot, SAWYER_NEUTRAL_RAD};
+pub use backend::{ArmDynamics, RapierBackend};
+pub use config::{ArmConfig, RapierPandaConfig, RapierSawyerConfig, RapierUrdfConfig, SceneConfig};
 pub use scene::{BoardMount, CatchBallConfig, CupLiner, WhiteboardConfig};
 pub use sensor::SensorConfig;
 pub use tutor::TutorConfig;

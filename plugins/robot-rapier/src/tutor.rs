@@ -14,6 +14,11 @@
 //! contact force, the same quantities a kinesthetic demonstration records. Seeded variation
 //! (speed, force scale, a smooth path offset in the board plane) makes several demonstrations
 //! differ like a human's would.
+//!
+//! # Interface
+//! The tutor drives any [`RobotBackend`] through the trait alone (`state`, `model`, `spec`,
+//! `step`, `name`); what it needs from the scene comes in a [`TutorSetup`] (its gains, the
+//! posture to hold, the seed, the board normal). The backend resets itself before and after.
 
 use compliant_core::Demonstration;
 use compliant_robot::{BackendError, DemoRequest, RobotBackend};
@@ -22,8 +27,18 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use crate::backend::RapierBackend;
-use crate::config::SceneConfig;
+/// What the tutor needs besides the backend's trait: given by the backend, after its reset.
+#[derive(Debug, Clone)]
+pub(crate) struct TutorSetup {
+    /// Gains and variation.
+    pub cfg: TutorConfig,
+    /// Joint posture held in the null space \[rad\] (the start pose).
+    pub posture: Vec<f64>,
+    /// The backend's seed (mixed with the request's).
+    pub seed: u64,
+    /// Outward normal of the board (world), `None` without a board (then no pressing).
+    pub normal: Option<Vector3<f64>>,
+}
 
 /// Gains and variation of the simulated tutor.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -92,7 +107,9 @@ fn sample(req: &DemoRequest, t: f64) -> (Vector3<f64>, Vector3<f64>, f64) {
     (req.path[k - 1] + (req.path[k] - req.path[k - 1]) * s, v, f)
 }
 
-fn check(req: &DemoRequest) -> Result<(), BackendError> {
+/// Check a request: at least two samples, equal lengths, `t` from 0 strictly increasing, finite
+/// values and non-negative press forces.
+pub(crate) fn check(req: &DemoRequest) -> Result<(), BackendError> {
     let n = req.t.len();
     if n < 2 || req.path.len() != n || req.press_force.len() != n {
         return Err(BackendError::InvalidRequest { sample: n });
@@ -153,15 +170,15 @@ struct Tutor {
 impl Tutor {
     fn torque(
         &mut self,
-        b: &RapierBackend,
+        b: &dyn RobotBackend,
         x_d: &Vector3<f64>,
         v_d: &Vector3<f64>,
         press: f64,
         normal: Option<Vector3<f64>>,
     ) -> &DVector<f64> {
         let c = &self.cfg;
-        let st = &b.state;
-        let data = b.dynamics.data();
+        let st = b.state();
+        let model = b.model();
         let e = x_d - st.tool_position;
         let ev = v_d - st.tool_linear_velocity;
         let mut f = c.stiffness * e + c.damping * ev;
@@ -169,7 +186,7 @@ impl Tutor {
             Some(n) if press > 0.0 => {
                 let p = Matrix3::identity() - n * n.transpose();
                 let f_meas = n.dot(&st.wrench.fixed_rows::<3>(0).into_owned());
-                self.integral += (press - f_meas) * b.cfg.dt;
+                self.integral += (press - f_meas) * b.spec().dt;
                 let f_cmd = (press + c.force_integral_gain * self.integral).max(0.0);
                 f = p * f - n * f_cmd - n * (c.normal_damping * n.dot(&st.tool_linear_velocity));
             }
@@ -180,12 +197,12 @@ impl Tutor {
         let mut w = Vector6::zeros();
         w.fixed_rows_mut::<3>(0).copy_from(&f);
         w.fixed_rows_mut::<3>(3).copy_from(&m);
-        let j = &data.jacobian;
+        let j = model.tool_jacobian();
         let tau0: DVector<f64> =
             c.posture_stiffness * (&self.q_ref - &st.q) - c.posture_damping * &st.qd;
         let jjt: Matrix6<f64> = j * j.transpose() + Matrix6::identity() * 1e-4;
         let y = jjt.lu().solve(&(j * &tau0)).unwrap_or_else(Vector6::zeros);
-        self.tau = j.transpose() * w + &data.nle + tau0 - j.transpose() * y;
+        self.tau = j.transpose() * w + model.bias() + tau0 - j.transpose() * y;
         &self.tau
     }
 }
@@ -195,43 +212,41 @@ fn min_jerk(s: f64) -> (f64, f64) {
     (s * s * s * (10.0 - 15.0 * s + 6.0 * s * s), 30.0 * s * s * (1.0 - s) * (1.0 - s))
 }
 
-/// Run one demonstration on `b` (reset before and after).
+/// Run one demonstration on `b`, which the caller has just reset (and resets afterwards).
 pub(crate) fn demonstrate(
-    b: &mut RapierBackend,
+    b: &mut dyn RobotBackend,
+    setup: &TutorSetup,
     req: &DemoRequest,
 ) -> Result<Demonstration, BackendError> {
     check(req)?;
-    let cfg = match &b.cfg.scene {
-        SceneConfig::Whiteboard(w) => w.tutor.clone(),
-        _ => TutorConfig::default(),
-    };
-    b.reset();
-    let normal = b.board_normal();
+    let cfg = &setup.cfg;
+    let normal = setup.normal;
     if normal.is_none() && req.press_force.iter().any(|f| *f > 0.0) {
         return Err(BackendError::Unsupported);
     }
-    let mut rng = ChaCha8Rng::seed_from_u64(req.seed.wrapping_mul(0x9e37_79b9_7f4a_7c15) ^ b.seed);
+    let mut rng =
+        ChaCha8Rng::seed_from_u64(req.seed.wrapping_mul(0x9e37_79b9_7f4a_7c15) ^ setup.seed);
     let speed = 1.0 + cfg.speed_variation * rng.random_range(-1.0..1.0);
     let force_k = 1.0 + cfg.force_variation * rng.random_range(-1.0..1.0);
     let noise = PathNoise::new(&mut rng, cfg.path_noise_m, &normal.unwrap_or_else(Vector3::z));
-    let dt = b.cfg.dt;
+    let dt = b.spec().dt;
     let mut tutor = Tutor {
         cfg: cfg.clone(),
-        q_ref: DVector::from_column_slice(&b.q0),
-        r_ref: b.state.tool_orientation,
+        q_ref: DVector::from_column_slice(&setup.posture),
+        r_ref: b.state().tool_orientation,
         integral: 0.0,
-        tau: DVector::zeros(b.spec.dofs()),
+        tau: DVector::zeros(b.spec().dofs()),
     };
 
     // Approach (not recorded): minimum-jerk move to the first point.
-    let x0 = b.state.tool_position;
+    let x0 = b.state().tool_position;
     let x1 = req.path[0];
     let n_app = (cfg.approach_s / dt).ceil() as usize;
     for k in 0..n_app {
         let (s, ds) = min_jerk((k + 1) as f64 / n_app as f64);
         let x_d = x0 + (x1 - x0) * s;
         let v_d = (x1 - x0) * (ds / cfg.approach_s);
-        let tau = tutor.torque(b, &x_d, &v_d, 0.0, normal).clone();
+        let tau = tutor.torque(&*b, &x_d, &v_d, 0.0, normal).clone();
         b.step(&tau)?;
     }
 
@@ -241,21 +256,20 @@ pub(crate) fn demonstrate(
     let mut t = Vec::with_capacity(steps);
     let mut pos = DMatrix::zeros(steps, 3);
     let mut force = DMatrix::zeros(steps, 3);
-    let t_start = b.state.t;
+    let t_start = b.state().t;
     for k in 0..steps {
         let tk = k as f64 * dt;
         let (x, v, f) = sample(req, tk * speed);
         let (dx, dv) = noise.at(tk);
         t.push(tk);
         for a in 0..3 {
-            pos[(k, a)] = b.state.tool_position[a];
-            force[(k, a)] = b.state.wrench[a];
+            pos[(k, a)] = b.state().tool_position[a];
+            force[(k, a)] = b.state().wrench[a];
         }
-        let tau = tutor.torque(b, &(x + dx), &(v * speed + dv), f * force_k, normal).clone();
+        let tau = tutor.torque(&*b, &(x + dx), &(v * speed + dv), f * force_k, normal).clone();
         b.step(&tau)?;
     }
-    debug_assert!(b.state.t > t_start);
-    b.reset();
+    debug_assert!(b.state().t > t_start);
     Ok(Demonstration {
         source: format!("tutor:{}:{}", b.name(), req.seed),
         dofs: vec!["x".into(), "y".into(), "z".into()],
