@@ -674,11 +674,6 @@ pub fn run_trial(
     // Reproductions: `iterations` of them, each starting from the profiles the previous one
     // learned (Algorithm 1's skill refinement); the outputs are those of the last one.
     let mut tool: Vec<[f64; 3]> = Vec::with_capacity(ticks);
-    // The backend's own per-tick signals (ball position, applied force field), sampled with the
-    // tool position: the state each row's tick started from.
-    let signal_names = backend.signal_names();
-    let nsig = signal_names.len();
-    let mut signals: Vec<f64> = Vec::with_capacity(ticks * nsig);
     let mut error = None;
     let mut learned = None;
     let mut per_iteration = Vec::new();
@@ -697,15 +692,12 @@ pub fn run_trial(
                 .map_err(|e| anyhow!("iteration {it}: loading the learned profiles: {e}"))?;
         }
         tool.clear();
-        signals.clear();
         for _ in 0..ticks {
             let p = backend.state().tool_position;
             tool.push([p.x, p.y, p.z]);
-            signals.extend_from_slice(backend.signals());
             if let Err(e) = lp.tick(backend.as_mut()) {
                 error = Some(format!("iteration {it}, t = {:.3} s: {e}", backend.state().t));
                 tool.pop();
-                signals.truncate(tool.len() * nsig);
                 break;
             }
         }
@@ -732,7 +724,6 @@ pub fn run_trial(
     // The per-tick series.
     let mut columns = rec.column_names(&dofs, &spec.joints);
     columns.extend(["tool_x", "tool_y", "tool_z", "pen_down"].map(String::from));
-    columns.extend(signal_names);
     let ds = &skill.demo_series;
     let scale = skill.motion.duration / ds.col("t").last().copied().unwrap_or(1.0).max(1e-9);
     let (dt_s, dpen): (Vec<f64>, Vec<f64>) =
@@ -745,7 +736,6 @@ pub fn run_trial(
         r.extend(tool[k]);
         let t = row[0];
         r.push(if interp(&dt_s, &dpen, t) > 0.5 { 1.0 } else { 0.0 });
-        r.extend_from_slice(&signals[k * nsig..(k + 1) * nsig]);
         if k % every == 0 {
             rows.push(r.clone());
         }
