@@ -124,3 +124,26 @@ fn write_every_glyph_under_1_cm_rmse_with_pen_contact_kept() {
         assert!(t.tool_rmse.iter().all(|e| *e < 0.01), "{}: {:?}", t.condition, t.tool_rmse);
     }
 }
+
+/// Issue 15.1: a line drawn by a third arm through `rapier_urdf` (the UR5e of
+/// `draw_line_ur5e.toml`, the draw_line experiment with only the robot swapped) keeps pen
+/// contact over 90 % of the stroke with a tool-position RMSE (3-D, against the mean
+/// demonstration) under 1 cm, on the board as demonstrated (A) and raised by 5 cm (B).
+#[test]
+fn ur5e_through_rapier_urdf_draws_a_line_with_contact_and_under_1_cm() {
+    let s = run_config("draw_line_ur5e.toml");
+    assert_eq!(s.trials.len(), 2);
+    for t in &s.trials {
+        assert!(t.error.is_none(), "{}: {:?}", t.condition, t.error);
+        let kept = t.contact_kept.expect("a pen task");
+        let rmse = t.tool_rmse.iter().map(|e| e * e).sum::<f64>().sqrt();
+        println!(
+            "UR5e {}: contact kept {:.2} %, tool RMSE {:.3} mm",
+            t.condition,
+            kept * 100.0,
+            rmse * 1e3
+        );
+        assert!(kept > 0.9, "{}: contact kept {:.1} %", t.condition, kept * 100.0);
+        assert!(rmse < 0.01, "{}: RMSE {rmse} m", t.condition);
+    }
+}

@@ -4,7 +4,7 @@ use std::sync::Arc;
 
 use compliant_core::{BuildError, Demonstration};
 use compliant_dynamics::{
-    Data, Model, compute_all_terms, frame_placement, frames_forward_kinematics,
+    Data, Model, ModelOptions, compute_all_terms, frame_placement, frames_forward_kinematics,
 };
 use compliant_robot::{
     ArmModel, BackendError, DemoRequest, ForceField, Metric, Push, RobotBackend, RobotSpec,
@@ -156,6 +156,17 @@ impl RapierBackend {
         scene::validate(&cfg.scene)?;
         let what = desc.source.as_str();
         let mut opts = desc.options.clone();
+        // Every movable joint of the URDF (nothing locked), to check the locks by name.
+        let plain = ModelOptions { base: opts.base, ..ModelOptions::default() };
+        let all = Model::from_urdf_str(&desc.urdf, &plain).map_err(|e| model_error(what, e))?;
+        for j in opts.locked_joints.keys() {
+            if all.joint_id(j).is_none() {
+                return Err(BuildError::invalid(
+                    format!("locked_joints.{j}"),
+                    format!("{what} has no movable joint `{j}`"),
+                ));
+            }
+        }
         let bare = Model::from_urdf_str(&desc.urdf, &opts).map_err(|e| model_error(what, e))?;
         let n = bare.nv();
         if n == 0 {
@@ -163,14 +174,6 @@ impl RapierBackend {
                 "urdf",
                 format!("{what}: the arm has no movable joint"),
             ));
-        }
-        for j in opts.locked_joints.keys() {
-            if !bare.locked_joints().iter().any(|l| &l.name == j) {
-                return Err(BuildError::invalid(
-                    format!("locked_joints.{j}"),
-                    format!("{what} has no movable joint `{j}`"),
-                ));
-            }
         }
         if bare.frame_id(&desc.flange).is_none() {
             return Err(BuildError::invalid(

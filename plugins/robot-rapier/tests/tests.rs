@@ -7,3 +7,4 @@ mod contact;
 mod determinism;
 mod field;
 mod plant;
+mod urdf;
