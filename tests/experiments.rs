@@ -128,7 +128,9 @@ fn write_every_glyph_under_1_cm_rmse_with_pen_contact_kept() {
 /// Issue 15.1: a line drawn by a third arm through `rapier_urdf` (the UR5e of
 /// `draw_line_ur5e.toml`, the draw_line experiment with only the robot swapped) keeps pen
 /// contact over 90 % of the stroke with a tool-position RMSE (3-D, against the mean
-/// demonstration) under 1 cm, on the board as demonstrated (A) and raised by 5 cm (B).
+/// demonstration) under 1 cm on the board as demonstrated (A). On the board raised by 5 cm (B)
+/// contact is kept too, and the in-plane RMSE (x, y) is under 1 cm (along z the pen is 5 cm
+/// above the demonstration by construction).
 #[test]
 fn ur5e_through_rapier_urdf_draws_a_line_with_contact_and_under_1_cm() {
     let s = run_config("draw_line_ur5e.toml");
@@ -136,14 +138,19 @@ fn ur5e_through_rapier_urdf_draws_a_line_with_contact_and_under_1_cm() {
     for t in &s.trials {
         assert!(t.error.is_none(), "{}: {:?}", t.condition, t.error);
         let kept = t.contact_kept.expect("a pen task");
-        let rmse = t.tool_rmse.iter().map(|e| e * e).sum::<f64>().sqrt();
+        let e = &t.tool_rmse;
+        let (rmse, plane) = ((e[0] * e[0] + e[1] * e[1] + e[2] * e[2]).sqrt(), e[0].hypot(e[1]));
         println!(
-            "UR5e {}: contact kept {:.2} %, tool RMSE {:.3} mm",
+            "UR5e {}: contact kept {:.2} %, tool RMSE {:.2} mm (in-plane {:.2} mm)",
             t.condition,
             kept * 100.0,
-            rmse * 1e3
+            rmse * 1e3,
+            plane * 1e3
         );
         assert!(kept > 0.9, "{}: contact kept {:.1} %", t.condition, kept * 100.0);
-        assert!(rmse < 0.01, "{}: RMSE {rmse} m", t.condition);
+        assert!(plane < 0.01, "{}: in-plane RMSE {plane} m", t.condition);
     }
+    let a = trial(&s, "A");
+    let rmse = a.tool_rmse.iter().map(|e| e * e).sum::<f64>().sqrt();
+    assert!(rmse < 0.01, "A: RMSE {rmse} m");
 }
