@@ -55,6 +55,15 @@ pub fn models() -> Vec<(&'static str, Model)> {
     ]
 }
 
+/// The flange frame of a model of [`models`].
+fn end_frame(name: &str) -> &'static str {
+    match name {
+        n if n.starts_with("panda") => "fer_link8",
+        "ur5e" => "tool0",
+        _ => "right_hand",
+    }
+}
+
 fn rel(a: f64, b: f64) -> f64 {
     (a - b).abs() / a.abs().max(b.abs()).max(1.0)
 }
@@ -153,8 +162,7 @@ fn jacobian_matches_finite_differences_of_forward_kinematics() {
     for (name, model) in models() {
         let mut d = Data::new(&model);
         let mut rng = Lcg::new(4);
-        let end = if name.starts_with("panda") { "fer_link8" } else { "right_hand" };
-        let f = model.frame_id(end).unwrap();
+        let f = model.frame_id(end_frame(name)).unwrap();
         let h = 1e-6;
         for _ in 0..5 {
             let (q, _, _) = rng.state(&model);
@@ -200,9 +208,7 @@ fn jdot_qd_matches_finite_differences_of_the_jacobian_along_qd() {
     for (name, model) in models() {
         let mut d = Data::new(&model);
         let mut rng = Lcg::new(5);
-        let f = model
-            .frame_id(if name.starts_with("panda") { "fer_link8" } else { "right_hand" })
-            .unwrap();
+        let f = model.frame_id(end_frame(name)).unwrap();
         let h = 1e-6;
         for _ in 0..5 {
             let (q, qd, _) = rng.state(&model);
