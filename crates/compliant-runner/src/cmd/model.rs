@@ -20,7 +20,7 @@ use serde_json::json;
 /// Arguments of `compliant model`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// URDF file, or a built-in robot: panda, panda_hand, panda_hand_sc, sawyer.
+    /// URDF file, or a built-in robot: panda, panda_hand, panda_hand_sc, sawyer, ur5e.
     pub urdf: String,
     /// Frame for the pose, Jacobian and Jdot qd (default: the built-in's flange, else the last
     /// link in depth-first order).
