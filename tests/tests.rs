@@ -5,6 +5,7 @@
 mod common;
 mod configs;
 mod experiments;
+mod force_fields;
 mod golden;
 mod sharding;
 mod shared_basis;
