@@ -154,3 +154,44 @@ fn ur5e_through_rapier_urdf_draws_a_line_with_contact_and_under_1_cm() {
     let rmse = a.tool_rmse.iter().map(|e| e * e).sum::<f64>().sqrt();
     assert!(rmse < 0.01, "A: RMSE {rmse} m");
 }
+
+/// A catch_ball trial's per-tick CSV records the ball's absolute position (issue 12.5):
+/// `ball_x, ball_y, ball_z` after `pen_down`, released at rest 1.6 m above the floor, falling
+/// freely (`z0 - g t^2 / 2` within a step's `g dt t`) until it meets the cup at about 0.44 s,
+/// and resting in it at the end.
+#[test]
+fn catch_ball_trial_csv_records_the_ball_position() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let base = root().join("examples/experiments/catch_ball.toml");
+    let cfg = dir.path().join("short.toml");
+    std::fs::write(
+        &cfg,
+        format!("extends = {:?}\nduration = 0.8\n[[conditions]]\nname = \"A\"\n", base),
+    )
+    .unwrap();
+    let out = dir.path().join("run");
+    let mut o = opts(&out);
+    o.no_figures = true;
+    run(&cfg, &o).unwrap_or_else(|e| panic!("{e:#}"));
+    let csv = std::fs::read_dir(out.join("trials"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .find(|p| p.extension().is_some_and(|e| e == "csv"))
+        .expect("a trial CSV");
+    let text = std::fs::read_to_string(csv).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col =
+        |name: &str| header.iter().position(|h| *h == name).unwrap_or_else(|| panic!("{name}"));
+    let (t, z) = (col("t"), col("ball_z"));
+    assert_eq!(col("ball_x"), col("pen_down") + 1);
+    let rows: Vec<Vec<f64>> =
+        lines.map(|l| l.split(',').map(|v| v.parse().unwrap()).collect()).collect();
+    assert!((rows[0][z] - 1.6).abs() < 1e-12, "release height {}", rows[0][z]);
+    for r in rows.iter().filter(|r| r[t] < 0.4) {
+        let free = 1.6 - 9.81 * r[t] * r[t] / 2.0;
+        assert!((r[z] - free).abs() <= 9.81 * 1e-3 * r[t] + 1e-9, "t {} z {}", r[t], r[z]);
+    }
+    let last = rows.last().unwrap()[z];
+    assert!(last < 0.75 && last > 0.5, "ball at {last} m at the end (cup at ~0.6 m)");
+}

@@ -42,6 +42,11 @@ pub fn run_trial(
     // Reproductions: `iterations` of them, each starting from the profiles the previous one
     // learned (Algorithm 1's skill refinement); the outputs are those of the last one.
     let mut tool: Vec<[f64; 3]> = Vec::with_capacity(ticks);
+    // The backend's own per-tick signals (`RobotBackend::signal_names`: a ball's position, an
+    // applied force field), sampled with the tool position at the state each tick starts from.
+    let signal_names = backend.signal_names();
+    let nsig = signal_names.len();
+    let mut signals: Vec<f64> = Vec::with_capacity(ticks * nsig);
     let mut error = None;
     let mut learned = None;
     let mut per_iteration = Vec::new();
@@ -59,12 +64,15 @@ pub fn run_trial(
                 .map_err(|e| anyhow!("iteration {it}: loading the learned profiles: {e}"))?;
         }
         tool.clear();
+        signals.clear();
         for _ in 0..ticks {
             let p = backend.state().tool_position;
             tool.push([p.x, p.y, p.z]);
+            signals.extend_from_slice(backend.signals());
             if let Err(e) = lp.tick(backend.as_mut()) {
                 error = Some(format!("iteration {it}, t = {:.3} s: {e}", backend.state().t));
                 tool.pop();
+                signals.truncate(tool.len() * nsig);
                 break;
             }
         }
@@ -89,10 +97,11 @@ pub fn run_trial(
     let scene = backend.report();
 
     // The per-tick series: the loop's record, then the columns the runner adds per tick.
-    // NOTE: a new per-tick column (a backend signal, the joint positions) is sampled in the
-    // tick loop above, where `tool` is, and appended here after `tool_x/y/z`.
+    // NOTE: a new per-tick column (the joint positions) is sampled in the tick loop above,
+    // where `tool` is, and appended here after `tool_x/y/z`; the backend's signals come last.
     let mut columns = rec.column_names(&dofs, &spec.joints);
     columns.extend(["tool_x", "tool_y", "tool_z", "pen_down"].map(String::from));
+    columns.extend(signal_names);
     let dpen = ds.col("pen_down");
     let every = c.outputs.csv_every;
     let mut rows = Vec::with_capacity(rec.len() / every + 1);
@@ -102,6 +111,7 @@ pub fn run_trial(
         r.extend(tool[k]);
         let t = row[0];
         r.push(if interp(&demo_t, &dpen, t) > 0.5 { 1.0 } else { 0.0 });
+        r.extend_from_slice(&signals[k * nsig..(k + 1) * nsig]);
         if k % every == 0 {
             rows.push(r.clone());
         }
