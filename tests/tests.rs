@@ -5,5 +5,3 @@ mod common;
 mod configs;
 mod experiments;
 mod sharding;
-mod shared_basis;
-mod tick_parts;

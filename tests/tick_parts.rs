@@ -1,6 +1,6 @@
 //! The parts of one full control tick with the real plugins (Gaussian basis N = 15, DMP,
 //! `force_profile`, biomimetic or fixed-impedance law, 3-DOF `point_mass`), shared by the
-//! `control/tick` benchmark (`benches/tick.rs`) and the shared-basis test (`shared_basis.rs`).
+//! `control/tick` benchmark (`benches/tick.rs`).
 
 // Each binary that includes this module uses a subset of it.
 #![allow(dead_code)]
@@ -14,7 +14,7 @@ use compliant_basis::{Basis, BasisContext};
 use compliant_basis_gaussian::GaussianConfig;
 use compliant_core::{CanonicalSystem, ControlSpace, PerDof};
 use compliant_encoder::{
-    EncoderContext, MotionParams, ProfileContext, ProfileEncoder, ProfileParams, TrajectoryEncoder,
+    EncoderContext, MotionParams, ProfileContext, ProfileParams, ProfileRollout, TrajectoryRollout,
 };
 use compliant_encoder_dmp::DmpConfig;
 use compliant_encoder_force::ForceProfileConfig;
@@ -36,9 +36,8 @@ pub fn dofs() -> Vec<String> {
 }
 
 /// A DMP with smooth, deterministic weights, moving 10 cm along x and y in 2 s.
-pub fn encoder(basis: &Arc<dyn Basis>) -> Box<dyn TrajectoryEncoder> {
+pub fn encoder(basis: &Arc<dyn Basis>) -> Box<dyn TrajectoryRollout> {
     let ctx = EncoderContext { basis: basis.clone(), dofs: dofs() };
-    let mut dmp = DmpConfig::default().build_dmp(&ctx).unwrap();
     let weights = DMatrix::from_fn(M, N, |m, k| 20.0 * ((k as f64 * 0.7 + m as f64).sin()));
     let params = MotionParams {
         encoder: "dmp".into(),
@@ -47,17 +46,15 @@ pub fn encoder(basis: &Arc<dyn Basis>) -> Box<dyn TrajectoryEncoder> {
         goal: DVector::from_vec(vec![0.5, 0.2, 0.3]),
         duration: 2.0,
     };
-    dmp.load_params(&params).unwrap();
-    Box::new(dmp)
+    Box::new(DmpConfig::default().build_dmp(&ctx, &params).unwrap())
 }
 
 /// A desired force of about -5 N along z.
-pub fn force(basis: &Arc<dyn Basis>) -> Box<dyn ProfileEncoder> {
+pub fn force(basis: &Arc<dyn Basis>) -> Box<dyn ProfileRollout> {
     let ctx = ProfileContext { basis: basis.clone(), dofs: M };
-    let mut p = ForceProfileConfig::default().build_profile(&ctx).unwrap();
     let weights = DMatrix::from_fn(M, N, |m, k| if m == 2 { -5.0 - 0.1 * k as f64 } else { 0.0 });
-    p.load_params(&ProfileParams { weights }).unwrap();
-    Box::new(p)
+    let p = ProfileParams { weights };
+    Box::new(ForceProfileConfig::default().build_profile(&ctx, &p).unwrap())
 }
 
 pub fn law(fixed: bool, space: ControlSpace, basis: &Arc<dyn Basis>) -> Box<dyn AdaptationLaw> {
@@ -67,6 +64,7 @@ pub fn law(fixed: bool, space: ControlSpace, basis: &Arc<dyn Basis>) -> Box<dyn 
         dt: 1e-3,
         basis: basis.clone(),
         start: DVector::from_vec(vec![0.4, 0.1, 0.3]),
+        alpha_track: 30.0,
     };
     if fixed {
         let cfg = FixedImpedanceConfig {

@@ -18,6 +18,9 @@
 //! Discrete time (NOTES.md): the gains `Q` of the paper are *rates* \[1/s\]: a tick of length
 //! `dt` changes a quantity by `dt * Q * (...)`. [`LawInput::dt`] carries `dt`.
 //!
+//! The basis `g(s)` of the skill (eq 32) is evaluated once per tick, by the trajectory rollout;
+//! a law whose profiles live on it (eq 34) reads the values in [`LawInput::g`].
+//!
 //! # Implementation
 //! `build` sizes every buffer; `step` must not allocate, lock or do I/O, and must never write a
 //! non-finite value: a non-finite input is reported as [`LawError::NonFinite`].
@@ -32,7 +35,9 @@ pub use compliant_core::{BuildError, ControlSpace, PerDof};
 use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 
-/// Inputs of one adaptation tick. All vectors have the law's `M` entries.
+pub mod prelude;
+
+/// Inputs of one adaptation tick. All vectors have the law's `M` entries (`g` has `N`).
 #[derive(Debug, Clone, Copy)]
 pub struct LawInput<'a> {
     /// Time since the start of the reproduction \[s\].
@@ -41,6 +46,10 @@ pub struct LawInput<'a> {
     pub dt: f64,
     /// Phase `s` of the canonical system (eq 26), the argument of the basis `g(s)` (eq 32).
     pub phase: f64,
+    /// The skill's basis at this phase, `g(s)` (eq 32): `N` values of [`LawContext::basis`],
+    /// evaluated once per tick by the trajectory rollout. The parametric profiles of eq 34 are
+    /// `theta^T g`; a law without profiles ignores it.
+    pub g: &'a [f64],
     /// Measured position `x` in the control space (task-frame axes or joint angles).
     pub x: &'a DVector<f64>,
     /// Measured velocity `xd`.
@@ -157,28 +166,14 @@ pub trait AdaptationLaw: Send {
 
     /// Short name of the implementation (e.g. `"biomimetic"`).
     fn name(&self) -> &'static str;
+}
 
-    /// The basis `g(s)` the law's profiles are expressed in (eq 34), if the law accepts
-    /// precomputed values in [`AdaptationLaw::step_with`]. Default: none.
-    fn shared_basis(&self) -> Option<&Arc<dyn Basis>> {
-        None
-    }
-
-    /// [`AdaptationLaw::step`] with `g = g(input.phase)` of [`AdaptationLaw::shared_basis`]
-    /// already computed by the caller (the control tick evaluates the basis once per tick for
-    /// the encoder, the force profile and the law). The result must equal `step(input, out)`
-    /// bit for bit. The default ignores `g` and calls `step`.
-    ///
-    /// # Errors
-    /// As [`AdaptationLaw::step`].
-    fn step_with(
-        &mut self,
-        input: &LawInput<'_>,
-        g: &[f64],
-        out: &mut Impedance,
-    ) -> Result<(), LawError> {
-        let _ = g;
-        self.step(input, out)
+impl Debug for dyn AdaptationLaw {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("AdaptationLaw")
+            .field("name", &self.name())
+            .field("dofs", &self.dofs())
+            .finish()
     }
 }
 
@@ -191,8 +186,12 @@ pub struct LawContext {
     pub space: ControlSpace,
     /// Control period \[s\].
     pub dt: f64,
-    /// The basis `g(s)` of eq 32, shared with the skill's profiles.
+    /// The skill's basis `g(s)` of eq 32 (its size `N` and centres; the tick's values arrive in
+    /// [`LawInput::g`], so a law does not evaluate it).
     pub basis: Arc<dyn Basis>,
+    /// The controller's tracking gain `alpha` of eqs 4-5 (`[controller] alpha_track`), for laws
+    /// whose update uses the sliding variable `eps = ed + alpha e` (eq 11).
+    pub alpha_track: f64,
     /// Start of the skill's reference in the control space; the default origin of the task
     /// frame for the paper's state regressor (NOTES.md, "Regressor: x or e?").
     pub start: DVector<f64>,

@@ -19,6 +19,7 @@
 #![warn(missing_docs)]
 
 pub mod kernel;
+pub mod prelude;
 
 use std::fmt::Debug;
 use std::sync::Arc;
@@ -32,7 +33,8 @@ pub use compliant_core::{BuildError, CanonicalSystem};
 ///   (paper eq 32): every `g_n >= 0` and `sum_n g_n = 1` for every `s` (to rounding), which the
 ///   parametric update (eqs 35-40, Appendix eq 46) relies on.
 /// - `g.len()` must equal [`Basis::len`]; implementations may `debug_assert!` it.
-/// - No allocation, no locks, no I/O: this is called every control tick.
+/// - No allocation, no locks, no I/O: this is called every control tick (once per tick, by the
+///   trajectory rollout, which hands the values on with its reference).
 pub trait Basis: Debug + Send + Sync {
     /// Number of basis functions `N`.
     fn len(&self) -> usize;
@@ -46,16 +48,6 @@ pub trait Basis: Debug + Send + Sync {
     /// Always false: a basis has at least one function.
     fn is_empty(&self) -> bool {
         self.len() == 0
-    }
-
-    /// The DMP-scaled basis of eq 28: `[g_p]_n = g_n(s) s (x_goal - x_0)`; `scale` is
-    /// `x_goal - x_0`.
-    fn eval_dmp(&self, s: f64, scale: f64, g: &mut [f64]) {
-        self.eval(s, g);
-        let k = s * scale;
-        for v in g.iter_mut() {
-            *v *= k;
-        }
     }
 
     /// Short name of the implementation, for logs and the skill database (e.g. `"gaussian"`).

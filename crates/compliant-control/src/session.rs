@@ -1,11 +1,8 @@
 //! The control tick driver: encoder -> law -> controller -> backend, recorded.
 
-use std::sync::Arc;
-
 use compliant_adapt::{AdaptationLaw, Impedance, LawError, LawInput};
-use compliant_basis::Basis;
 use compliant_core::{BuildError, ControlSpace};
-use compliant_encoder::{EncoderError, ProfileEncoder, Reference, TrajectoryEncoder};
+use compliant_encoder::{EncoderError, ProfileRollout, Reference, TrajectoryRollout};
 use compliant_robot::{BackendError, RobotBackend, RobotSpec, RobotState};
 use nalgebra::DVector;
 
@@ -13,13 +10,14 @@ use crate::controller::{ControlError, ControlInput, Controller, ControllerConfig
 use crate::fixed::{fixed_len, len};
 use crate::record::{Record, RowParts};
 
-/// What a [`ControlLoop`] is made of: the skill's encoders, a law and the controller config.
+/// What a [`ControlLoop`] is made of: the skill's rollouts, a law and the controller config.
+#[derive(Debug)]
 pub struct LoopParts {
-    /// The reference trajectory (eqs 24-30), already fitted or loaded, `M` DOFs.
-    pub encoder: Box<dyn TrajectoryEncoder>,
+    /// The reference trajectory (eqs 24-30), built from fitted parameters, `M` DOFs.
+    pub encoder: Box<dyn TrajectoryRollout>,
     /// The desired-force profile `F_d(s)` (eq 31), `M` DOFs; `None` for a free-space skill
     /// (`F_d = 0`).
-    pub force: Option<Box<dyn ProfileEncoder>>,
+    pub force: Option<Box<dyn ProfileRollout>>,
     /// The adaptation law (biomimetic, fixed impedance, yours), `M` DOFs.
     pub law: Box<dyn AdaptationLaw>,
     /// The controller of eqs 2-6.
@@ -59,17 +57,12 @@ pub enum TickError {
 ///    `x = tool_position`, `xd = tool_linear_velocity`, `f_ext = wrench\[0..3\]` (world axes,
 ///    no offset); joint space `x = q`, `xd = qd`, `f_ext = J^T wrench` (joint torques of the
 ///    sensed wrench);
-/// 2. advance the trajectory encoder (`dt`; `0` on the first tick so that tick 0 uses the
-///    reference at `t = 0`) to get `x_r, xd_r, xdd_r` and the phase `s`;
-/// 3. evaluate `F_d(s)` (zeros without a force profile);
-/// 4. run the law ([`AdaptationLaw::step`]) -> `K_S, K_D, F`, adapted `x_r`, `w` (eq 6);
-///
-/// The basis `g(s)` is evaluated once per tick when the components share it: if the encoder
-/// offers its values ([`TrajectoryEncoder::basis_values`]) and the force profile and/or the
-/// law report the *same basis object* ([`TrajectoryEncoder::shared_basis`], `Arc` identity,
-/// checked in [`ControlLoop::new`]), steps 3 and 4 use [`ProfileEncoder::eval_with`] and
-/// [`AdaptationLaw::step_with`] with those values (bit-identical to evaluating it again; the
-/// runner builds one basis per skill, so the shipped experiments always share).
+/// 2. advance the trajectory rollout (`dt`; `0` on the first tick so that tick 0 uses the
+///    reference at `t = 0`) to get `x_r, xd_r, xdd_r`, the phase `s` and the basis values
+///    `g(s)` ([`Reference::g`], the one evaluation of the basis in a tick);
+/// 3. evaluate `F_d(s)` from `g` ([`ProfileRollout::eval`]; zeros without a force profile);
+/// 4. run the law ([`AdaptationLaw::step`], `g` in [`LawInput::g`]) -> `K_S, K_D, F`, adapted
+///    `x_r`, `w` (eq 6);
 /// 5. run the controller (eqs 2-5) -> `tau`, saturated at the effort limits;
 /// 6. append the record row, then [`RobotBackend::step`] with `tau`.
 ///
@@ -91,8 +84,8 @@ pub struct ControlLoop {
     dt: f64,
     m: usize,
     n: usize,
-    encoder: Box<dyn TrajectoryEncoder>,
-    force: Option<Box<dyn ProfileEncoder>>,
+    encoder: Box<dyn TrajectoryRollout>,
+    force: Option<Box<dyn ProfileRollout>>,
     law: Box<dyn AdaptationLaw>,
     controller: Controller,
     reference: Reference,
@@ -104,15 +97,18 @@ pub struct ControlLoop {
     tau: DVector<f64>,
     record: Record,
     ticks: u64,
-    share_force: bool,
-    share_law: bool,
 }
 
-/// Whether two components use the same basis object (data pointer identity of the `Arc`).
-fn same_basis(a: Option<&Arc<dyn Basis>>, b: Option<&Arc<dyn Basis>>) -> bool {
-    match (a, b) {
-        (Some(a), Some(b)) => std::ptr::addr_eq(Arc::as_ptr(a), Arc::as_ptr(b)),
-        _ => false,
+impl std::fmt::Debug for ControlLoop {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("ControlLoop")
+            .field("space", &self.space)
+            .field("m", &self.m)
+            .field("encoder", &self.encoder)
+            .field("force", &self.force)
+            .field("law", &self.law)
+            .field("ticks", &self.ticks)
+            .finish_non_exhaustive()
     }
 }
 
@@ -137,10 +133,7 @@ impl ControlLoop {
             BuildError::check_len("force profile (DOFs)", m, f.dofs())?;
         }
         BuildError::check_positive("robot.dt", spec.dt)?;
-        let shared = parts.encoder.shared_basis();
-        let share_force =
-            parts.force.as_ref().is_some_and(|f| same_basis(shared, f.shared_basis()));
-        let share_law = same_basis(shared, parts.law.shared_basis());
+        let nb = parts.encoder.basis_len();
         Ok(Self {
             space: parts.controller.space,
             dt: spec.dt,
@@ -150,7 +143,7 @@ impl ControlLoop {
             force: parts.force,
             law: parts.law,
             controller,
-            reference: Reference::zeros(m),
+            reference: Reference::zeros(m, nb),
             x: DVector::zeros(m),
             xd: DVector::zeros(m),
             f_ext: DVector::zeros(m),
@@ -159,8 +152,6 @@ impl ControlLoop {
             tau: DVector::zeros(n),
             record: Record::new(m, n, record_capacity),
             ticks: 0,
-            share_force,
-            share_law,
         })
     }
 
@@ -169,7 +160,7 @@ impl ControlLoop {
     /// this to start from learned profiles.
     ///
     /// # Errors
-    /// [`EncoderError`] from the encoder.
+    /// [`EncoderError`] from the rollout.
     pub fn begin_demonstrated(&mut self) -> Result<(), EncoderError> {
         self.encoder.begin_demonstrated()?;
         self.restart();
@@ -180,7 +171,7 @@ impl ControlLoop {
     /// the DMP), and reset as [`ControlLoop::begin_demonstrated`] does.
     ///
     /// # Errors
-    /// [`EncoderError`] from the encoder.
+    /// [`EncoderError`] from the rollout.
     pub fn begin(
         &mut self,
         start: &[f64],
@@ -221,19 +212,18 @@ impl ControlLoop {
         debug_assert_eq!(state.q.len(), self.n);
         let step = if self.ticks == 0 { 0.0 } else { self.dt };
         self.encoder.step(step, &mut self.reference);
-        // g(s) of this tick's phase, evaluated once by the encoder (see the type docs).
-        let g = if self.share_force || self.share_law { self.encoder.basis_values() } else { None };
-        let s = self.reference.phase;
-        match (&mut self.force, g) {
-            (Some(f), Some(g)) if self.share_force => f.eval_with(s, g, self.f_d.as_mut_slice()),
-            (Some(f), _) => f.eval(s, self.f_d.as_mut_slice()),
-            (None, _) => self.f_d.fill(0.0),
+        // g(s) of this tick's phase, evaluated once by the rollout (see the type docs).
+        let (s, g) = (self.reference.phase, self.reference.g.as_slice());
+        match &mut self.force {
+            Some(f) => f.eval(s, g, self.f_d.as_mut_slice()),
+            None => self.f_d.fill(0.0),
         }
         let t = state.t;
         let input = LawInput {
             t,
             dt: self.dt,
-            phase: self.reference.phase,
+            phase: s,
+            g,
             x: &self.x,
             xd: &self.xd,
             x_r: &self.reference.x,
@@ -241,10 +231,7 @@ impl ControlLoop {
             f_d: &self.f_d,
             f_ext: &self.f_ext,
         };
-        match g {
-            Some(g) if self.share_law => self.law.step_with(&input, g, &mut self.imp)?,
-            _ => self.law.step(&input, &mut self.imp)?,
-        }
+        self.law.step(&input, &mut self.imp)?;
         let cin = ControlInput { x: &self.x, xd: &self.xd, xdd_r: &self.reference.xdd };
         self.controller.compute(model, state, &cin, &self.imp, &mut self.tau)?;
         if recording {
@@ -281,12 +268,6 @@ impl ControlLoop {
         Ok(())
     }
 
-    /// Whether the force profile and the law receive this tick's `g(s)` from the encoder
-    /// (`(force, law)`; see the type docs) instead of evaluating the basis themselves.
-    pub fn shares_basis(&self) -> (bool, bool) {
-        (self.share_force, self.share_law)
-    }
-
     /// Ticks done since the last `begin`.
     pub fn ticks(&self) -> u64 {
         self.ticks
@@ -317,8 +298,8 @@ impl ControlLoop {
         self.law.as_mut()
     }
 
-    /// The trajectory encoder.
-    pub fn encoder(&self) -> &dyn TrajectoryEncoder {
+    /// The trajectory rollout.
+    pub fn encoder(&self) -> &dyn TrajectoryRollout {
         self.encoder.as_ref()
     }
 
@@ -342,7 +323,7 @@ impl ControlLoop {
         &self.tau
     }
 
-    /// Take the parts back (to reuse the encoders and law in another loop).
+    /// Take the parts back (to reuse the rollouts and law in another loop).
     pub fn into_parts(self) -> LoopParts {
         LoopParts {
             encoder: self.encoder,

@@ -25,8 +25,7 @@ use compliant_basis::{Basis, BasisContext};
 use compliant_control::{ControlLoop, LoopParts};
 use compliant_core::{ControlSpace, Demonstration};
 use compliant_encoder::{
-    EncoderContext, FitReport, MotionParams, ProfileContext, ProfileEncoder, ProfileParams,
-    TrajectoryEncoder,
+    EncoderContext, EncoderError, FitReport, MotionFit, MotionParams, ProfileContext, ProfileParams,
 };
 use compliant_robot::{BackendContext, DemoRequest, RobotBackend, RobotBackendConfig};
 use nalgebra::{DMatrix, DVector, Vector3};
@@ -141,19 +140,21 @@ impl Experiment {
             let spec = backend.spec().clone();
             let m = c.controller.dofs_for(spec.dofs());
             let dofs = dof_names(c.controller.space, &spec.joints);
-            let (basis, encoder, force) =
-                build_skill_parts(c, &dofs).map_err(|(comp, e)| loc(comp, &e))?;
+            let skill = skill_contexts(c, &dofs).map_err(|(comp, e)| loc(comp, &e))?;
             let law_ctx = LawContext {
                 dofs: dofs.clone(),
                 space: c.controller.space,
                 dt: c.dt,
-                basis,
+                basis: skill.basis,
                 start: DVector::zeros(m),
+                alpha_track: c.controller.alpha_track,
             };
             let law = c.law.build(&law_ctx).map_err(|e| loc("law", &e))?;
-            let parts =
-                LoopParts { encoder, force: Some(force), law, controller: c.controller.clone() };
-            ControlLoop::new(parts, &spec, 1).map_err(|e| loc("", &e))?;
+            // What `ControlLoop::new` checks, without the rollouts (they need fitted
+            // parameters; their configs were validated above).
+            c.controller.build(&spec).map_err(|e| loc("controller", &e))?;
+            compliant_core::BuildError::check_len("law (DOFs)", m, law.dofs())
+                .map_err(|e| loc("", &e))?;
             if (spec.dt - c.dt).abs() > 1e-12 {
                 return Err(self.file.locate(
                     i,
@@ -238,25 +239,32 @@ pub fn dof_names(space: ControlSpace, joints: &[String]) -> Vec<String> {
     }
 }
 
-type Parts = (Arc<dyn Basis>, Box<dyn TrajectoryEncoder>, Box<dyn ProfileEncoder>);
+/// The skill's basis and the contexts of its encoders (configs validated).
+struct SkillContexts {
+    basis: Arc<dyn Basis>,
+    motion: EncoderContext,
+    force: ProfileContext,
+}
 
-fn build_skill_parts(
+fn skill_contexts(
     c: &ExperimentConfig,
     dofs: &[String],
-) -> Result<Parts, (&'static str, compliant_core::BuildError)> {
+) -> Result<SkillContexts, (&'static str, compliant_core::BuildError)> {
     let phase = c.skill.encoder.phase();
     let basis = c.skill.basis.build(&BasisContext { phase }).map_err(|e| ("skill.basis", e))?;
-    let enc = c
-        .skill
-        .encoder
-        .build(&EncoderContext { basis: basis.clone(), dofs: dofs.to_vec() })
-        .map_err(|e| ("skill.encoder", e))?;
-    let force = c
-        .skill
-        .force_encoder
-        .build(&ProfileContext { basis: basis.clone(), dofs: dofs.len() })
-        .map_err(|e| ("skill.force_encoder", e))?;
-    Ok((basis, enc, force))
+    let motion = EncoderContext { basis: basis.clone(), dofs: dofs.to_vec() };
+    c.skill.encoder.validate(&motion).map_err(|e| ("skill.encoder", e))?;
+    let force = ProfileContext { basis: basis.clone(), dofs: dofs.len() };
+    c.skill.force_encoder.validate(&force).map_err(|e| ("skill.force_encoder", e))?;
+    Ok(SkillContexts { basis, motion, force })
+}
+
+/// An encoder's `build` error: a config error located at `table`, else `what: e`.
+fn rollout_error(table: &str, what: &str, e: EncoderError) -> anyhow::Error {
+    match e {
+        EncoderError::Config(e) => anyhow!("{table}: {e}"),
+        e => anyhow!("{what}: {e}"),
+    }
 }
 
 /// A cache key for the demonstration phase of a condition.
@@ -377,23 +385,27 @@ pub fn learn_skill(exp: &Experiment, i: usize) -> anyhow::Result<LearnedSkill> {
                     dofs
                 );
             }
-            let (_b, mut enc, mut fe) =
-                build_skill_parts(c, &dofs).map_err(|(k, e)| anyhow!("{k}: {e}"))?;
-            enc.load_params(&sk.motion).map_err(|e| {
-                anyhow!("skill `{name}`: {e} (does [skill] match the stored skill?)")
-            })?;
-            fe.load_params(&sk.force).map_err(|e| {
-                anyhow!("skill `{name}`: {e} (does [skill] match the stored skill?)")
-            })?;
+            let ctx = skill_contexts(c, &dofs).map_err(|(k, e)| anyhow!("{k}: {e}"))?;
+            let what = format!("skill `{name}` (does [skill] match the stored skill?)");
+            let mut enc = c
+                .skill
+                .encoder
+                .build(&ctx.motion, &sk.motion)
+                .map_err(|e| rollout_error("skill.encoder", &what, e))?;
+            let mut fe = c
+                .skill
+                .force_encoder
+                .build(&ctx.force, &sk.force)
+                .map_err(|e| rollout_error("skill.force_encoder", &what, e))?;
             enc.begin_demonstrated().map_err(|e| anyhow!("skill `{name}`: {e}"))?;
             let n = (sk.motion.duration / c.dt).round() as usize + 1;
-            let mut r = compliant_encoder::Reference::zeros(m_of(&dofs));
+            let mut r = compliant_encoder::Reference::zeros(m_of(&dofs), ctx.basis.len());
             let (mut pos, mut frc) = (DMatrix::zeros(n, dofs.len()), DMatrix::zeros(n, dofs.len()));
             let mut fd = vec![0.0; dofs.len()];
             let mut t = Vec::with_capacity(n);
             for k in 0..n {
                 enc.step(if k == 0 { 0.0 } else { c.dt }, &mut r);
-                fe.eval(r.phase, &mut fd);
+                fe.eval(r.phase, r.g.as_slice(), &mut fd);
                 pos.row_mut(k).copy_from(&r.x.transpose());
                 for (j, v) in fd.iter().enumerate() {
                     frc[(k, j)] = *v;
@@ -512,12 +524,11 @@ fn fit_skill(
     dofs: &[String],
     demos: &[Demonstration],
 ) -> anyhow::Result<(MotionParams, Option<ProfileParams>, FitReport)> {
-    let (_basis, mut enc, mut fe) =
-        build_skill_parts(c, dofs).map_err(|(k, e)| anyhow!("{k}: {e}"))?;
-    let fit = enc.fit(demos).map_err(|e| anyhow!("fitting the motion: {e}"))?;
-    let motion = enc.params().map_err(|e| anyhow!("{e}"))?;
+    let ctx = skill_contexts(c, dofs).map_err(|(k, e)| anyhow!("{k}: {e}"))?;
+    let MotionFit { params: motion, report: fit } =
+        c.skill.encoder.fit(&ctx.motion, demos).map_err(|e| anyhow!("fitting the motion: {e}"))?;
     let force = if demos.iter().all(|d| d.force.is_some()) {
-        let phase = enc.phase();
+        let phase = c.skill.encoder.phase();
         let total: usize = demos.iter().map(Demonstration::len).sum();
         let mut s = Vec::with_capacity(total);
         let mut values = DMatrix::zeros(total, dofs.len());
@@ -531,8 +542,12 @@ fn fit_skill(
                 r += 1;
             }
         }
-        fe.fit(&s, &values).map_err(|e| anyhow!("fitting the desired force: {e}"))?;
-        Some(fe.params())
+        let params = c
+            .skill
+            .force_encoder
+            .fit(&ctx.force, &s, &values)
+            .map_err(|e| anyhow!("fitting the desired force: {e}"))?;
+        Some(params)
     } else {
         None
     };
@@ -650,22 +665,26 @@ pub fn run_trial(
             skill.dofs
         );
     }
-    let (basis, mut encoder, mut force) =
-        build_skill_parts(c, &dofs).map_err(|(k, e)| loc(k, &e))?;
-    encoder.load_params(&skill.motion).map_err(|e| anyhow!("loading the motion: {e}"))?;
-    let force = match &skill.force {
-        Some(p) => {
-            force.load_params(p).map_err(|e| anyhow!("loading the desired force: {e}"))?;
-            Some(force)
-        }
-        None => None,
-    };
+    let ctx = skill_contexts(c, &dofs).map_err(|(k, e)| loc(k, &e))?;
+    let encoder = c
+        .skill
+        .encoder
+        .build(&ctx.motion, &skill.motion)
+        .map_err(|e| rollout_error("skill.encoder", "loading the motion", e))?;
+    let force =
+        match &skill.force {
+            Some(p) => Some(c.skill.force_encoder.build(&ctx.force, p).map_err(|e| {
+                rollout_error("skill.force_encoder", "loading the desired force", e)
+            })?),
+            None => None,
+        };
     let law_ctx = LawContext {
         dofs: dofs.clone(),
         space: c.controller.space,
         dt: c.dt,
-        basis,
+        basis: ctx.basis,
         start: skill.motion.start.clone(),
+        alpha_track: c.controller.alpha_track,
     };
     let law = c.law.build(&law_ctx).map_err(|e| loc("law", &e))?;
     let ticks = (c.duration / c.dt).round() as usize;

@@ -31,8 +31,8 @@ use anyhow::{Context, anyhow, bail};
 use compliant_basis::{Basis, BasisConfig, BasisContext};
 use compliant_core::{ControlSpace, Demonstration};
 use compliant_encoder::{
-    EncoderContext, ProfileContext, ProfileEncoder, ProfileEncoderConfig, ProfileParams,
-    TrajectoryEncoder, TrajectoryEncoderConfig,
+    EncoderContext, EncoderError, MotionFit, ProfileContext, ProfileEncoderConfig, ProfileParams,
+    ProfileRollout, TrajectoryEncoderConfig, TrajectoryRollout,
 };
 use compliant_skilldb::{SKILL_FORMAT_VERSION, Skill};
 use nalgebra::DMatrix;
@@ -165,45 +165,49 @@ where
     serde_json::from_value(json).context("re-reading a component config")
 }
 
-/// The runtime parts of a skill: basis, trajectory encoder and force profile, sharing the basis.
+/// The runtime parts of a skill: the basis, and the trajectory and force rollouts on it.
+#[derive(Debug)]
 pub struct SkillParts {
     /// The basis `g(s)` (eqs 29, 32).
     pub basis: Arc<dyn Basis>,
-    /// The trajectory encoder (DMP, eqs 24-30).
-    pub encoder: Box<dyn TrajectoryEncoder>,
+    /// The trajectory rollout (DMP, eqs 24-30).
+    pub encoder: Box<dyn TrajectoryRollout>,
     /// The desired-force profile (eqs 31-33).
-    pub force: Box<dyn ProfileEncoder>,
+    pub force: Box<dyn ProfileRollout>,
 }
 
-impl std::fmt::Debug for SkillParts {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("SkillParts")
-            .field("basis", &self.basis)
-            .field("encoder", &self.encoder.name())
-            .field("force", &self.force.name())
-            .finish()
-    }
+/// The skill's basis and the contexts of its two encoders, the configs checked.
+struct SkillContexts {
+    basis: Arc<dyn Basis>,
+    motion: EncoderContext,
+    force: ProfileContext,
 }
 
-/// Build basis, encoder and force profile from their configs for `dofs` (unfitted).
+/// Build the basis and check the encoder configs for `dofs`.
 ///
 /// # Errors
 /// A [`compliant_core::BuildError`] with the component's table name (`basis.n`, ...).
-pub fn build_parts(
+fn contexts(
     basis: &dyn BasisConfig,
     encoder: &dyn TrajectoryEncoderConfig,
     force: &dyn ProfileEncoderConfig,
     dofs: &[String],
-) -> anyhow::Result<SkillParts> {
+) -> anyhow::Result<SkillContexts> {
     let phase = encoder.phase();
     let basis = basis.build(&BasisContext { phase }).map_err(|e| anyhow!("basis.{e}"))?;
-    let encoder = encoder
-        .build(&EncoderContext { basis: basis.clone(), dofs: dofs.to_vec() })
-        .map_err(|e| anyhow!("encoder.{e}"))?;
-    let force = force
-        .build(&ProfileContext { basis: basis.clone(), dofs: dofs.len() })
-        .map_err(|e| anyhow!("force.{e}"))?;
-    Ok(SkillParts { basis, encoder, force })
+    let motion = EncoderContext { basis: basis.clone(), dofs: dofs.to_vec() };
+    encoder.validate(&motion).map_err(|e| anyhow!("encoder.{e}"))?;
+    let force_ctx = ProfileContext { basis: basis.clone(), dofs: dofs.len() };
+    force.validate(&force_ctx).map_err(|e| anyhow!("force.{e}"))?;
+    Ok(SkillContexts { basis, motion, force: force_ctx })
+}
+
+/// An encoder error of `build`: a config error with the table name, else `what: e`.
+fn build_error(table: &str, what: &str, e: EncoderError) -> anyhow::Error {
+    match e {
+        EncoderError::Config(e) => anyhow!("{table}.{e}"),
+        e => anyhow!("{what}: {e}"),
+    }
 }
 
 /// Phases and forces of the demonstrations, time-normalized as the encoder does
@@ -297,26 +301,30 @@ pub fn fit_skill(
     let dofs = first.dofs.clone();
     let (basis_cfg, enc_cfg, force_cfg) =
         (config.basis_config()?, config.encoder_config()?, config.force_config()?);
-    let mut parts = build_parts(basis_cfg.as_ref(), enc_cfg.as_ref(), force_cfg.as_ref(), &dofs)?;
-    let fit = parts.encoder.fit(demos).map_err(|e| anyhow!("fitting the motion: {e}"))?;
-    let motion = parts.encoder.params().map_err(|e| anyhow!("fitting the motion: {e}"))?;
+    let ctx = contexts(basis_cfg.as_ref(), enc_cfg.as_ref(), force_cfg.as_ref(), &dofs)?;
+    let MotionFit { params: motion, report: fit } =
+        enc_cfg.fit(&ctx.motion, demos).map_err(|e| anyhow!("fitting the motion: {e}"))?;
     let phase = enc_cfg.phase();
     let (force, force_rmse) = match force_samples(demos, phase)? {
         Some((s, values)) => {
-            parts.force.fit(&s, &values).map_err(|e| anyhow!("fitting the desired force: {e}"))?;
+            let fitting = |e| anyhow!("fitting the desired force: {e}");
+            let params = force_cfg.fit(&ctx.force, &s, &values).map_err(fitting)?;
+            let mut profile = force_cfg.build(&ctx.force, &params).map_err(fitting)?;
             let m = dofs.len();
             let mut sq = vec![0.0; m];
             let mut out = vec![0.0; m];
+            let mut g = vec![0.0; ctx.basis.len()];
             for (k, sk) in s.iter().enumerate() {
-                parts.force.eval(*sk, &mut out);
+                ctx.basis.eval(*sk, &mut g);
+                profile.eval(*sk, &g, &mut out);
                 for j in 0..m {
                     sq[j] += (out[j] - values[(k, j)]).powi(2);
                 }
             }
             let rmse = sq.iter().map(|v| (v / s.len() as f64).sqrt()).collect();
-            (parts.force.params(), Some(rmse))
+            (params, Some(rmse))
         }
-        None => (ProfileParams { weights: DMatrix::zeros(dofs.len(), parts.basis.len()) }, None),
+        None => (ProfileParams { weights: DMatrix::zeros(dofs.len(), ctx.basis.len()) }, None),
     };
     let space = config.space.unwrap_or_else(|| {
         let joint = dofs.iter().all(|d| {
@@ -361,8 +369,8 @@ pub fn fit_skill(
     Ok(FittedSkill { skill, force_rmse })
 }
 
-/// Rebuild a stored skill's basis, trajectory encoder (with its motion parameters loaded, ready
-/// for the demonstrated rollout) and force profile (with `theta_Fd` loaded).
+/// Rebuild a stored skill's basis, trajectory rollout (of its motion parameters, ready for the
+/// demonstrated rollout) and force profile (of `theta_Fd`).
 ///
 /// # Errors
 /// An unsupported format version, a component type not linked into this build, or parameters
@@ -381,10 +389,14 @@ pub fn rebuild_skill(skill: &Skill) -> anyhow::Result<SkillParts> {
         serde_json::from_value(skill.encoder.clone()).context("skill `encoder`")?;
     let force: Box<dyn ProfileEncoderConfig> =
         serde_json::from_value(skill.force_encoder.clone()).context("skill `force_encoder`")?;
-    let mut parts = build_parts(basis.as_ref(), encoder.as_ref(), force.as_ref(), &skill.dofs)?;
-    parts.encoder.load_params(&skill.motion).map_err(|e| anyhow!("skill `motion`: {e}"))?;
-    parts.force.load_params(&skill.force).map_err(|e| anyhow!("skill `force`: {e}"))?;
-    Ok(parts)
+    let ctx = contexts(basis.as_ref(), encoder.as_ref(), force.as_ref(), &skill.dofs)?;
+    let motion = encoder
+        .build(&ctx.motion, &skill.motion)
+        .map_err(|e| build_error("encoder", "skill `motion`", e))?;
+    let profile = force
+        .build(&ctx.force, &skill.force)
+        .map_err(|e| build_error("force", "skill `force`", e))?;
+    Ok(SkillParts { basis: ctx.basis, encoder: motion, force: profile })
 }
 
 #[cfg(test)]
@@ -422,16 +434,17 @@ mod skill_tests {
         let back: Skill = serde_json::from_str(&json).unwrap();
         let mut a = rebuild_skill(&back).unwrap();
         let mut b = rebuild_skill(&skill).unwrap();
-        let mut ra = compliant_encoder::Reference::zeros(3);
+        let mut ra = compliant_encoder::Reference::zeros(3, 30);
         let mut rb = ra.clone();
         for _ in 0..500 {
             a.encoder.step(1e-3, &mut ra);
             b.encoder.step(1e-3, &mut rb);
         }
         assert_eq!(ra.x, rb.x);
+        assert_eq!(ra.g, rb.g);
         let (mut fa, mut fb) = ([0.0; 3], [0.0; 3]);
-        a.force.eval(0.5, &mut fa);
-        b.force.eval(0.5, &mut fb);
+        a.force.eval(ra.phase, ra.g.as_slice(), &mut fa);
+        b.force.eval(rb.phase, rb.g.as_slice(), &mut fb);
         assert_eq!(fa, fb);
     }
 

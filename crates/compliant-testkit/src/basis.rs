@@ -36,9 +36,10 @@ pub fn check_basis_at(basis: &dyn Basis, s: f64) -> Result<(), String> {
     Ok(())
 }
 
-/// Check the [`Basis`] contract: `centers()` has `len()` entries, and [`check_basis_at`] holds
-/// on 201 phases from 1 down to `1e-3` (covering a movement with `alpha_s` up to 6.9 and beyond
-/// its end), plus the DMP variant of eq 28 is `g(s) s (x_goal - x_0)`.
+/// Check the [`Basis`] contract: `centers()` has `len()` entries, [`check_basis_at`] holds on
+/// 201 phases from 1 down to `1e-3` (covering a movement with `alpha_s` up to 6.9 and beyond its
+/// end), and `eval` is a function of `s` alone (the same phase twice gives the same bits, whatever
+/// was evaluated in between: the tick evaluates it once and hands the values on).
 ///
 /// # Errors
 /// A message naming the first violated property.
@@ -50,18 +51,16 @@ pub fn check_basis(basis: &dyn Basis) -> Result<(), String> {
     if basis.is_empty() {
         return Err("basis is empty".into());
     }
-    let mut g = vec![0.0; n];
-    let mut gp = vec![0.0; n];
+    let (mut g, mut again) = (vec![0.0; n], vec![0.0; n]);
+    let mut other = vec![0.0; n];
     for k in 0..=200 {
         let s = (-(k as f64) / 200.0 * 1e3f64.ln()).exp();
         check_basis_at(basis, s)?;
         basis.eval(s, &mut g);
-        basis.eval_dmp(s, -0.25, &mut gp);
-        for i in 0..n {
-            let expect = g[i] * s * -0.25;
-            if (gp[i] - expect).abs() > 1e-15 {
-                return Err(format!("s = {s}: eval_dmp[{i}] = {}, expected {expect}", gp[i]));
-            }
+        basis.eval(1.0 - 0.5 * s, &mut other);
+        basis.eval(s, &mut again);
+        if let Some(i) = (0..n).find(|&i| g[i].to_bits() != again[i].to_bits()) {
+            return Err(format!("s = {s}: g[{i}] is {} then {}", g[i], again[i]));
         }
     }
     Ok(())

@@ -8,6 +8,7 @@
 //! with semi-implicit Euler at `dt`.
 
 use compliant_adapt::{AdaptationLaw, Impedance, LawError, LawInput};
+use compliant_basis::Basis;
 use nalgebra::DVector;
 
 /// The 1-DOF test bed.
@@ -80,12 +81,26 @@ impl Bed {
         (x, xd, xdd)
     }
 
-    /// Run `law` (1 DOF, reset first) on the bed, starting on the reference at rest... at
-    /// the reference's initial position and velocity.
+    /// Run `law` (1 DOF, reset first) on the bed, starting at the reference's initial position
+    /// and velocity, with the basis values `g(s)` of [`crate::default_basis`] in its input (the
+    /// basis of [`crate::law_context`]; see [`Bed::run_on`] for another).
     ///
     /// # Errors
     /// The law's [`LawError`].
     pub fn run(&self, law: &mut dyn AdaptationLaw) -> Result<Report, LawError> {
+        self.run_on(law, crate::default_basis().as_ref())
+    }
+
+    /// [`Bed::run`] with the values of `basis` in [`LawInput::g`] (the basis the law was built
+    /// with; the phase is `s = exp(-4 t / seconds)`).
+    ///
+    /// # Errors
+    /// The law's [`LawError`].
+    pub fn run_on(
+        &self,
+        law: &mut dyn AdaptationLaw,
+        basis: &dyn Basis,
+    ) -> Result<Report, LawError> {
         assert_eq!(law.dofs(), 1, "the bed is 1-DOF");
         law.reset();
         let ticks = (self.seconds / self.dt).round() as usize;
@@ -97,6 +112,7 @@ impl Bed {
         let (fd, mut fe) = (DVector::zeros(1), DVector::zeros(1));
         let (mut se, mut sc, mut sf) = (0.0, 0.0, 0.0);
         let mut trace = Vec::new();
+        let mut g = vec![0.0; basis.len()];
         for k in 0..ticks {
             let t = k as f64 * self.dt;
             let (xr, xdr, xddr) = self.reference_at(t);
@@ -112,10 +128,13 @@ impl Bed {
             v[2][0] = xr;
             v[3][0] = xdr;
             fe[0] = f_ext;
+            let phase = (-4.0 * t / self.seconds).exp();
+            basis.eval(phase, &mut g);
             let input = LawInput {
                 t,
                 dt: self.dt,
-                phase: (-4.0 * t / self.seconds).exp(),
+                phase,
+                g: &g,
                 x: &v[0],
                 xd: &v[1],
                 x_r: &v[2],

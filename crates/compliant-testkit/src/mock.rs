@@ -7,11 +7,8 @@
 use std::sync::Arc;
 
 use compliant_basis::Basis;
-use compliant_core::{CanonicalSystem, Demonstration};
-use compliant_encoder::{
-    EncoderError, FitReport, MotionParams, ProfileEncoder, ProfileParams, Reference,
-    TrajectoryEncoder,
-};
+use compliant_core::CanonicalSystem;
+use compliant_encoder::{EncoderError, ProfileRollout, Reference, TrajectoryRollout};
 use compliant_robot::{
     ArmModel, ArmTerms, BackendError, Push, RobotBackend, RobotSpec, RobotState,
 };
@@ -288,8 +285,10 @@ impl Basis for MockBasis {
 }
 
 /// A reference trajectory made of a constant plus sinusoids per DOF:
-/// `x_r,m(t) = c_m + sum_k a_mk sin(w_k t + phi_k)`, with phase `s = exp(-alpha_s t / tau)`.
-#[derive(Debug, Clone, PartialEq)]
+/// `x_r,m(t) = c_m + sum_k a_mk sin(w_k t + phi_k)`, with phase `s = exp(-alpha_s t / tau)`
+/// and the basis values `g(s)` of [`MockTrajectory::basis`] (default [`MockBasis`] with
+/// `N = 15`, `alpha_s = 4`, the basis of [`crate::law_context`]).
+#[derive(Debug, Clone)]
 pub struct MockTrajectory {
     /// Offsets `c_m`.
     pub offset: Vec<f64>,
@@ -299,13 +298,28 @@ pub struct MockTrajectory {
     pub duration: f64,
     /// `alpha_s` of eq 26.
     pub alpha_s: f64,
+    /// The basis whose values the reference carries ([`Reference::g`]).
+    pub basis: Arc<dyn Basis>,
     t: f64,
 }
 
 impl MockTrajectory {
     /// A constant reference at `offset`.
     pub fn constant(offset: Vec<f64>, duration: f64) -> Self {
-        Self { offset, waves: Vec::new(), duration, alpha_s: 4.0, t: 0.0 }
+        Self {
+            offset,
+            waves: Vec::new(),
+            duration,
+            alpha_s: 4.0,
+            basis: crate::default_basis(),
+            t: 0.0,
+        }
+    }
+
+    /// Carry the values of `basis` instead of the default one.
+    pub fn with_basis(mut self, basis: Arc<dyn Basis>) -> Self {
+        self.basis = basis;
+        self
     }
 
     /// Add a sinusoid.
@@ -314,10 +328,11 @@ impl MockTrajectory {
         self
     }
 
-    /// The reference at time `t` into `out` (phase included).
+    /// The reference at time `t` into `out` (phase and `g` included).
     pub fn sample(&self, t: f64, out: &mut Reference) {
         out.t = t;
         out.phase = (-self.alpha_s * t / self.duration).exp();
+        self.basis.eval(out.phase, out.g.as_mut_slice());
         for m in 0..self.offset.len() {
             let (mut x, mut xd, mut xdd) = (self.offset[m], 0.0, 0.0);
             for (a, w, p) in &self.waves {
@@ -333,28 +348,19 @@ impl MockTrajectory {
     }
 }
 
-impl TrajectoryEncoder for MockTrajectory {
+impl TrajectoryRollout for MockTrajectory {
     fn dofs(&self) -> usize {
         self.offset.len()
     }
-    fn fit(&mut self, _demos: &[Demonstration]) -> Result<FitReport, EncoderError> {
-        Err(EncoderError::BadDemonstrations("the mock trajectory is not fitted".into()))
-    }
-    fn params(&self) -> Result<MotionParams, EncoderError> {
-        let m = self.offset.len();
-        Ok(MotionParams {
-            encoder: "mock".into(),
-            weights: DMatrix::zeros(m, 0),
-            start: DVector::from_column_slice(&self.offset),
-            goal: DVector::from_column_slice(&self.offset),
-            duration: self.duration,
-        })
-    }
-    fn load_params(&mut self, _params: &MotionParams) -> Result<(), EncoderError> {
-        Ok(())
+    fn basis_len(&self) -> usize {
+        self.basis.len()
     }
     fn begin(&mut self, _start: &[f64], _goal: &[f64], duration: f64) -> Result<(), EncoderError> {
         self.duration = duration;
+        self.t = 0.0;
+        Ok(())
+    }
+    fn begin_demonstrated(&mut self) -> Result<(), EncoderError> {
         self.t = 0.0;
         Ok(())
     }
@@ -374,25 +380,12 @@ impl TrajectoryEncoder for MockTrajectory {
 #[derive(Debug, Clone, PartialEq)]
 pub struct ConstantProfile(pub Vec<f64>);
 
-impl ProfileEncoder for ConstantProfile {
+impl ProfileRollout for ConstantProfile {
     fn dofs(&self) -> usize {
         self.0.len()
     }
-    fn fit(&mut self, _s: &[f64], _values: &DMatrix<f64>) -> Result<(), EncoderError> {
-        Ok(())
-    }
-    fn update(&mut self, _s: f64, _y: &[f64]) -> Result<(), EncoderError> {
-        Ok(())
-    }
-    fn eval(&mut self, _s: f64, out: &mut [f64]) {
+    fn eval(&mut self, _s: f64, _g: &[f64], out: &mut [f64]) {
         out.copy_from_slice(&self.0);
-    }
-    fn params(&self) -> ProfileParams {
-        ProfileParams { weights: DMatrix::from_column_slice(self.0.len(), 1, &self.0) }
-    }
-    fn load_params(&mut self, params: &ProfileParams) -> Result<(), EncoderError> {
-        self.0 = params.weights.column(0).iter().copied().collect();
-        Ok(())
     }
     fn name(&self) -> &'static str {
         "constant"

@@ -113,6 +113,7 @@ mod tests {
                 t: 0.0,
                 dt: 1e-3,
                 phase: 1.0,
+                g: &[],
                 x: &x,
                 xd: &z,
                 x_r: &z,

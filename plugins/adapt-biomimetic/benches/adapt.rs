@@ -10,6 +10,7 @@ use std::hint::black_box;
 
 use compliant_adapt::{AdaptationLaw, Impedance, LawContext, LawInput, PerDof};
 use compliant_adapt_biomimetic::{BiomimeticConfig, Form, Matrix, Update};
+use compliant_basis::Basis;
 use compliant_core::ControlSpace;
 use criterion::measurement::WallTime;
 use criterion::{BenchmarkGroup, BenchmarkId, Criterion, criterion_group, criterion_main};
@@ -23,6 +24,7 @@ fn ctx(m: usize, n: usize) -> LawContext {
         dt: 1e-3,
         basis: KernelBasis::shared(n, 4.0),
         start: DVector::zeros(m),
+        alpha_track: 30.0,
     }
 }
 
@@ -55,26 +57,38 @@ struct Inputs {
 }
 
 /// Bench `law` (concrete or `dyn`) tick by tick, resetting it every 2000 ticks; with `table`,
-/// through `step_with` and the precomputed `g(s)` of each tick, as the control tick runs it.
+/// on the precomputed `g(s)` of each tick, as the control tick runs it (the trajectory rollout
+/// evaluates the basis), else with the basis evaluated in the loop (law + basis).
 fn bench_law<L: AdaptationLaw + ?Sized>(
     g: &mut BenchmarkGroup<'_, WallTime>,
     name: &str,
     law: &mut L,
     inp: &Inputs,
     table: Option<&[Vec<f64>]>,
+    basis: &dyn Basis,
 ) {
     let mut out = Impedance::zeros(inp.x.len());
     let mut k = 0usize;
+    let mut own = vec![0.0; basis.len()];
     g.bench_function(BenchmarkId::new(name, "M3_N15"), |b| {
         b.iter(|| {
             k = (k + 1) % inp.phases.len();
             if k == 0 {
                 law.reset();
             }
+            let phase = black_box(inp.phases[k]);
+            let gk: &[f64] = match table {
+                Some(t) => black_box(&t[k]),
+                None => {
+                    basis.eval(phase, &mut own);
+                    &own
+                }
+            };
             let input = LawInput {
                 t: k as f64 * 1e-3,
                 dt: 1e-3,
-                phase: black_box(inp.phases[k]),
+                phase,
+                g: gk,
                 x: black_box(&inp.x),
                 xd: black_box(&inp.xd),
                 x_r: black_box(&inp.xr),
@@ -82,10 +96,7 @@ fn bench_law<L: AdaptationLaw + ?Sized>(
                 f_d: black_box(&inp.fd),
                 f_ext: black_box(&inp.fe),
             };
-            match table {
-                Some(t) => law.step_with(&input, black_box(&t[k]), &mut out).unwrap(),
-                None => law.step(&input, &mut out).unwrap(),
-            }
+            law.step(&input, &mut out).unwrap();
             black_box(&out);
         })
     });
@@ -105,9 +116,9 @@ fn step(c: &mut Criterion) {
     };
     let ctx = ctx(m, n);
     for (name, cfg) in variants() {
-        bench_law(&mut g, name, &mut cfg.build_law(&ctx).unwrap(), &inp, None);
+        bench_law(&mut g, name, &mut cfg.build_law(&ctx).unwrap(), &inp, None, ctx.basis.as_ref());
     }
-    // The parametric variants as the control tick runs them: `step_with` the tick's g(s),
+    // The parametric variants as the control tick runs them: on the tick's g(s),
     // evaluated once per tick by the trajectory encoder (the basis cost is then not the law's).
     let table: Vec<Vec<f64>> = inp
         .phases
@@ -125,12 +136,12 @@ fn step(c: &mut Criterion) {
     ] {
         let mut law =
             BiomimeticConfig { update, ..BiomimeticConfig::drawing() }.build_law(&ctx).unwrap();
-        bench_law(&mut g, name, &mut law, &inp, Some(&table));
+        bench_law(&mut g, name, &mut law, &inp, Some(&table), ctx.basis.as_ref());
     }
     // The same through the trait object the runner uses.
     let mut boxed: Box<dyn AdaptationLaw> =
         Box::new(BiomimeticConfig::drawing().build_law(&ctx).unwrap());
-    bench_law(&mut g, "projection_dyn", boxed.as_mut(), &inp, None);
+    bench_law(&mut g, "projection_dyn", boxed.as_mut(), &inp, None, ctx.basis.as_ref());
     g.finish();
 }
 

@@ -56,6 +56,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             dt: DT,
             basis: MockBasis::shared(15, 4.0),
             start: DVector::from_element(1, 0.1),
+            alpha_track: 30.0,
         };
         let mut robot = MockRobot::point_mass(1, 1.0, DT);
         robot.env.f[0] = 5.0;

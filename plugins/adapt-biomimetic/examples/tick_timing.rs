@@ -61,6 +61,7 @@ fn main() {
         dt: 1e-3,
         basis: KernelBasis::shared(15, 4.0),
         start: DVector::zeros(3),
+        alpha_track: 30.0,
     };
     let basis = KernelBasis::new(15, 4.0);
     let mut g = vec![0.0; 15];
@@ -100,12 +101,17 @@ fn main() {
         let mut law = cfg.build_law(&ctx).unwrap();
         let mut out = Impedance::zeros(3);
         let mut k = 0usize;
+        let mut g = vec![0.0; 15];
         let ns = min_ns(|| {
             k = (k + 1) % 2000;
+            // The law with its basis evaluation (the tick's DMP evaluates it for the law).
+            let phase = black_box((-4.0 * k as f64 / 2000.0).exp());
+            basis.eval(phase, &mut g);
             let input = LawInput {
                 t: k as f64 * 1e-3,
                 dt: 1e-3,
-                phase: black_box((-4.0 * k as f64 / 2000.0).exp()),
+                phase,
+                g: &g,
                 x: black_box(&x),
                 xd: &xd,
                 x_r: &xr,
@@ -131,6 +137,7 @@ fn main() {
             3.1,
             0.0,
         );
+        let traj = traj.with_basis(ctx.basis.clone());
         let parts = LoopParts {
             encoder: Box::new(traj),
             force: Some(Box::new(ConstantProfile(vec![0.0, 0.0, -5.0]))),

@@ -1,12 +1,9 @@
 //! The runtime biomimetic law.
 
-use std::sync::Arc;
-
 use compliant_adapt::{
     AdaptationLaw, Impedance, LawContext, LawError, LawInput, LearnedProfiles, ResolvedRegressor,
     check_finite,
 };
-use compliant_basis::Basis;
 use compliant_core::BuildError;
 use nalgebra::{DMatrix, DVector};
 
@@ -325,7 +322,6 @@ pub struct Biomimetic {
     // `reference_force = "sensed"`: eq 15 on f_ext, eq 18 with the passive slope -K_S.
     sensed: bool,
     coupling: Coupling,
-    basis: Arc<dyn Basis>,
     k_s0: DVector<f64>,
     k_d0: DVector<f64>,
     f0: DVector<f64>,
@@ -337,7 +333,8 @@ pub struct Biomimetic {
     // basis n for the four DOFs 4b..4b+4 of block b (module `lanes`), so one pass over g serves
     // the three profiles of four DOFs. Padding lanes hold [1, 0, 0].
     theta: Vec<Q3>,
-    g: Vec<f64>,
+    // N, the number of basis functions of the parametric profiles (0 for the trajectory form).
+    n: usize,
     // paper_exact: 1 / (1 - sum_{j!=n} g_j) per basis where that denominator >= exact_guard,
     // else 0 (the weight is not updated).
     rden: Vec<f64>,
@@ -517,13 +514,12 @@ impl Biomimetic {
             reference_on,
             sensed: c.reference_force == ReferenceForce::Sensed,
             coupling: c.coupling,
-            basis: ctx.basis.clone(),
             k_s0,
             k_d0,
             f0,
             theta: vec![[[1.0; 4], [0.0; 4], [0.0; 4]]; nb * m.div_ceil(4)],
             blocks,
-            g: vec![0.0; nb],
+            n: nb,
             rden: vec![0.0; nb],
             k_s: DMatrix::zeros(m, m),
             k_d: DMatrix::zeros(m, m),
@@ -549,7 +545,7 @@ impl Biomimetic {
 
     /// Number of basis functions `N` (0 for the trajectory form).
     pub fn basis_len(&self) -> usize {
-        self.g.len()
+        self.n
     }
 
     /// The accumulated reference correction `Delta x_r` (eq 18) per DOF.
@@ -586,7 +582,7 @@ impl Biomimetic {
     /// Profile `q` (0: K_S, 1: K_D, 2: F) of DOF `dof`.
     fn weights(&self, dof: usize, q: usize) -> impl ExactSizeIterator<Item = f64> + '_ {
         assert!(dof < self.m, "DOF {dof} of {}", self.m);
-        let n = self.g.len();
+        let n = self.n;
         let (b, l) = (dof / 4, dof % 4);
         self.theta[b * n..(b + 1) * n].iter().map(move |w| w[q][l])
     }
@@ -716,12 +712,11 @@ impl Biomimetic {
     fn step_parametric<const V: u8>(
         &mut self,
         input: &LawInput<'_>,
-        shared_g: Option<&[f64]>,
         out: &mut Impedance,
         update: bool,
         h: f64,
     ) -> Result<(), LawError> {
-        let (n, m) = (self.g.len(), self.m);
+        let (n, m) = (self.n, self.m);
         let (active, guard) = (self.active, self.guard);
         let tk = TickConsts {
             h,
@@ -739,17 +734,9 @@ impl Biomimetic {
             coupling: self.coupling,
             limited: self.rate_limit.is_some() || self.offset_limit.is_some(),
         };
-        let Self { theta, g: own_g, rden, blocks, xi, dx_r, ks_d, kd_d, f, basis, .. } = self;
-        let g: &[f64] = match shared_g {
-            // g(input.phase) of this law's own basis object, evaluated once by the control
-            // tick (`AdaptationLaw::step_with`): the same values, bit for bit, read in place
-            // (`self.g` is only this tick's scratch).
-            Some(g) => &g[..n],
-            None => {
-                basis.eval(input.phase, own_g);
-                own_g
-            }
-        };
+        let Self { theta, rden, blocks, xi, dx_r, ks_d, kd_d, f, .. } = self;
+        // g(input.phase), evaluated once per tick by the trajectory rollout.
+        let g: &[f64] = &input.g[..n];
         let lo = g.iter().position(|v| *v != 0.0).unwrap_or(n);
         let hi = g[lo..].iter().rposition(|v| *v != 0.0).map_or(lo, |i| lo + i + 1);
         let g_sq = match V {
@@ -1223,13 +1210,8 @@ fn solve_in_place(a: &mut DMatrix<f64>, b: &mut DVector<f64>) -> bool {
 }
 
 impl Biomimetic {
-    /// [`AdaptationLaw::step`], with `g(input.phase)` given (`step_with`) or evaluated here.
-    fn step_impl(
-        &mut self,
-        input: &LawInput<'_>,
-        shared_g: Option<&[f64]>,
-        out: &mut Impedance,
-    ) -> Result<(), LawError> {
+    /// [`AdaptationLaw::step`].
+    fn step_impl(&mut self, input: &LawInput<'_>, out: &mut Impedance) -> Result<(), LawError> {
         debug_assert_eq!(input.x.len(), self.m);
         debug_assert_eq!(out.f.len(), self.m);
         let update = self.period == 1 || self.tick % self.period as u64 == 0;
@@ -1238,13 +1220,13 @@ impl Biomimetic {
         match (self.form, self.update) {
             (Form::Trajectory, _) => {}
             (Form::Parametric, Update::Projection) => {
-                return self.step_parametric::<V_PROJECTION>(input, shared_g, out, update, h);
+                return self.step_parametric::<V_PROJECTION>(input, out, update, h);
             }
             (Form::Parametric, Update::PaperPractical) => {
-                return self.step_parametric::<V_PRACTICAL>(input, shared_g, out, update, h);
+                return self.step_parametric::<V_PRACTICAL>(input, out, update, h);
             }
             (Form::Parametric, Update::PaperExact) => {
-                return self.step_parametric::<V_EXACT>(input, shared_g, out, update, h);
+                return self.step_parametric::<V_EXACT>(input, out, update, h);
             }
         }
         if !inputs_finite(&Slices::of(input)) {
@@ -1308,22 +1290,7 @@ impl AdaptationLaw for Biomimetic {
     }
 
     fn step(&mut self, input: &LawInput<'_>, out: &mut Impedance) -> Result<(), LawError> {
-        self.step_impl(input, None, out)
-    }
-
-    fn shared_basis(&self) -> Option<&Arc<dyn Basis>> {
-        // Only the parametric form evaluates g(s).
-        (self.form == Form::Parametric).then_some(&self.basis)
-    }
-
-    fn step_with(
-        &mut self,
-        input: &LawInput<'_>,
-        g: &[f64],
-        out: &mut Impedance,
-    ) -> Result<(), LawError> {
-        debug_assert_eq!(g.len(), self.g.len());
-        self.step_impl(input, Some(g), out)
+        self.step_impl(input, out)
     }
 
     fn reset(&mut self) {
@@ -1335,7 +1302,7 @@ impl AdaptationLaw for Biomimetic {
             self.ks_d[i] = self.k_s0[i];
             self.kd_d[i] = self.k_d0[i];
             self.f[i] = self.f0[i];
-            let (n, b, l) = (self.g.len(), i / 4, i % 4);
+            let (n, b, l) = (self.n, i / 4, i % 4);
             for w in &mut self.theta[b * n..(b + 1) * n] {
                 (w[0][l], w[1][l], w[2][l]) = (self.k_s0[i], self.k_d0[i], self.f0[i]);
             }
@@ -1347,7 +1314,7 @@ impl AdaptationLaw for Biomimetic {
     }
 
     fn learned(&self) -> Option<LearnedProfiles> {
-        let n = self.g.len();
+        let n = self.n;
         let lane =
             |q: usize| DMatrix::from_fn(self.m, n, |i, j| self.theta[(i / 4) * n + j][q][i % 4]);
         (self.form == Form::Parametric).then(|| LearnedProfiles {
@@ -1361,7 +1328,7 @@ impl AdaptationLaw for Biomimetic {
         if self.form != Form::Parametric {
             return Err(LawError::Unsupported);
         }
-        let (er, ec) = (self.m, self.g.len());
+        let (er, ec) = (self.m, self.n);
         for t in [&p.theta_ks, &p.theta_kd, &p.theta_f] {
             if t.nrows() != er || t.ncols() != ec {
                 return Err(LawError::Shape {

@@ -13,6 +13,13 @@ pub fn basis(n: usize) -> Arc<dyn Basis> {
     MockBasis::shared(n, 4.0)
 }
 
+/// `g(s)` of [`basis`]`(n)`, the values a law built on [`ctx`] reads in `LawInput::g`.
+pub fn g_at(n: usize, s: f64) -> Vec<f64> {
+    let mut g = vec![0.0; n];
+    basis(n).eval(s, &mut g);
+    g
+}
+
 pub fn ctx(m: usize, n: usize) -> LawContext {
     LawContext {
         dofs: (0..m).map(|i| format!("d{i}")).collect(),
@@ -20,6 +27,7 @@ pub fn ctx(m: usize, n: usize) -> LawContext {
         dt: 1e-3,
         basis: basis(n),
         start: DVector::zeros(m),
+        alpha_track: 30.0,
     }
 }
 
@@ -33,7 +41,7 @@ pub fn free_space(beta: f64) -> BiomimeticConfig {
 }
 
 use compliant_control::{ControlLoop, ControllerConfig, LoopParts};
-use compliant_encoder::ProfileEncoder;
+use compliant_encoder::ProfileRollout;
 use compliant_robot::RobotBackend;
 use compliant_testkit::mock::{ConstantProfile, MockRobot, MockTrajectory};
 
@@ -57,7 +65,7 @@ pub fn wall_run_with(
     cfg: &BiomimeticConfig,
     k_w: f64,
     x_ref: f64,
-    force: Box<dyn ProfileEncoder>,
+    force: Box<dyn ProfileRollout>,
     gamma: f64,
     seconds: f64,
 ) -> ControlLoop {

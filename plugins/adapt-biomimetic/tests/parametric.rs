@@ -57,10 +57,12 @@ fn projection_matches_trajectory_law(m: usize) {
         let t = k as f64 * dt;
         let s = (-4.0 * t / 3.0).exp();
         let inp = random_inputs(&mut r, m);
+        b.eval(s, &mut g);
         let input = LawInput {
             t,
             dt,
             phase: s,
+            g: &g,
             x: &inp.x,
             xd: &inp.xd,
             x_r: &inp.xr,
@@ -71,7 +73,6 @@ fn projection_matches_trajectory_law(m: usize) {
         let before = l.learned().unwrap();
         let xi = l.xi_r().clone();
         let dx = l.reference_offset().clone();
-        b.eval(s, &mut g);
         l.step(&input, &mut out).unwrap();
         let after = l.learned().unwrap();
         let lo = after.theta_ks.min();
@@ -148,6 +149,7 @@ fn paper_practical_and_exact_match_the_appendix_by_hand() {
         t: 0.0,
         dt: 1e-3,
         phase: s,
+        g: &g,
         x: &x,
         xd: &xd,
         x_r: &xr,
@@ -188,6 +190,7 @@ fn paper_exact_guards_small_denominators() {
             t: k as f64 * 1e-3,
             dt: 1e-3,
             phase: (-4.0 * k as f64 / 5000.0).exp(),
+            g: &g_at(15, (-4.0 * k as f64 / 5000.0).exp()),
             x: &inp.x,
             xd: &inp.xd,
             x_r: &inp.xr,
@@ -218,6 +221,7 @@ fn update_period_skips_ticks_and_scales_the_step() {
             t: 0.0,
             dt: 1e-3,
             phase: 0.5,
+            g: &g_at(15, 0.5),
             x: &x,
             xd: &xd,
             x_r: &xr,
@@ -258,6 +262,7 @@ fn skipped_ticks_read_back_the_updated_profiles_exactly() {
                 t: 0.0,
                 dt: 1e-3,
                 phase: 0.37,
+                g: &g_at(15, 0.37),
                 x: &x,
                 xd: &xd,
                 x_r: &xr,

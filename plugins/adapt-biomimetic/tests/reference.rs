@@ -6,8 +6,8 @@ use compliant_adapt_biomimetic::{
     BiomimeticConfig, Coupling, Form, Matrix, ReferenceForce, Update,
 };
 use compliant_control::ControlLoop;
-use compliant_encoder::{EncoderError, ProfileEncoder, ProfileParams};
-use nalgebra::{DMatrix, DVector};
+use compliant_encoder::ProfileRollout;
+use nalgebra::DVector;
 
 use crate::common::*;
 
@@ -120,24 +120,12 @@ struct StepProfile {
     after: f64,
 }
 
-impl ProfileEncoder for StepProfile {
+impl ProfileRollout for StepProfile {
     fn dofs(&self) -> usize {
         1
     }
-    fn fit(&mut self, _s: &[f64], _values: &DMatrix<f64>) -> Result<(), EncoderError> {
-        Ok(())
-    }
-    fn update(&mut self, _s: f64, _y: &[f64]) -> Result<(), EncoderError> {
-        Ok(())
-    }
-    fn eval(&mut self, s: f64, out: &mut [f64]) {
+    fn eval(&mut self, s: f64, _g: &[f64], out: &mut [f64]) {
         out[0] = if s > self.s_switch { self.before } else { self.after };
-    }
-    fn params(&self) -> ProfileParams {
-        ProfileParams { weights: DMatrix::from_element(1, 1, self.before) }
-    }
-    fn load_params(&mut self, _params: &ProfileParams) -> Result<(), EncoderError> {
-        Ok(())
     }
     fn name(&self) -> &'static str {
         "step"
@@ -188,11 +176,12 @@ fn sensed_reference_with_draw_line_gains_is_stable() {
     assert!((ks - 300.0).abs() < 3.0, "K_S = {ks} was not held near 300");
 }
 
-fn input<'a>(v: &'a [DVector<f64>; 7], phase: f64) -> LawInput<'a> {
+fn input<'a>(v: &'a [DVector<f64>; 7], g: &'a [f64], phase: f64) -> LawInput<'a> {
     LawInput {
         t: 0.0,
         dt: 1e-3,
         phase,
+        g,
         x: &v[0],
         xd: &v[1],
         x_r: &v[2],
@@ -236,7 +225,8 @@ fn sensed_reference_does_not_move_in_free_space() {
             let mut l = law(&cfg, m, 15);
             let mut out = Impedance::zeros(m);
             for k in 0..500 {
-                l.step(&input(&v, (-(k as f64) * 1e-3).exp()), &mut out).unwrap();
+                let s = (-(k as f64) * 1e-3).exp();
+                l.step(&input(&v, &g_at(15, s), s), &mut out).unwrap();
             }
             assert!((out.k_s[(0, 0)] - 300.0).abs() > 1.0, "K_S did not change");
             let moved = l.reference_offset().amax();
@@ -277,7 +267,7 @@ fn one_sensed_tick_moves_the_reference_by_the_force_error_over_the_stiffness() {
         };
         let mut l = law(&cfg, m, 15);
         let mut out = Impedance::zeros(m);
-        l.step(&input(&v, 0.5), &mut out).unwrap();
+        l.step(&input(&v, &g_at(15, 0.5), 0.5), &mut out).unwrap();
         let q_r = [0.5, 2.0];
         for i in 0..m {
             let want = 1e-3 * q_r[i] * (v[5][i] - v[4][i]) / out.k_s[(i, i)];

@@ -20,10 +20,12 @@ fn stress(cfg: &BiomimeticConfig, ticks: usize, seed: u64) {
                 v[j][i] = s * r.next_f64();
             }
         }
+        let phase = 0.5 * (r.next_f64() + 1.0) + 1e-9;
         let input = LawInput {
             t: k as f64 * 1e-3,
             dt: 1e-3,
-            phase: 0.5 * (r.next_f64() + 1.0) + 1e-9,
+            phase,
+            g: &g_at(15, phase),
             x: &v[0],
             xd: &v[1],
             x_r: &v[2],
@@ -45,6 +47,7 @@ fn stress(cfg: &BiomimeticConfig, ticks: usize, seed: u64) {
         t: 0.0,
         dt: 1e-3,
         phase: 0.5,
+        g: &g_at(15, 0.5),
         x: &v[0],
         xd: &v[1],
         x_r: &v[2],
@@ -101,6 +104,7 @@ fn tick(
         t: k as f64 * 1e-3,
         dt: 1e-3,
         phase: (-4.0 * k as f64 / 50.0).exp(),
+        g: &g_at(15, (-4.0 * k as f64 / 50.0).exp()),
         x: &v[0],
         xd: &v[1],
         x_r: &v[2],

@@ -160,6 +160,7 @@ mod tests {
             dt: 1e-3,
             basis: MockBasis::shared(5, 4.0),
             start: DVector::zeros(m),
+            alpha_track: 30.0,
         }
     }
 
@@ -193,6 +194,7 @@ mod tests {
             t: 0.0,
             dt: 1e-3,
             phase: 1.0,
+            g: &[0.0; 5],
             x: &x,
             xd: &xd,
             x_r: &xr,

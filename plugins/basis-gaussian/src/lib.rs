@@ -2,8 +2,8 @@
 //!
 //! # Design
 //! `N` Gaussians `w_n(s) = exp(-0.5 h_n (s - c_n)^2)` (eq 29), normalized to
-//! `g_n(s) = w_n(s) / sum_j w_j(s)` (eq 32). The DMP-scaled variant of eq 28 is the trait's
-//! default [`Basis::eval_dmp`].
+//! `g_n(s) = w_n(s) / sum_j w_j(s)` (eq 32). (The DMP-scaled variant of eq 28,
+//! `g_n(s) s (x_goal - x_0)`, is formed by the DMP from these values.)
 //!
 //! Defaults (config `type = "gaussian"`):
 //! - centres evenly spaced in *time* over one movement: `c_n = exp(-alpha_s n / (N - 1))`,

@@ -18,7 +18,6 @@ fn eval_does_not_allocate() {
         for k in 0..1000 {
             let s = (-4.0 * k as f64 / 1000.0).exp();
             b.eval(s, &mut g);
-            b.eval_dmp(s, 0.1, &mut g);
         }
     });
     assert_eq!(n, 0);

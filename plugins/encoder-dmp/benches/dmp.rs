@@ -10,8 +10,8 @@ use std::sync::Arc;
 use compliant_basis::Basis;
 use compliant_basis::kernel::normalized_gaussians;
 use compliant_core::Demonstration;
-use compliant_encoder::{Reference, TrajectoryEncoder};
-use compliant_encoder_dmp::{Dmp, DmpConfig, FitMethod};
+use compliant_encoder::{EncoderContext, Reference, TrajectoryRollout};
+use compliant_encoder_dmp::{DmpConfig, FitMethod};
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use nalgebra::DMatrix;
 
@@ -85,14 +85,11 @@ fn fit(c: &mut Criterion) {
     for n in [15usize, 50] {
         for (label, method) in [("lwr", FitMethod::Lwr), ("least_squares", FitMethod::LeastSquares)]
         {
-            let basis = Gauss::shared(n);
-            let mut dmp = Dmp::new(
-                DmpConfig { fit: method, ..Default::default() },
-                basis,
-                vec!["x".into(), "y".into()],
-            );
+            let ctx =
+                EncoderContext { basis: Gauss::shared(n), dofs: vec!["x".into(), "y".into()] };
+            let cfg = DmpConfig { fit: method, ..Default::default() };
             group.bench_with_input(BenchmarkId::new(label, n), &n, |b, _| {
-                b.iter(|| black_box(dmp.fit(black_box(&data)).unwrap()))
+                b.iter(|| black_box(cfg.fit_dmp(&ctx, black_box(&data)).unwrap()))
             });
         }
     }
@@ -114,10 +111,11 @@ fn step(c: &mut Criterion) {
                 d
             })
             .collect();
-        let mut dmp = Dmp::new(DmpConfig::default(), Gauss::shared(n), names.clone());
-        dmp.fit(&data).unwrap();
-        dmp.begin_demonstrated().unwrap();
-        let mut out = Reference::zeros(dofs);
+        let ctx = EncoderContext { basis: Gauss::shared(n), dofs: names.clone() };
+        let cfg = DmpConfig::default();
+        let fit = cfg.fit_dmp(&ctx, &data).unwrap();
+        let mut dmp = cfg.build_dmp(&ctx, &fit.params).unwrap();
+        let mut out = Reference::zeros(dofs, n);
         let mut k = 0usize;
         group.bench_with_input(BenchmarkId::new(format!("{dofs}dof"), n), &n, |b, _| {
             b.iter(|| {

@@ -1,10 +1,10 @@
 //! One DMP integration step does not allocate (counting allocator).
 
-use compliant_encoder::{Reference, TrajectoryEncoder};
+use compliant_encoder::{EncoderContext, Reference, TrajectoryRollout};
 use compliant_testkit::alloc::{CountingAlloc, allocations_in};
 
 use compliant_basis::Basis;
-use compliant_encoder_dmp::{Dmp, DmpConfig};
+use compliant_encoder_dmp::DmpConfig;
 use std::sync::Arc;
 
 use crate::common::{demo_from_fn, min_jerk};
@@ -41,12 +41,14 @@ impl Basis for Flat {
 fn dmp_step_does_not_allocate() {
     let basis: Arc<dyn Basis> =
         Arc::new(Flat((0..15).map(|i| (-4.0 * i as f64 / 14.0).exp()).collect()));
-    let mut enc = Dmp::new(DmpConfig::default(), basis, vec!["x".into(), "y".into(), "z".into()]);
+    let ctx = EncoderContext { basis, dofs: vec!["x".into(), "y".into(), "z".into()] };
     let demo =
         demo_from_fn(&["x", "y", "z"], 1.0, 1000.0, |r| vec![min_jerk(r), 0.5 * min_jerk(r), 0.0]);
-    enc.fit(&[demo]).unwrap();
+    let cfg = DmpConfig::default();
+    let fit = cfg.fit_dmp(&ctx, &[demo]).unwrap();
+    let mut enc = cfg.build_dmp(&ctx, &fit.params).unwrap();
     enc.begin_demonstrated().unwrap();
-    let mut out = Reference::zeros(3);
+    let mut out = Reference::zeros(3, 15);
     let n = allocations_in(|| {
         for _ in 0..2000 {
             enc.step(1e-3, &mut out);

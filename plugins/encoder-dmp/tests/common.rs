@@ -5,7 +5,9 @@ use std::sync::Arc;
 
 use compliant_basis::Basis;
 use compliant_core::Demonstration;
-use compliant_encoder::{Reference, TrajectoryEncoder};
+use compliant_encoder::{
+    EncoderContext, EncoderError, MotionFit, MotionParams, Reference, TrajectoryRollout,
+};
 use compliant_encoder_dmp::{Dmp, DmpConfig, FitMethod};
 use nalgebra::DMatrix;
 
@@ -56,21 +58,44 @@ impl Basis for TestBasis {
     }
 }
 
-pub fn dmp(n: usize, dofs: &[&str], fit: FitMethod) -> Dmp {
-    let cfg = DmpConfig { fit, ..Default::default() };
-    Dmp::new(cfg, TestBasis::shared(n, 4.0), dofs.iter().map(|s| s.to_string()).collect())
+/// A DMP config and its context (the test basis with `n` functions, the given DOFs).
+pub struct Setup {
+    pub cfg: DmpConfig,
+    pub ctx: EncoderContext,
+}
+
+impl Setup {
+    /// Fit `demos` and build the rollout of the fitted parameters.
+    pub fn fit(&self, demos: &[Demonstration]) -> Result<(Dmp, MotionFit), EncoderError> {
+        let fit = self.cfg.fit_dmp(&self.ctx, demos)?;
+        Ok((self.cfg.build_dmp(&self.ctx, &fit.params)?, fit))
+    }
+
+    /// The rollout of given parameters.
+    pub fn load(&self, params: &MotionParams) -> Result<Dmp, EncoderError> {
+        self.cfg.build_dmp(&self.ctx, params)
+    }
+}
+
+pub fn dmp(n: usize, dofs: &[&str], fit: FitMethod) -> Setup {
+    with_config(DmpConfig { fit, ..Default::default() }, n, dofs)
+}
+
+pub fn with_config(cfg: DmpConfig, n: usize, dofs: &[&str]) -> Setup {
+    let dofs = dofs.iter().map(|s| s.to_string()).collect();
+    Setup { cfg, ctx: EncoderContext { basis: TestBasis::shared(n, 4.0), dofs } }
 }
 
 /// Roll the encoder out (after `begin`) for `steps` steps of `dt`, returning positions `steps+1 x M`
 /// (row 0 is the start).
 pub fn rollout(
-    enc: &mut dyn TrajectoryEncoder,
+    enc: &mut dyn TrajectoryRollout,
     start: &[f64],
     dt: f64,
     steps: usize,
 ) -> DMatrix<f64> {
     let m = enc.dofs();
-    let mut out = Reference::zeros(m);
+    let mut out = Reference::zeros(m, enc.basis_len());
     let mut x = DMatrix::zeros(steps + 1, m);
     for j in 0..m {
         x[(0, j)] = start[j];

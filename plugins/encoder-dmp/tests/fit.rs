@@ -2,11 +2,11 @@
 //! known weights; several demonstrations; errors for bad input.
 
 use compliant_core::Demonstration;
-use compliant_encoder::{EncoderError, MotionParams, TrajectoryEncoder, TrajectoryEncoderConfig};
-use compliant_encoder_dmp::{Dmp, DmpConfig, FitMethod};
+use compliant_encoder::{EncoderError, MotionParams, TrajectoryEncoderConfig, TrajectoryRollout};
+use compliant_encoder_dmp::{DmpConfig, FitMethod};
 use nalgebra::{DMatrix, DVector};
 
-use crate::common::{TestBasis, demo_from_fn, dmp, min_jerk, rmse, rollout};
+use crate::common::{Setup, TestBasis, demo_from_fn, dmp, min_jerk, rmse, rollout, with_config};
 
 const N: usize = 15;
 
@@ -21,9 +21,8 @@ fn known_weights() -> DMatrix<f64> {
 /// Roll a DMP with the given weights from `start` to `goal` over 1 s with a 10 us step; return
 /// the 100001 x 2 trajectory.
 fn generate(weights: &DMatrix<f64>, start: [f64; 2], goal: [f64; 2]) -> DMatrix<f64> {
-    let mut generator = dmp(N, &["x", "y"], FitMethod::Lwr);
-    generator
-        .load_params(&MotionParams {
+    let mut generator = dmp(N, &["x", "y"], FitMethod::Lwr)
+        .load(&MotionParams {
             encoder: "dmp".into(),
             weights: weights.clone(),
             start: DVector::from_row_slice(&start),
@@ -71,20 +70,18 @@ fn demo_from_known_weights(weights: &DMatrix<f64>) -> (Demonstration, DMatrix<f6
     (demo, w)
 }
 
-fn plain(fit: FitMethod) -> Dmp {
+fn plain(fit: FitMethod) -> Setup {
     // settle = 0: the plain eq 30 fit (the known-weight demonstration does not rest at its end).
-    let cfg = DmpConfig { fit, settle: 0.0, ..Default::default() };
-    Dmp::new(cfg, TestBasis::shared(N, 4.0), vec!["x".into(), "y".into()])
+    with_config(DmpConfig { fit, settle: 0.0, ..Default::default() }, N, &["x", "y"])
 }
 
 #[test]
 fn least_squares_recovers_known_weights() {
     let (demo, w) = demo_from_known_weights(&known_weights());
-    let mut enc = plain(FitMethod::LeastSquares);
-    enc.fit(&[demo]).unwrap();
+    let (enc, _) = plain(FitMethod::LeastSquares).fit(&[demo]).unwrap();
     assert_eq!(enc.is_scaled(0), Some(true));
     assert_eq!(enc.is_scaled(1), Some(false), "start = goal on y");
-    let err = (enc.weights().unwrap() - &w).amax() / w.amax();
+    let err = (enc.weights() - &w).amax() / w.amax();
     eprintln!("LS relative weight error {err:.2e}");
     // Integration and differentiation errors of the generated data are ~1e-5 relative; the last
     // weights see only phases near exp(-4) and amplify them somewhat.
@@ -94,9 +91,8 @@ fn least_squares_recovers_known_weights() {
 #[test]
 fn lwr_recovers_known_weights_approximately() {
     let (demo, w) = demo_from_known_weights(&known_weights());
-    let mut enc = plain(FitMethod::Lwr);
-    enc.fit(std::slice::from_ref(&demo)).unwrap();
-    let diff = enc.weights().unwrap() - &w;
+    let (enc, _) = plain(FitMethod::Lwr).fit(std::slice::from_ref(&demo)).unwrap();
+    let diff = enc.weights() - &w;
     let err = diff.amax() / w.amax();
     let rms = diff.norm() / w.norm();
     eprintln!("LWR relative weight error: max {err:.2e}, rms {rms:.2e}");
@@ -120,11 +116,9 @@ fn several_demonstrations_of_different_speed_and_rate_are_time_normalized() {
         demo_from_fn(&["x", "y"], 2.0, 500.0, shape),
         demo_from_fn(&["x", "y"], 0.5, 2000.0, shape),
     ];
-    let mut single = dmp(N, &["x", "y"], FitMethod::LeastSquares);
-    let one = single.fit(&demos[..1]).unwrap();
-    let mut enc = dmp(N, &["x", "y"], FitMethod::LeastSquares);
-    let all = enc.fit(&demos).unwrap();
-    let p = enc.params().unwrap();
+    let (single, one) = dmp(N, &["x", "y"], FitMethod::LeastSquares).fit(&demos[..1]).unwrap();
+    let (enc, all) = dmp(N, &["x", "y"], FitMethod::LeastSquares).fit(&demos).unwrap();
+    let (one, all, p) = (one.report, all.report, all.params);
     assert!((p.duration - 3.5 / 3.0).abs() < 1e-12, "mean duration");
     eprintln!("one demo {:?}, three demos {:?}", one.rmse, all.rmse);
     for j in 0..2 {
@@ -134,8 +128,7 @@ fn several_demonstrations_of_different_speed_and_rate_are_time_normalized() {
         assert!(all.rmse[j] < 1e-3, "DOF {j}: RMSE {} m", all.rmse[j]);
     }
     // The weights of the joint fit equal those of the single fit (same normalized data).
-    let dw = (enc.weights().unwrap() - single.weights().unwrap()).amax()
-        / single.weights().unwrap().amax();
+    let dw = (enc.weights() - single.weights()).amax() / single.weights().amax();
     eprintln!("relative weight difference {dw:.2e}");
     assert!(dw < 1e-2, "{dw}");
 }
@@ -145,13 +138,13 @@ fn params_round_trip_through_load_gives_the_same_rollout() {
     let demo = demo_from_fn(&["x", "y"], 1.5, 1000.0, |r| {
         vec![0.3 * min_jerk(r), 0.05 * (6.0 * r).sin() * (1.0 - r)]
     });
-    let mut a = dmp(N, &["x", "y"], FitMethod::Lwr);
-    a.fit(std::slice::from_ref(&demo)).unwrap();
-    let p = a.params().unwrap();
+    let setup = dmp(N, &["x", "y"], FitMethod::Lwr);
+    let (mut a, fit) = setup.fit(std::slice::from_ref(&demo)).unwrap();
+    let p = fit.params;
     let json = serde_json::to_string(&p).unwrap();
     let back: MotionParams = serde_json::from_str(&json).unwrap();
-    let mut b = dmp(N, &["x", "y"], FitMethod::Lwr);
-    b.load_params(&back).unwrap();
+    assert_eq!(back, p);
+    let mut b = setup.load(&back).unwrap();
     a.begin_demonstrated().unwrap();
     let ra = rollout(&mut a, p.start.as_slice(), 1e-3, 1500);
     let rb = rollout(&mut b, p.start.as_slice(), 1e-3, 1500);
@@ -160,20 +153,18 @@ fn params_round_trip_through_load_gives_the_same_rollout() {
 
 #[test]
 fn bad_demonstrations_and_parameters_are_errors_not_panics() {
-    let mut enc = dmp(N, &["x", "y"], FitMethod::Lwr);
-    assert!(matches!(enc.fit(&[]), Err(EncoderError::BadDemonstrations(_))));
+    let setup = dmp(N, &["x", "y"], FitMethod::Lwr);
+    let fit = |d: &[compliant_core::Demonstration]| setup.fit(d).map(|_| ());
+    assert!(matches!(fit(&[]), Err(EncoderError::BadDemonstrations(_))));
     let wrong = demo_from_fn(&["x", "z"], 1.0, 100.0, |r| vec![r, r]);
-    assert!(matches!(enc.fit(&[wrong]), Err(EncoderError::BadDemonstrations(_))));
+    assert!(matches!(fit(&[wrong]), Err(EncoderError::BadDemonstrations(_))));
     let short = demo_from_fn(&["x", "y"], 1.0, 1.0, |r| vec![r, r]);
-    assert!(matches!(enc.fit(&[short]), Err(EncoderError::BadDemonstrations(_))));
+    assert!(matches!(fit(&[short]), Err(EncoderError::BadDemonstrations(_))));
     let mut nan = demo_from_fn(&["x", "y"], 1.0, 100.0, |r| vec![r, r]);
     nan.position[(5, 1)] = f64::NAN;
-    assert!(matches!(enc.fit(&[nan]), Err(EncoderError::BadDemonstrations(_))));
-    // Not fitted yet.
-    assert!(matches!(enc.begin(&[0.0, 0.0], &[1.0, 1.0], 1.0), Err(EncoderError::NotFitted)));
-    assert!(matches!(enc.params(), Err(EncoderError::NotFitted)));
+    assert!(matches!(fit(&[nan]), Err(EncoderError::BadDemonstrations(_))));
     let ok = demo_from_fn(&["x", "y"], 1.0, 100.0, |r| vec![min_jerk(r), 0.0]);
-    enc.fit(&[ok]).unwrap();
+    let (mut enc, fitted) = setup.fit(&[ok]).unwrap();
     assert!(matches!(
         enc.begin(&[0.0], &[1.0, 1.0], 1.0),
         Err(EncoderError::Dimension { what: "start", .. })
@@ -186,9 +177,15 @@ fn bad_demonstrations_and_parameters_are_errors_not_panics() {
         enc.begin(&[0.0, f64::NAN], &[1.0, 1.0], 1.0),
         Err(EncoderError::InvalidArgument { .. })
     ));
-    let mut p = enc.params().unwrap();
+    let mut p = fitted.params.clone();
     p.weights = DMatrix::zeros(2, N + 1);
-    assert!(matches!(enc.load_params(&p), Err(EncoderError::Dimension { .. })));
+    assert!(matches!(setup.load(&p), Err(EncoderError::Dimension { .. })));
+    let mut p = fitted.params.clone();
+    p.start[1] = f64::INFINITY;
+    assert!(matches!(setup.load(&p), Err(EncoderError::InvalidArgument { .. })));
+    let mut p = fitted.params;
+    p.duration = 0.0;
+    assert!(matches!(setup.load(&p), Err(EncoderError::InvalidArgument { what: "duration", .. })));
 }
 
 #[test]
@@ -208,6 +205,13 @@ fn config_is_selected_by_type_and_rejects_unknown_keys() {
         dofs: vec!["x".into()],
     };
     assert!(
-        matches!(bad.build(&ctx), Err(compliant_core::BuildError::InvalidField { field, .. }) if field == "alpha_z")
+        matches!(bad.validate(&ctx), Err(compliant_core::BuildError::InvalidField { field, .. }) if field == "alpha_z")
     );
+    // `fit` and `build` check the config too.
+    let demo = demo_from_fn(&["x"], 1.0, 100.0, |r| vec![min_jerk(r)]);
+    let e = bad.fit(&ctx, std::slice::from_ref(&demo)).unwrap_err();
+    assert!(matches!(&e, EncoderError::Config(b) if b.to_string().contains("alpha_z")), "{e}");
+    let p = DmpConfig::default().fit(&ctx, &[demo]).unwrap().params;
+    let e = bad.build(&ctx, &p).unwrap_err();
+    assert!(matches!(&e, EncoderError::Config(b) if b.to_string().contains("alpha_z")), "{e}");
 }

@@ -6,7 +6,7 @@
 //! error in metres.
 
 use compliant_data::{GLYPHS, GlyphOptions, glyph_demo};
-use compliant_encoder::TrajectoryEncoder;
+use compliant_encoder::TrajectoryRollout;
 use compliant_encoder_dmp::FitMethod;
 use nalgebra::DMatrix;
 
@@ -21,8 +21,9 @@ fn dmp_reproduces_each_glyph_and_reaches_its_goal() {
         for method in [FitMethod::Lwr, FitMethod::LeastSquares] {
             for name in GLYPHS {
                 let demo = glyph_demo(name, &GlyphOptions::default()).unwrap();
-                let mut enc = dmp(n, &["u", "v", "n"], method);
-                let report = enc.fit(std::slice::from_ref(&demo)).unwrap();
+                let (mut enc, fit) =
+                    dmp(n, &["u", "v", "n"], method).fit(std::slice::from_ref(&demo)).unwrap();
+                let report = fit.report;
                 let steps = demo.len() - 1;
                 let start: Vec<f64> = demo.position.row(0).iter().copied().collect();
                 let goal: Vec<f64> = demo.position.row(steps).iter().copied().collect();
@@ -71,8 +72,8 @@ fn new_start_and_goal_keep_each_glyphs_shape() {
     for (n, bound) in CASES {
         for name in GLYPHS {
             let demo = glyph_demo(name, &GlyphOptions::default()).unwrap();
-            let mut enc = dmp(n, &["u", "v", "n"], FitMethod::Lwr);
-            enc.fit(std::slice::from_ref(&demo)).unwrap();
+            let (mut enc, _) =
+                dmp(n, &["u", "v", "n"], FitMethod::Lwr).fit(std::slice::from_ref(&demo)).unwrap();
             let steps = demo.len() - 1;
             let x0: Vec<f64> = demo.position.row(0).iter().copied().collect();
             let g: Vec<f64> = demo.position.row(steps).iter().copied().collect();

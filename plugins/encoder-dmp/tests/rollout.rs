@@ -1,6 +1,6 @@
 //! Rollout (eqs 24-26): start = goal, spatial and temporal scaling, any dt.
 
-use compliant_encoder::{Reference, TrajectoryEncoder};
+use compliant_encoder::{Reference, TrajectoryRollout};
 use compliant_encoder_dmp::FitMethod;
 use nalgebra::DMatrix;
 
@@ -20,13 +20,14 @@ fn loop_demo() -> compliant_core::Demonstration {
 #[test]
 fn start_equal_to_goal_is_reproduced_and_translated_without_dividing_by_zero() {
     let demo = loop_demo();
-    let mut enc = dmp(30, &["x", "y"], FitMethod::Lwr);
-    let report = enc.fit(std::slice::from_ref(&demo)).unwrap();
+    let (mut enc, fit) =
+        dmp(30, &["x", "y"], FitMethod::Lwr).fit(std::slice::from_ref(&demo)).unwrap();
+    let report = fit.report;
     assert_eq!(enc.is_scaled(0), Some(false));
-    assert!(enc.weights().unwrap().iter().all(|w| w.is_finite()));
+    assert!(enc.weights().iter().all(|w| w.is_finite()));
     assert!(report.rmse[0] < 1e-3, "loop reproduced: {:?}", report.rmse);
     // New start/goal: x moved by +0.1 (still start = goal), y stretched x2.
-    let p = enc.params().unwrap();
+    let p = fit.params;
     enc.begin(&[0.6, p.start[1]], &[0.6, p.start[1] + 2.0 * (p.goal[1] - p.start[1])], p.duration)
         .unwrap();
     let x = rollout(&mut enc, &[0.6, p.start[1]], 1e-3, demo.len() - 1);
@@ -44,9 +45,9 @@ fn start_equal_to_goal_is_reproduced_and_translated_without_dividing_by_zero() {
 #[test]
 fn new_duration_scales_time() {
     let demo = loop_demo();
-    let mut enc = dmp(30, &["x", "y"], FitMethod::LeastSquares);
-    enc.fit(std::slice::from_ref(&demo)).unwrap();
-    let p = enc.params().unwrap();
+    let (mut enc, fit) =
+        dmp(30, &["x", "y"], FitMethod::LeastSquares).fit(std::slice::from_ref(&demo)).unwrap();
+    let p = fit.params;
     enc.begin(p.start.as_slice(), p.goal.as_slice(), p.duration).unwrap();
     let normal = rollout(&mut enc, p.start.as_slice(), 1e-3, 2000);
     enc.begin(p.start.as_slice(), p.goal.as_slice(), 2.0 * p.duration).unwrap();
@@ -64,9 +65,9 @@ fn new_duration_scales_time() {
 #[test]
 fn any_dt_gives_the_same_trajectory_up_to_integration_error() {
     let demo = loop_demo();
-    let mut enc = dmp(30, &["x", "y"], FitMethod::LeastSquares);
-    enc.fit(std::slice::from_ref(&demo)).unwrap();
-    let p = enc.params().unwrap();
+    let (mut enc, fit) =
+        dmp(30, &["x", "y"], FitMethod::LeastSquares).fit(std::slice::from_ref(&demo)).unwrap();
+    let p = fit.params;
     let mut at = |dt: f64| {
         enc.begin_demonstrated().unwrap();
         let steps = (p.duration / dt).round() as usize;
@@ -85,11 +86,11 @@ fn any_dt_gives_the_same_trajectory_up_to_integration_error() {
 #[test]
 fn reference_velocity_and_acceleration_are_consistent_with_position() {
     let demo = loop_demo();
-    let mut enc = dmp(30, &["x", "y"], FitMethod::Lwr);
-    enc.fit(std::slice::from_ref(&demo)).unwrap();
+    let (mut enc, _) =
+        dmp(30, &["x", "y"], FitMethod::Lwr).fit(std::slice::from_ref(&demo)).unwrap();
     enc.begin_demonstrated().unwrap();
     let dt = 1e-3;
-    let mut out = Reference::zeros(2);
+    let mut out = Reference::zeros(2, 30);
     let mut prev = out.clone();
     enc.step(dt, &mut prev);
     for _ in 0..1500 {

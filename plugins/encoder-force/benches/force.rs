@@ -1,12 +1,12 @@
 //! `encoder/rls_update`: one recursive least-squares update of the force profile (eq 33) for
 //! M = 3 DOFs and N in {15, 50}; `eval_m3`: one evaluation of F_d = theta^T g with its basis
-//! evaluation, `eval_with_m3`: the same on a given `g(s)` (the control tick's call).
+//! evaluation, `eval_with_m3`: the same on a given `g(s)` (the control tick's call, `ProfileRollout::eval`).
 
 use std::hint::black_box;
 use std::sync::Arc;
 
 use compliant_basis::{Basis, kernel};
-use compliant_encoder::{ProfileContext, ProfileEncoder};
+use compliant_encoder::{ProfileContext, ProfileRollout};
 use compliant_encoder_force::ForceProfileConfig;
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 
@@ -40,24 +40,27 @@ fn bench(c: &mut Criterion) {
             (0..n).map(|i| (-4.0 * i as f64 / (n - 1) as f64).exp()).collect(),
             2.0 * (n * n) as f64,
         ));
-        let mut enc = ForceProfileConfig { forgetting: 0.999, ..Default::default() }
-            .build_profile(&ProfileContext { basis, dofs: 3 })
-            .unwrap();
+        let cfg = ForceProfileConfig { forgetting: 0.999, ..Default::default() };
+        let ctx = ProfileContext { basis: basis.clone(), dofs: 3 };
+        let mut fit = cfg.fitter(&ctx).unwrap();
         let mut s = 1.0f64;
         group.bench_with_input(BenchmarkId::new("m3", n), &n, |b, _| {
             b.iter(|| {
                 s = if s < 0.02 { 1.0 } else { s * 0.999 };
-                enc.update(black_box(s), black_box(&[1.0, 2.0, 3.0])).unwrap();
+                fit.update(black_box(s), black_box(&[1.0, 2.0, 3.0])).unwrap();
             })
         });
-        let mut out = [0.0; 3];
+        // The rollout of the weights the updates reached; `eval_m3` with its basis evaluation.
+        let mut enc = cfg.build_profile(&ctx, &fit.params()).unwrap();
+        let (mut out, mut g) = ([0.0; 3], vec![0.0; n]);
         group.bench_with_input(BenchmarkId::new("eval_m3", n), &n, |b, _| {
             b.iter(|| {
                 s = if s < 0.02 { 1.0 } else { s * 0.999 };
-                enc.eval(black_box(s), black_box(&mut out));
+                basis.eval(black_box(s), &mut g);
+                enc.eval(s, &g, black_box(&mut out));
             })
         });
-        // `eval_with`: the tick's call, on a shared `g(s)` from the kernel the `gaussian`
+        // `eval_with_m3`: the tick's call, on a shared `g(s)` from the kernel the `gaussian`
         // basis uses (exact zeros beyond its skip threshold, as in the control tick), cycling
         // through 64 phases of one movement.
         let centers = kernel::time_spaced_centers(n, 4.0);
@@ -79,7 +82,7 @@ fn bench(c: &mut Criterion) {
         group.bench_with_input(BenchmarkId::new("eval_with_m3", n), &n, |b, _| {
             b.iter(|| {
                 k = (k + 1) % 64;
-                enc.eval_with(0.5, black_box(&gs[k]), black_box(&mut out));
+                enc.eval(0.5, black_box(&gs[k]), black_box(&mut out));
             })
         });
     }

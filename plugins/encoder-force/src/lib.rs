@@ -16,8 +16,15 @@
 //! is the Sherman-Morrison form of the batch normal equations with prior `rho ||theta||^2`); with
 //! forgetting the batch fit uses the same exponential weights and the prior is discounted to
 //! `lambda^T rho` (as the recursion does). The covariance `P` depends only on the phases, not on
-//! the force values, so one `P` serves all `M` DOFs. After [`ProfileEncoder::fit`], `update`
-//! continues from the batch solution with `P = (G^T W G + rho I)^-1`.
+//! the force values, so one `P` serves all `M` DOFs.
+//!
+//! # Fitting and rollout
+//! [`ForceFit`] is the fitting state (`theta`, `P`): [`ForceFit::fit`] solves the batch problem,
+//! [`ForceFit::update`] adds one sample recursively (after a batch fit it continues from the
+//! batch solution with `P = (G^T W G + rho I)^-1`). The trait's `fit`
+//! ([`ForceProfileConfig::fit_profile`]) is the batch fit and returns the weights; its `build`
+//! ([`ForceProfileConfig::build_profile`]) makes the [`ForceProfile`] that evaluates
+//! `F_d(s) = theta^T g(s)` in the control tick from the tick's `g(s)`.
 //!
 //! `update` and `eval` do not allocate.
 
@@ -28,7 +35,7 @@ use std::sync::Arc;
 use compliant_basis::Basis;
 use compliant_core::BuildError;
 use compliant_encoder::{
-    EncoderError, ProfileContext, ProfileEncoder, ProfileEncoderConfig, ProfileParams,
+    EncoderError, ProfileContext, ProfileEncoderConfig, ProfileParams, ProfileRollout,
 };
 use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
@@ -55,11 +62,11 @@ impl Default for ForceProfileConfig {
 }
 
 impl ForceProfileConfig {
-    /// Validate and build the concrete encoder.
+    /// Check every field (and that the context has DOFs).
     ///
     /// # Errors
     /// [`BuildError`] naming `forgetting`, `regularization` or `dofs`.
-    pub fn build_profile(&self, ctx: &ProfileContext) -> Result<ForceProfile, BuildError> {
+    pub fn check(&self, ctx: &ProfileContext) -> Result<(), BuildError> {
         if !(self.forgetting.is_finite() && self.forgetting > 0.0 && self.forgetting <= 1.0) {
             return Err(BuildError::invalid(
                 "forgetting",
@@ -70,35 +77,132 @@ impl ForceProfileConfig {
         if ctx.dofs == 0 {
             return Err(BuildError::invalid("dofs", "a force profile needs at least one DOF"));
         }
-        Ok(ForceProfile::new(self.clone(), ctx.basis.clone(), ctx.dofs))
+        Ok(())
+    }
+
+    /// The fitting state for `ctx`: `theta = 0`, `P = I / rho`.
+    ///
+    /// # Errors
+    /// As [`ForceProfileConfig::check`].
+    pub fn fitter(&self, ctx: &ProfileContext) -> Result<ForceFit, BuildError> {
+        self.check(ctx)?;
+        Ok(ForceFit::new(self.clone(), ctx.basis.clone(), ctx.dofs))
+    }
+
+    /// The batch fit of eq 33 (see the crate docs): the weights `theta`, `M x N`.
+    ///
+    /// # Errors
+    /// An invalid config, sizes that do not match, non-finite data, a singular problem.
+    pub fn fit_profile(
+        &self,
+        ctx: &ProfileContext,
+        s: &[f64],
+        values: &DMatrix<f64>,
+    ) -> Result<ProfileParams, EncoderError> {
+        let mut f = self.fitter(ctx)?;
+        f.fit(s, values)?;
+        Ok(f.params())
+    }
+
+    /// The concrete rollout of `params`.
+    ///
+    /// # Errors
+    /// An invalid config; weights that are not `M x N` or not finite.
+    pub fn build_profile(
+        &self,
+        ctx: &ProfileContext,
+        params: &ProfileParams,
+    ) -> Result<ForceProfile, EncoderError> {
+        self.check(ctx)?;
+        let (n, m) = (ctx.basis.len(), ctx.dofs);
+        check_weights(&params.weights, m, n)?;
+        Ok(ForceProfile { weights: params.weights.clone() })
     }
 }
 
 #[typetag::serde(name = "force_profile")]
 impl ProfileEncoderConfig for ForceProfileConfig {
-    fn build(&self, ctx: &ProfileContext) -> Result<Box<dyn ProfileEncoder>, BuildError> {
-        Ok(Box::new(self.build_profile(ctx)?))
+    fn validate(&self, ctx: &ProfileContext) -> Result<(), BuildError> {
+        self.check(ctx)
+    }
+
+    fn fit(
+        &self,
+        ctx: &ProfileContext,
+        s: &[f64],
+        values: &DMatrix<f64>,
+    ) -> Result<ProfileParams, EncoderError> {
+        self.fit_profile(ctx, s, values)
+    }
+
+    fn build(
+        &self,
+        ctx: &ProfileContext,
+        params: &ProfileParams,
+    ) -> Result<Box<dyn ProfileRollout>, EncoderError> {
+        Ok(Box::new(self.build_profile(ctx, params)?))
     }
 }
 
-/// The runtime force profile: weights `theta` (`M x N`), RLS covariance `P` (`N x N`), buffers.
-#[derive(Debug, Clone)]
+/// Weights must be `m x n` and finite.
+fn check_weights(w: &DMatrix<f64>, m: usize, n: usize) -> Result<(), EncoderError> {
+    if w.nrows() != m {
+        return Err(EncoderError::Dimension {
+            what: "force weights rows (DOFs)",
+            expected: m,
+            found: w.nrows(),
+        });
+    }
+    if w.ncols() != n {
+        return Err(EncoderError::Dimension {
+            what: "force weights columns (basis functions)",
+            expected: n,
+            found: w.ncols(),
+        });
+    }
+    if w.iter().any(|v| !v.is_finite()) {
+        return Err(EncoderError::InvalidArgument {
+            what: "force weights",
+            reason: "non-finite value".into(),
+        });
+    }
+    Ok(())
+}
+
+/// The runtime force profile: `F_d(s) = theta^T g(s)` (eq 31) with weights `theta` (`M x N`).
+#[derive(Debug, Clone, PartialEq)]
 pub struct ForceProfile {
-    cfg: ForceProfileConfig,
-    basis: Arc<dyn Basis>,
-    m: usize,
     weights: DMatrix<f64>,
-    p: DMatrix<f64>,
-    g: DVector<f64>,
-    pg: DVector<f64>,
+}
+
+impl ForceProfile {
+    /// Weights `theta`, `M x N`.
+    pub fn weights(&self) -> &DMatrix<f64> {
+        &self.weights
+    }
+}
+
+impl ProfileRollout for ForceProfile {
+    fn dofs(&self) -> usize {
+        self.weights.nrows()
+    }
+
+    #[inline]
+    fn eval(&mut self, _s: f64, g: &[f64], out: &mut [f64]) {
+        weighted_sum(&self.weights, g, out);
+    }
+
+    fn name(&self) -> &'static str {
+        "force_profile"
+    }
 }
 
 /// `out = theta g`: `out[d] = sum_i theta[(d, i)] g[i]` (eq 31), summed in the order of `i`
-/// (the same order as before sharing, so `eval` and `eval_with` agree bit for bit). `theta` is
+/// (the order of the basis functions). `theta` is
 /// `M x N` column-major, so column `i` is the contiguous slice `[i M, (i + 1) M)`.
 ///
 /// Basis functions with `g[i] == 0` are skipped: their terms `theta * 0` are zeros, and adding a
-/// zero leaves a sum unchanged (the weights are finite: `load_params` and the fit check them), so
+/// zero leaves a sum unchanged (the weights are finite: the fit and `build` check them), so
 /// the result is the same; the Gaussian basis is local (about 10 of 15 functions are non-zero at
 /// any phase). The common DOF counts run a fixed-size accumulator (no inner-loop bounds).
 #[inline]
@@ -143,9 +247,24 @@ fn weighted_sum_fixed<const M: usize>(theta: &[f64], g: &[f64], out: &mut [f64])
     out.copy_from_slice(&acc);
 }
 
-impl ForceProfile {
+/// The fitting state of eq 33: weights `theta` (`M x N`), RLS covariance `P` (`N x N`), buffers.
+///
+/// Made by [`ForceProfileConfig::fitter`]; [`ForceFit::params`] gives the weights for
+/// [`ForceProfileConfig::build_profile`] (or the skill database).
+#[derive(Debug, Clone)]
+pub struct ForceFit {
+    cfg: ForceProfileConfig,
+    basis: Arc<dyn Basis>,
+    m: usize,
+    weights: DMatrix<f64>,
+    p: DMatrix<f64>,
+    g: DVector<f64>,
+    pg: DVector<f64>,
+}
+
+impl ForceFit {
     /// A zero profile (`theta = 0`, `P = I / rho`) over `basis` for `m` DOFs.
-    pub fn new(cfg: ForceProfileConfig, basis: Arc<dyn Basis>, m: usize) -> Self {
+    fn new(cfg: ForceProfileConfig, basis: Arc<dyn Basis>, m: usize) -> Self {
         let n = basis.len();
         let p = DMatrix::identity(n, n) / cfg.regularization;
         Self {
@@ -175,14 +294,18 @@ impl ForceProfile {
     pub fn covariance(&self) -> &DMatrix<f64> {
         &self.p
     }
-}
 
-impl ProfileEncoder for ForceProfile {
-    fn dofs(&self) -> usize {
-        self.m
+    /// The weights as parameters (allocates).
+    pub fn params(&self) -> ProfileParams {
+        ProfileParams { weights: self.weights.clone() }
     }
 
-    fn fit(&mut self, s: &[f64], values: &DMatrix<f64>) -> Result<(), EncoderError> {
+    /// Batch fit from phases `s` (length `T`) and values (`T x M`); `P` becomes
+    /// `(G^T W G + lambda^T rho I)^-1`, so [`ForceFit::update`] continues from here.
+    ///
+    /// # Errors
+    /// [`EncoderError`] on size mismatch, non-finite data or a singular problem.
+    pub fn fit(&mut self, s: &[f64], values: &DMatrix<f64>) -> Result<(), EncoderError> {
         let (n, m, t) = (self.basis.len(), self.m, s.len());
         if values.nrows() != t {
             return Err(EncoderError::Dimension {
@@ -245,7 +368,11 @@ impl ProfileEncoder for ForceProfile {
         Ok(())
     }
 
-    fn update(&mut self, s: f64, y: &[f64]) -> Result<(), EncoderError> {
+    /// One recursive update with the sample `(s, y)` (`y` of length `M`). Does not allocate.
+    ///
+    /// # Errors
+    /// [`EncoderError::Dimension`] on size mismatch.
+    pub fn update(&mut self, s: f64, y: &[f64]) -> Result<(), EncoderError> {
         if y.len() != self.m {
             return Err(EncoderError::Dimension {
                 what: "force sample",
@@ -282,53 +409,6 @@ impl ProfileEncoder for ForceProfile {
             }
         }
         Ok(())
-    }
-
-    fn eval(&mut self, s: f64, out: &mut [f64]) {
-        self.basis.eval(s, self.g.as_mut_slice());
-        weighted_sum(&self.weights, self.g.as_slice(), out);
-    }
-
-    fn shared_basis(&self) -> Option<&Arc<dyn Basis>> {
-        Some(&self.basis)
-    }
-
-    fn eval_with(&mut self, _s: f64, g: &[f64], out: &mut [f64]) {
-        weighted_sum(&self.weights, g, out);
-    }
-
-    fn params(&self) -> ProfileParams {
-        ProfileParams { weights: self.weights.clone() }
-    }
-
-    fn load_params(&mut self, params: &ProfileParams) -> Result<(), EncoderError> {
-        let (n, m) = (self.basis.len(), self.m);
-        if params.weights.nrows() != m {
-            return Err(EncoderError::Dimension {
-                what: "force weights rows (DOFs)",
-                expected: m,
-                found: params.weights.nrows(),
-            });
-        }
-        if params.weights.ncols() != n {
-            return Err(EncoderError::Dimension {
-                what: "force weights columns (basis functions)",
-                expected: n,
-                found: params.weights.ncols(),
-            });
-        }
-        if params.weights.iter().any(|v| !v.is_finite()) {
-            return Err(EncoderError::InvalidArgument {
-                what: "force weights",
-                reason: "non-finite value".into(),
-            });
-        }
-        self.weights.copy_from(&params.weights);
-        Ok(())
-    }
-
-    fn name(&self) -> &'static str {
-        "force_profile"
     }
 }
 

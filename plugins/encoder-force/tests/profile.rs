@@ -2,17 +2,28 @@
 //! forgetting, errors.
 
 use compliant_encoder::{
-    EncoderError, ProfileContext, ProfileEncoder, ProfileEncoderConfig, ProfileParams,
+    EncoderError, ProfileContext, ProfileEncoderConfig, ProfileParams, ProfileRollout,
 };
-use compliant_encoder_force::{ForceProfile, ForceProfileConfig};
+use compliant_encoder_force::{ForceFit, ForceProfileConfig};
 use nalgebra::DMatrix;
 
 use crate::common::TestBasis;
 
 const N: usize = 15;
 
-fn profile(cfg: ForceProfileConfig, m: usize) -> ForceProfile {
-    cfg.build_profile(&ProfileContext { basis: TestBasis::shared(N), dofs: m }).unwrap()
+fn ctx(m: usize) -> ProfileContext {
+    ProfileContext { basis: TestBasis::shared(N), dofs: m }
+}
+
+fn profile(cfg: ForceProfileConfig, m: usize) -> ForceFit {
+    cfg.fitter(&ctx(m)).unwrap()
+}
+
+/// The profile at phase `s` from its rollout (the basis evaluated here, as the tick's DMP does).
+fn eval(p: &mut dyn ProfileRollout, s: f64, out: &mut [f64]) {
+    let mut g = [0.0; N];
+    TestBasis::shared(N).eval(s, &mut g);
+    p.eval(s, &g, out);
 }
 
 /// Phases of a 2 s movement sampled at 1 kHz (`s = exp(-4 t / T)`).
@@ -85,15 +96,16 @@ fn a_known_sum_of_gaussians_is_recovered() {
         basis.eval(s[k], &mut g);
         (0..N).map(|n| theta[(j, n)] * g[n]).sum()
     });
-    let mut enc = profile(ForceProfileConfig::default(), 2);
-    enc.fit(&s, &y).unwrap();
-    let err = (enc.weights() - &theta).amax();
+    let cfg = ForceProfileConfig::default();
+    let params = cfg.fit_profile(&ctx(2), &s, &y).unwrap();
+    let err = (&params.weights - &theta).amax();
     eprintln!("known sum of Gaussians: max weight error {err:.2e}");
     assert!(err < 1e-6, "weight error {err}");
     // And the profile evaluates back to the data.
+    let mut enc = cfg.build_profile(&ctx(2), &params).unwrap();
     let mut out = [0.0; 2];
     for k in (0..s.len()).step_by(97) {
-        enc.eval(s[k], &mut out);
+        eval(&mut enc, s[k], &mut out);
         assert!((out[0] - y[(k, 0)]).abs() < 1e-6 && (out[1] - y[(k, 1)]).abs() < 1e-6);
     }
 }
@@ -112,7 +124,8 @@ fn forgetting_tracks_a_change_that_plain_rls_averages_away() {
             }
         }
         let mut out = [0.0];
-        enc.eval(0.5, &mut out);
+        let cfg = ForceProfileConfig::default();
+        eval(&mut cfg.build_profile(&ctx(1), &enc.params()).unwrap(), 0.5, &mut out);
         out[0]
     };
     let (forget, plain) = (run(0.99), run(1.0));
@@ -145,23 +158,34 @@ fn bad_input_is_an_error() {
     let mut y = DMatrix::zeros(10, 2);
     y[(3, 1)] = f64::INFINITY;
     assert!(matches!(enc.fit(&s, &y), Err(EncoderError::InvalidArgument { .. })));
-    assert!(enc.load_params(&ProfileParams { weights: DMatrix::zeros(2, N + 1) }).is_err());
-    assert!(enc.load_params(&ProfileParams { weights: DMatrix::from_element(2, N, 1.5) }).is_ok());
+    let (cfg, c2) = (ForceProfileConfig::default(), ctx(2));
+    let wide = ProfileParams { weights: DMatrix::zeros(2, N + 1) };
+    assert!(matches!(cfg.build_profile(&c2, &wide), Err(EncoderError::Dimension { .. })));
+    let tall = ProfileParams { weights: DMatrix::zeros(3, N) };
+    assert!(matches!(cfg.build_profile(&c2, &tall), Err(EncoderError::Dimension { .. })));
+    let mut nan = ProfileParams { weights: DMatrix::zeros(2, N) };
+    nan.weights[(1, 3)] = f64::NAN;
+    assert!(matches!(cfg.build_profile(&c2, &nan), Err(EncoderError::InvalidArgument { .. })));
+    let flat = ProfileParams { weights: DMatrix::from_element(2, N, 1.5) };
+    let mut enc = cfg.build_profile(&c2, &flat).unwrap();
     let mut out = [0.0; 2];
-    enc.eval(0.3, &mut out);
+    eval(&mut enc, 0.3, &mut out);
     assert!((out[0] - 1.5).abs() < 1e-12, "constant weights give a constant profile (sum g = 1)");
     for (bad, field) in [
         (ForceProfileConfig { forgetting: 0.0, ..Default::default() }, "forgetting"),
         (ForceProfileConfig { forgetting: 1.1, ..Default::default() }, "forgetting"),
         (ForceProfileConfig { regularization: 0.0, ..Default::default() }, "regularization"),
     ] {
-        let e = bad
-            .build_profile(&ProfileContext { basis: TestBasis::shared(N), dofs: 1 })
-            .unwrap_err();
+        let e = bad.validate(&ctx(1)).unwrap_err();
         assert!(
             matches!(e, compliant_core::BuildError::InvalidField { field: ref f, .. } if f == field),
             "{e}"
         );
+        // `fit` and `build` check the config too.
+        let e = bad.fit_profile(&ctx(1), &[1.0], &DMatrix::zeros(1, 1)).unwrap_err();
+        assert!(matches!(&e, EncoderError::Config(b) if b.to_string().contains(field)), "{e}");
+        let e = bad.build_profile(&ctx(1), &flat_params(1)).unwrap_err();
+        assert!(matches!(&e, EncoderError::Config(b) if b.to_string().contains(field)), "{e}");
     }
 }
 
@@ -169,10 +193,17 @@ fn bad_input_is_an_error() {
 fn config_is_selected_by_type_and_rejects_unknown_keys() {
     let c: Box<dyn ProfileEncoderConfig> =
         toml::from_str("type = \"force_profile\"\nforgetting = 0.995\n").unwrap();
-    let enc = c.build(&ProfileContext { basis: TestBasis::shared(N), dofs: 3 }).unwrap();
+    let enc = c.build(&ctx(3), &flat_params(3)).unwrap();
     assert_eq!((enc.dofs(), enc.name()), (3, "force_profile"));
+    let s = phases(50);
+    let p = c.fit(&ctx(3), &s, &forces(&s)).unwrap();
+    assert_eq!(p.weights.shape(), (3, N));
     let e =
         toml::from_str::<Box<dyn ProfileEncoderConfig>>("type = \"force_profile\"\nlambda = 0.9\n")
             .unwrap_err();
     assert!(e.to_string().contains("lambda"), "{e}");
+}
+
+fn flat_params(m: usize) -> ProfileParams {
+    ProfileParams { weights: DMatrix::from_element(m, N, 1.0) }
 }
