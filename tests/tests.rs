@@ -7,3 +7,4 @@ mod configs;
 mod experiments;
 mod golden;
 mod sharding;
+mod tick_parts;
