@@ -124,15 +124,13 @@ impl ControlLoop {
         spec: &RobotSpec,
         record_capacity: usize,
     ) -> Result<Self, BuildError> {
-        let controller = parts.controller.build(spec).map_err(|e| prefix("controller", e))?;
+        let controller = checked_controller(&parts.controller, spec, parts.law.as_ref())?;
         let m = controller.dofs();
         let n = spec.dofs();
         BuildError::check_len("encoder (DOFs)", m, parts.encoder.dofs())?;
-        BuildError::check_len("law (DOFs)", m, parts.law.dofs())?;
         if let Some(f) = &parts.force {
             BuildError::check_len("force profile (DOFs)", m, f.dofs())?;
         }
-        BuildError::check_positive("robot.dt", spec.dt)?;
         let nb = parts.encoder.basis_len();
         Ok(Self {
             space: parts.controller.space,
@@ -153,6 +151,20 @@ impl ControlLoop {
             record: Record::new(m, n, record_capacity),
             ticks: 0,
         })
+    }
+
+    /// The checks of [`ControlLoop::new`] that need no rollout: the controller config against
+    /// `spec`, the law's DOFs against the controller's, the robot's step. `compliant check` uses
+    /// it, since the rollouts need fitted parameters.
+    ///
+    /// # Errors
+    /// As [`ControlLoop::new`].
+    pub fn check(
+        controller: &ControllerConfig,
+        spec: &RobotSpec,
+        law: &dyn AdaptationLaw,
+    ) -> Result<(), BuildError> {
+        checked_controller(controller, spec, law).map(drop)
     }
 
     /// Start a rollout of the demonstrated movement and reset the law, controller, record and
@@ -379,6 +391,19 @@ fn map_joints<const N: usize>(
             + col[4] * w[4]
             + col[5] * w[5];
     }
+}
+
+/// The controller for `spec`, checked against the law's DOFs and the robot's step (the part of
+/// [`ControlLoop::new`] shared with [`ControlLoop::check`]).
+fn checked_controller(
+    config: &ControllerConfig,
+    spec: &RobotSpec,
+    law: &dyn AdaptationLaw,
+) -> Result<Controller, BuildError> {
+    let controller = config.build(spec).map_err(|e| prefix("controller", e))?;
+    BuildError::check_len("law (DOFs)", controller.dofs(), law.dofs())?;
+    BuildError::check_positive("robot.dt", spec.dt)?;
+    Ok(controller)
 }
 
 fn prefix(p: &str, e: BuildError) -> BuildError {

@@ -42,7 +42,7 @@ fn rolls_out(skill: &Skill) {
     let ticks = (1.5 * skill.motion.duration / 1e-3) as usize;
     for k in 0..ticks {
         parts.encoder.step(if k == 0 { 0.0 } else { 1e-3 }, &mut r);
-        parts.force.eval(r.phase, r.g.as_slice(), &mut f);
+        parts.force.as_mut().unwrap().eval(r.phase, r.g.as_slice(), &mut f);
         assert!(r.x.iter().chain(&f).all(|v| v.is_finite()), "{}: tick {k}", skill.name);
         assert!((r.g.sum() - 1.0).abs() < 1e-12);
     }
