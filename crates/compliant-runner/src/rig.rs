@@ -1,12 +1,15 @@
 //! The one place a trial's components are built: the backend (with the trial's seed), the
-//! skill's basis and encoders (with the learned parameters loaded), the adaptation law and the
-//! controller, wired into a [`ControlLoop`]. `compliant check` ([`Experiment::check`]) builds
-//! the rig of every condition without a skill; a trial ([`crate::trial::run_trial`]) builds its
-//! own with the condition's learned skill. A new component of a trial is added here, once.
+//! skill's basis and the rollouts of its learned parameters, the adaptation law and the
+//! controller, wired into a [`ControlLoop`]. `compliant check` ([`Experiment::check`]) assembles
+//! every condition the same way without a skill (the encoder configs validated, no rollouts:
+//! they need fitted parameters) and runs the loop's checks ([`ControlLoop::check`]); a trial
+//! ([`crate::trial::run_trial`]) builds its rig with the condition's learned skill. A new
+//! component of a trial is added here, once.
 
-use compliant_adapt::LawContext;
+use compliant_adapt::{AdaptationLaw, LawContext};
 use compliant_control::{ControlLoop, LoopParts};
 use compliant_core::{BuildError, ControlSpace};
+use compliant_encoder::{ProfileRollout, TrajectoryRollout};
 use compliant_robot::{BackendContext, RobotBackend, RobotSpec};
 use nalgebra::DVector;
 
@@ -47,21 +50,45 @@ pub enum RigError {
     Skill(String),
 }
 
-/// Build the rig of condition `i` with `seed`. With `skill`, the encoders get the learned
-/// parameters and the law starts at the skill's start, with room for the condition's
-/// `duration / dt` ticks; without (`compliant check`), the encoders are unfitted and the loop
-/// has room for one tick.
+/// Build the rig of condition `i` with `seed` and its learned `skill`: the rollouts of the
+/// skill's parameters, the law starting at the skill's start, room for the condition's
+/// `duration / dt` ticks.
 ///
 /// # Errors
 /// [`RigError::Config`] for a component that does not build, a step that differs from the
 /// backend's, or a tutor in joint space; [`RigError::Skill`] for a skill whose DOFs or
 /// parameter sizes do not match.
-pub fn build(
+pub fn build(exp: &Experiment, i: usize, seed: u64, skill: &LearnedSkill) -> Result<Rig, RigError> {
+    let a = assemble(exp, i, seed, Some(skill))?;
+    let c = &exp.configs[i];
+    let (encoder, force) = a.rollouts.expect("assembled with a skill");
+    let ticks = (c.duration / c.dt).round() as usize;
+    let parts = LoopParts { encoder, force, law: a.law, controller: c.controller.clone() };
+    let control = ControlLoop::with_safety(parts, &a.spec, ticks, &c.safety)
+        .map_err(|e| exp.file.build_error(i, "", &e))?;
+    Ok(Rig { backend: a.backend, spec: a.spec, dofs: a.dofs, control })
+}
+
+/// What [`assemble`] built: everything of a rig but the loop.
+struct Assembled {
+    backend: Box<dyn RobotBackend>,
+    spec: RobotSpec,
+    dofs: Vec<String>,
+    law: Box<dyn AdaptationLaw>,
+    /// The skill's rollouts (`None` without a skill).
+    rollouts: Option<Rollouts>,
+}
+
+type Rollouts = (Box<dyn TrajectoryRollout>, Option<Box<dyn ProfileRollout>>);
+
+/// The components of condition `i` with `seed`, and the checks of a rig that need no loop;
+/// with `skill`, the rollouts of its parameters (without, the encoder configs are validated).
+fn assemble(
     exp: &Experiment,
     i: usize,
     seed: u64,
     skill: Option<&LearnedSkill>,
-) -> Result<Rig, RigError> {
+) -> Result<Assembled, RigError> {
     let c = &exp.configs[i];
     let loc = |comp: &str, e: &BuildError| exp.file.build_error(i, comp, e);
     let ctx = BackendContext { seed, base_dir: exp.file.base_dir() };
@@ -78,34 +105,35 @@ pub fn build(
             s.dofs
         )));
     }
-    let mut parts = crate::skill::build_parts(c.skill.components(), &dofs)
-        .map_err(|e| loc(e.component.experiment_key(), &e.error))?;
-    let (force, start, ticks) = match skill {
-        None => (Some(parts.force), DVector::zeros(c.controller.dofs_for(spec.dofs())), 1),
+    use crate::skill::BuildPartsError;
+    let config = |e: crate::skill::PartsError| loc(e.component.experiment_key(), &e.error);
+    let (basis, rollouts, start) = match skill {
+        None => {
+            let ctx = crate::skill::contexts(c.skill.components(), &dofs).map_err(config)?;
+            (ctx.basis, None, DVector::zeros(c.controller.dofs_for(spec.dofs())))
+        }
         Some(s) => {
-            let load = |what: &str, e| RigError::Skill(format!("loading the {what}: {e}"));
-            parts.encoder.load_params(&s.motion).map_err(|e| load("motion", e))?;
-            let force = match &s.force {
-                Some(p) => {
-                    parts.force.load_params(p).map_err(|e| load("desired force", e))?;
-                    Some(parts.force)
-                }
-                None => None,
-            };
-            (force, s.motion.start.clone(), (c.duration / c.dt).round() as usize)
+            let parts =
+                crate::skill::build_parts(c.skill.components(), &dofs, &s.motion, s.force.as_ref())
+                    .map_err(|e| match e {
+                        BuildPartsError::Config(e) => RigError::from(config(e)),
+                        BuildPartsError::Params { what, error } => {
+                            RigError::Skill(format!("loading the {what}: {error}"))
+                        }
+                    })?;
+            (parts.basis, Some((parts.encoder, parts.force)), s.motion.start.clone())
         }
     };
     let law_ctx = LawContext {
         dofs: dofs.clone(),
         space: c.controller.space,
         dt: c.dt,
-        basis: parts.basis,
+        basis,
         start,
+        alpha_track: c.controller.alpha_track,
     };
     let law = c.law.build(&law_ctx).map_err(|e| loc("law", &e))?;
-    let parts = LoopParts { encoder: parts.encoder, force, law, controller: c.controller.clone() };
-    let control =
-        ControlLoop::with_safety(parts, &spec, ticks, &c.safety).map_err(|e| loc("", &e))?;
+    ControlLoop::check(&c.controller, &spec, law.as_ref(), &c.safety).map_err(|e| loc("", &e))?;
     if (spec.dt - c.dt).abs() > 1e-12 {
         return Err(exp
             .file
@@ -128,19 +156,21 @@ pub fn build(
             )
             .into());
     }
-    Ok(Rig { backend, spec, dofs, control })
+    Ok(Assembled { backend, spec, dofs, law, rollouts })
 }
 
 impl Experiment {
-    /// Build the rig of every condition (its first seed) without running, so `compliant check`
-    /// catches negative gains and dimension mismatches with the file, line and key path.
+    /// Assemble every condition (its first seed) without running and without a skill, so
+    /// `compliant check` catches negative gains and dimension mismatches with the file, line
+    /// and key path (the encoder configs are validated; their rollouts need fitted
+    /// parameters).
     ///
     /// # Errors
     /// The first [`ConfigError`] (a `BuildError` located in the file).
     pub fn check(&self) -> Result<(), ConfigError> {
         for (i, c) in self.configs.iter().enumerate() {
             let seed = c.seeds.first().copied().unwrap_or(0);
-            match build(self, i, seed, None) {
+            match assemble(self, i, seed, None) {
                 Ok(_) => {}
                 Err(RigError::Config(e)) => return Err(e),
                 // Only a skill's parameters raise these; kept located at the file anyway.

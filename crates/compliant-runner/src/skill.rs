@@ -1,7 +1,7 @@
 //! Phase 1 of the paper, the only implementation: fitting the motion and the desired force to
 //! demonstrations ([`fit`], Sec. IV-B, eqs 24-33), the [`Skill`] record ([`skill_record`]),
-//! building the runtime parts from the three component configs ([`build_parts`]) or from a
-//! stored skill ([`rebuild_skill`]); and the skill config of `compliant fit` (`skill.toml`,
+//! building the runtime parts from the three component configs and fitted parameters
+//! ([`build_parts`]) or from a stored skill ([`rebuild_skill`]); and the skill config of `compliant fit` (`skill.toml`,
 //! [`fit_skill`]). `compliant run` fits through [`fit`] too (`crate::learn`).
 //!
 //! # The skill TOML
@@ -34,8 +34,9 @@ use anyhow::{Context, anyhow, bail};
 use compliant_basis::{Basis, BasisConfig, BasisContext};
 use compliant_core::{BuildError, ControlSpace, Demonstration};
 use compliant_encoder::{
-    EncoderContext, FitReport, MotionParams, ProfileContext, ProfileEncoder, ProfileEncoderConfig,
-    ProfileParams, TrajectoryEncoder, TrajectoryEncoderConfig,
+    EncoderContext, EncoderError, FitReport, MotionFit, MotionParams, ProfileContext,
+    ProfileEncoderConfig, ProfileParams, ProfileRollout, TrajectoryEncoderConfig,
+    TrajectoryRollout,
 };
 use compliant_skilldb::{SKILL_FORMAT_VERSION, Skill};
 
@@ -248,44 +249,89 @@ impl PartsError {
     }
 }
 
-/// The runtime parts of a skill: basis, trajectory encoder and force profile, sharing the basis.
-pub struct SkillParts {
-    /// The basis `g(s)` (eqs 29, 32).
+/// The skill's basis and the contexts its two encoders fit and build in, the configs checked.
+#[derive(Debug, Clone)]
+pub struct SkillContexts {
+    /// The basis `g(s)` (eqs 29, 32), one per skill.
     pub basis: Arc<dyn Basis>,
-    /// The trajectory encoder (DMP, eqs 24-30).
-    pub encoder: Box<dyn TrajectoryEncoder>,
-    /// The desired-force profile (eqs 31-33).
-    pub force: Box<dyn ProfileEncoder>,
+    /// The trajectory encoder's context.
+    pub motion: EncoderContext,
+    /// The desired-force encoder's context.
+    pub force: ProfileContext,
 }
 
-impl std::fmt::Debug for SkillParts {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("SkillParts")
-            .field("basis", &self.basis)
-            .field("encoder", &self.encoder.name())
-            .field("force", &self.force.name())
-            .finish()
-    }
-}
-
-/// Build basis, encoder and force profile from their configs for `dofs` (unfitted; load
-/// parameters with `load_params`, or fit them with [`fit`]).
+/// Build the basis for `dofs` and check the encoder configs against it (no data needed: what
+/// `compliant check` validates).
 ///
 /// # Errors
-/// The first component that does not build, with its [`BuildError`].
-pub fn build_parts(c: Components<'_>, dofs: &[String]) -> Result<SkillParts, PartsError> {
+/// The first component that does not build or validate, with its [`BuildError`].
+pub fn contexts(c: Components<'_>, dofs: &[String]) -> Result<SkillContexts, PartsError> {
     let at = |component| move |error| PartsError { component, error };
     let phase = c.encoder.phase();
     let basis = c.basis.build(&BasisContext { phase }).map_err(at(Component::Basis))?;
-    let encoder = c
-        .encoder
-        .build(&EncoderContext { basis: basis.clone(), dofs: dofs.to_vec() })
-        .map_err(at(Component::Encoder))?;
-    let force = c
-        .force
-        .build(&ProfileContext { basis: basis.clone(), dofs: dofs.len() })
-        .map_err(at(Component::Force))?;
-    Ok(SkillParts { basis, encoder, force })
+    let motion = EncoderContext { basis: basis.clone(), dofs: dofs.to_vec() };
+    c.encoder.validate(&motion).map_err(at(Component::Encoder))?;
+    let force = ProfileContext { basis: basis.clone(), dofs: dofs.len() };
+    c.force.validate(&force).map_err(at(Component::Force))?;
+    Ok(SkillContexts { basis, motion, force })
+}
+
+/// The runtime parts of a skill: the basis, and the trajectory and force rollouts on it.
+#[derive(Debug)]
+pub struct SkillParts {
+    /// The basis `g(s)` (eqs 29, 32).
+    pub basis: Arc<dyn Basis>,
+    /// The trajectory rollout (DMP, eqs 24-30), ready for the demonstrated movement.
+    pub encoder: Box<dyn TrajectoryRollout>,
+    /// The desired-force profile (eqs 31-33); `None` when built without force parameters.
+    pub force: Option<Box<dyn ProfileRollout>>,
+}
+
+/// Why [`build_parts`] failed.
+#[derive(Debug, thiserror::Error)]
+pub enum BuildPartsError {
+    /// A component config does not build or validate.
+    #[error(transparent)]
+    Config(#[from] PartsError),
+    /// The parameters do not fit the components (`what`: "motion" or "desired force").
+    #[error("{what}: {error}")]
+    Params {
+        /// Which parameters.
+        what: &'static str,
+        /// Why.
+        error: EncoderError,
+    },
+}
+
+/// Build the skill's basis and the rollouts of `motion` and `force` (fitted by [`fit`] or
+/// stored) from the three component configs, for `dofs`.
+///
+/// # Errors
+/// A component config that does not build ([`BuildPartsError::Config`], named by its table);
+/// parameters whose sizes or values do not fit ([`BuildPartsError::Params`]).
+pub fn build_parts(
+    c: Components<'_>,
+    dofs: &[String],
+    motion: &MotionParams,
+    force: Option<&ProfileParams>,
+) -> Result<SkillParts, BuildPartsError> {
+    let ctx = contexts(c, dofs)?;
+    let params = |what| {
+        move |error| match error {
+            EncoderError::Config(error) => {
+                let component =
+                    if what == "motion" { Component::Encoder } else { Component::Force };
+                BuildPartsError::Config(PartsError { component, error })
+            }
+            error => BuildPartsError::Params { what, error },
+        }
+    };
+    let encoder = c.encoder.build(&ctx.motion, motion).map_err(params("motion"))?;
+    let force = match force {
+        Some(p) => Some(c.force.build(&ctx.force, p).map_err(params("desired force"))?),
+        None => None,
+    };
+    Ok(SkillParts { basis: ctx.basis, encoder, force })
 }
 
 /// Phases and forces of the demonstrations, time-normalized as the encoder does
@@ -373,27 +419,30 @@ pub fn fit(c: Components<'_>, demos: &[Demonstration]) -> anyhow::Result<Fitted>
     let dofs = first.dofs.clone();
     // Before any fitting: a mixed recording is the user's mistake, not a numerical failure.
     let samples = force_samples(demos, c.encoder.phase())?;
-    let mut parts = build_parts(c, &dofs)?;
-    let fit = parts
-        .encoder
-        .fit(demos)
+    let ctx = contexts(c, &dofs)?;
+    let MotionFit { params: motion, report: fit } =
+        c.encoder
+        .fit(&ctx.motion, demos)
         .map_err(|e| anyhow!("fitting the motion: {e}"))
         .exit_code(ExitCode::Data)?;
-    let motion = parts.encoder.params().map_err(|e| anyhow!("fitting the motion: {e}"))?;
     let (force, force_rmse) = match samples {
         Some((s, values)) => {
-            parts.force.fit(&s, &values).map_err(|e| anyhow!("fitting the desired force: {e}"))?;
+            let fitting = |e| anyhow!("fitting the desired force: {e}");
+            let params = c.force.fit(&ctx.force, &s, &values).map_err(fitting)?;
+            let mut profile = c.force.build(&ctx.force, &params).map_err(fitting)?;
             let m = dofs.len();
             let mut sq = vec![0.0; m];
             let mut out = vec![0.0; m];
+            let mut g = vec![0.0; ctx.basis.len()];
             for (k, sk) in s.iter().enumerate() {
-                parts.force.eval(*sk, &mut out);
+                ctx.basis.eval(*sk, &mut g);
+                profile.eval(*sk, &g, &mut out);
                 for j in 0..m {
                     sq[j] += (out[j] - values[(k, j)]).powi(2);
                 }
             }
             let rmse = sq.iter().map(|v| (v / s.len() as f64).sqrt()).collect();
-            (Some(parts.force.params()), Some(rmse))
+            (Some(params), Some(rmse))
         }
         None => (None, None),
     };
@@ -522,8 +571,8 @@ pub fn fit_skill(
     Ok(FittedSkill { skill, force_rmse: fitted.force_rmse })
 }
 
-/// Rebuild a stored skill's basis, trajectory encoder (with its motion parameters loaded, ready
-/// for the demonstrated rollout) and force profile (with `theta_Fd` loaded).
+/// Rebuild a stored skill's basis, trajectory rollout (of its motion parameters, ready for the
+/// demonstrated rollout) and force profile (of `theta_Fd`).
 ///
 /// # Errors
 /// An unsupported format version, a component type not linked into this build, or parameters
@@ -543,10 +592,13 @@ pub fn rebuild_skill(skill: &Skill) -> anyhow::Result<SkillParts> {
     let force: Box<dyn ProfileEncoderConfig> =
         serde_json::from_value(skill.force_encoder.clone()).context("skill `force_encoder`")?;
     let c = Components { basis: basis.as_ref(), encoder: encoder.as_ref(), force: force.as_ref() };
-    let mut parts = build_parts(c, &skill.dofs)?;
-    parts.encoder.load_params(&skill.motion).map_err(|e| anyhow!("skill `motion`: {e}"))?;
-    parts.force.load_params(&skill.force).map_err(|e| anyhow!("skill `force`: {e}"))?;
-    Ok(parts)
+    build_parts(c, &skill.dofs, &skill.motion, Some(&skill.force)).map_err(|e| match e {
+        BuildPartsError::Config(e) => anyhow!("{e}"),
+        BuildPartsError::Params { what, error } => {
+            let key = if what == "motion" { "motion" } else { "force" };
+            anyhow!("skill `{key}`: {error}")
+        }
+    })
 }
 
 /// Build the bundle's skill (basis, encoder, force profile from its configs, its parameters
@@ -622,16 +674,17 @@ mod skill_tests {
         let back: Skill = serde_json::from_str(&json).unwrap();
         let mut a = rebuild_skill(&back).unwrap();
         let mut b = rebuild_skill(&skill).unwrap();
-        let mut ra = compliant_encoder::Reference::zeros(3);
+        let mut ra = compliant_encoder::Reference::zeros(3, 30);
         let mut rb = ra.clone();
         for _ in 0..500 {
             a.encoder.step(1e-3, &mut ra);
             b.encoder.step(1e-3, &mut rb);
         }
         assert_eq!(ra.x, rb.x);
+        assert_eq!(ra.g, rb.g);
         let (mut fa, mut fb) = ([0.0; 3], [0.0; 3]);
-        a.force.eval(0.5, &mut fa);
-        b.force.eval(0.5, &mut fb);
+        a.force.as_mut().unwrap().eval(ra.phase, ra.g.as_slice(), &mut fa);
+        b.force.as_mut().unwrap().eval(rb.phase, rb.g.as_slice(), &mut fb);
         assert_eq!(fa, fb);
     }
 

@@ -38,7 +38,7 @@ pub fn run_trial(
     let i = trial.condition;
     let c = &exp.configs[i];
     let Rig { mut backend, spec, dofs, control: mut lp } =
-        crate::rig::build(exp, i, trial.seed, Some(skill)).map_err(|e| anyhow!(e))?;
+        crate::rig::build(exp, i, trial.seed, skill).map_err(|e| anyhow!(e))?;
     let ticks = (c.duration / c.dt).round() as usize;
     // Reproductions: `iterations` of them, each starting from the profiles the previous one
     // learned (Algorithm 1's skill refinement); the outputs are those of the last one.
