@@ -13,6 +13,13 @@
 
 mod cmd;
 pub mod config;
+/// `compliant model` as library functions: load a model the way the CLI does
+/// ([`model::load_model`], [`model::resolve_frame`]) and its JSON ([`model::summary_json`],
+/// [`model::state_json`]). The Python bindings use these, so both give the same numbers and
+/// errors.
+pub mod model {
+    pub use crate::cmd::model::{load_model, resolve_frame, state_json, summary_json};
+}
 pub mod document;
 pub mod experiment;
 pub mod outputs;

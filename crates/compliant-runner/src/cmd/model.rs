@@ -70,13 +70,25 @@ fn parse_values(what: &str, text: Option<&str>, n: usize) -> anyhow::Result<Vec<
     Ok(values)
 }
 
-fn load(args: &Args) -> anyhow::Result<(Model, Option<&'static str>)> {
+/// Load a robot model the way `compliant model` does: `urdf` is a file path or a built-in name
+/// (see `compliant_dynamics::robots::BUILTIN_NAMES`); the built-in `sawyer` gets `head_pan`
+/// locked at 0 unless `keep_all`; `lock` holds `NAME=VALUE` joint locks. Returns the model and
+/// the built-in's flange frame name, if `urdf` names a built-in. (Also used by the Python
+/// bindings, so both report the same errors.)
+///
+/// # Errors
+/// A bad lock, an unknown name that is not a file, or the model's own error.
+pub fn load_model(
+    urdf: &str,
+    keep_all: bool,
+    lock: &[String],
+) -> anyhow::Result<(Model, Option<&'static str>)> {
     let mut options = ModelOptions::default();
-    let builtin = robots::builtin_urdf(&args.urdf);
-    if args.urdf == "sawyer" && !args.keep_all {
+    let builtin = robots::builtin_urdf(urdf);
+    if urdf == "sawyer" && !keep_all {
         options = robots::sawyer_options();
     }
-    for l in &args.lock {
+    for l in lock {
         let (name, value) =
             l.split_once('=').with_context(|| format!("--lock '{l}': expected NAME=VALUE"))?;
         let v: f64 = value
@@ -87,13 +99,12 @@ fn load(args: &Args) -> anyhow::Result<(Model, Option<&'static str>)> {
     }
     let model = match builtin {
         Some(text) => Model::from_urdf_str(text, &options)
-            .with_context(|| format!("built-in robot '{}'", args.urdf))?,
+            .with_context(|| format!("built-in robot '{urdf}'"))?,
         None => {
-            let path = Path::new(&args.urdf);
+            let path = Path::new(urdf);
             if !path.exists() {
                 bail!(
-                    "'{}' is neither a file nor a built-in robot ({})",
-                    args.urdf,
+                    "'{urdf}' is neither a file nor a built-in robot ({})",
                     robots::BUILTIN_NAMES.join(", ")
                 );
             }
@@ -101,18 +112,21 @@ fn load(args: &Args) -> anyhow::Result<(Model, Option<&'static str>)> {
                 .with_context(|| format!("loading {}", path.display()))?
         }
     };
-    Ok((model, robots::builtin_end_frame(&args.urdf)))
+    Ok((model, robots::builtin_end_frame(urdf)))
 }
 
-fn rows(m: &nalgebra::DMatrix<f64>) -> Vec<Vec<f64>> {
-    (0..m.nrows()).map(|r| (0..m.ncols()).map(|c| m[(r, c)]).collect()).collect()
-}
-
-/// Run `compliant model`.
-pub fn run(args: Args) -> anyhow::Result<()> {
-    let (model, default_frame) = load(&args)?;
-    let frame_name = match (&args.frame, default_frame) {
-        (Some(f), _) => f.clone(),
+/// The frame `compliant model` reports: `frame` if given, else the built-in's flange
+/// (`default_frame`), else the last link in depth-first order. Returns its name and id.
+///
+/// # Errors
+/// An unknown frame name (the message lists the model's frames).
+pub fn resolve_frame(
+    model: &Model,
+    frame: Option<&str>,
+    default_frame: Option<&str>,
+) -> anyhow::Result<(String, usize)> {
+    let frame_name = match (frame, default_frame) {
+        (Some(f), _) => f.to_owned(),
         (None, Some(f)) => f.to_owned(),
         (None, None) => model
             .frames()
@@ -122,10 +136,23 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             .map(|f| f.name.clone())
             .context("the model has no frames")?,
     };
-    let frame = model.frame_id(&frame_name).with_context(|| {
+    let id = model.frame_id(&frame_name).with_context(|| {
         let names: Vec<&str> = model.frames().iter().map(|f| f.name.as_str()).collect();
         format!("unknown frame '{frame_name}'; the model's frames are: {}", names.join(", "))
     })?;
+    Ok((frame_name, id))
+}
+
+fn rows<R: nalgebra::Dim, S: nalgebra::RawStorage<f64, R, nalgebra::Dyn>>(
+    m: &nalgebra::Matrix<f64, R, nalgebra::Dyn, S>,
+) -> Vec<Vec<f64>> {
+    (0..m.nrows()).map(|r| (0..m.ncols()).map(|c| m[(r, c)]).collect()).collect()
+}
+
+/// Run `compliant model`.
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let (model, default_frame) = load_model(&args.urdf, args.keep_all, &args.lock)?;
+    let (frame_name, frame) = resolve_frame(&model, args.frame.as_deref(), default_frame)?;
     let n = model.nv();
     let summary = summary_json(&model, &frame_name);
     let Some(qtext) = args.q.as_deref() else {
@@ -142,35 +169,16 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let q = parse_values("q", Some(qtext), n)?;
     let qd = parse_values("qd", args.qd.as_deref(), n)?;
     let qdd = parse_values("qdd", args.qdd.as_deref(), n)?;
-    let mut data = Data::new(&model);
-    frames_forward_kinematics(&model, &mut data, &q);
-    let x = data.frame_placements[frame];
-    let jac = frame_jacobian(&model, &mut data, &q, frame, Reference::WorldAligned).clone();
-    let jdot = *frame_jdot_qd(&model, &mut data, &q, &qd, frame);
-    let m = crba(&model, &mut data, &q).clone();
-    let g = generalized_gravity(&model, &mut data, &q).clone();
-    let nle = nonlinear_effects(&model, &mut data, &q, &qd).clone();
-    let tau = rnea(&model, &mut data, &q, &qd, &qdd).clone();
-    let jac_rows: Vec<Vec<f64>> = (0..6).map(|r| (0..n).map(|c| jac[(r, c)]).collect()).collect();
-    let rot: Vec<Vec<f64>> = (0..3).map(|r| (0..3).map(|c| x.rotation[(r, c)]).collect()).collect();
     if args.json {
-        let out = json!({
-            "model": summary,
-            "frame": frame_name,
-            "joint_order": model.joints().iter().map(|j| j.name.clone()).collect::<Vec<_>>(),
-            "q": q, "qd": qd, "qdd": qdd,
-            "frame_position": x.translation.as_slice(),
-            "frame_rotation": rot,
-            "jacobian_world_aligned": jac_rows,
-            "jdot_qd_classical": jdot.as_slice(),
-            "mass_matrix": rows(&m),
-            "gravity": g.as_slice(),
-            "nonlinear_effects": nle.as_slice(),
-            "tau_rnea": tau.as_slice(),
-        });
+        let mut out = state_json(&model, &frame_name, frame, &q, &qd, &qdd);
+        out["model"] = summary;
         println!("{}", serde_json::to_string_pretty(&out)?);
         return Ok(());
     }
+    let state = State::compute(&model, frame, &q, &qd, &qdd);
+    let (x, jdot, m, g, nle, tau) = (state.x, state.jdot, state.m, state.g, state.nle, state.tau);
+    let jac_rows = rows(&state.jac);
+    let rot: Vec<Vec<f64>> = (0..3).map(|r| (0..3).map(|c| x.rotation[(r, c)]).collect()).collect();
     print_summary(&model, &frame_name);
     let v = |v: &[f64]| v.iter().map(|x| format!("{x:>12.6}")).collect::<Vec<_>>().join(" ");
     println!();
@@ -203,7 +211,69 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     Ok(())
 }
 
-fn summary_json(model: &Model, frame: &str) -> serde_json::Value {
+/// Kinematics and dynamics at one state, as `compliant model` computes them.
+struct State {
+    x: compliant_dynamics::spatial::Se3,
+    jac: nalgebra::Matrix6xX<f64>,
+    jdot: nalgebra::Vector6<f64>,
+    m: nalgebra::DMatrix<f64>,
+    g: nalgebra::DVector<f64>,
+    nle: nalgebra::DVector<f64>,
+    tau: nalgebra::DVector<f64>,
+}
+
+impl State {
+    fn compute(model: &Model, frame: usize, q: &[f64], qd: &[f64], qdd: &[f64]) -> State {
+        let mut data = Data::new(model);
+        frames_forward_kinematics(model, &mut data, q);
+        let x = data.frame_placements[frame];
+        let jac = frame_jacobian(model, &mut data, q, frame, Reference::WorldAligned).clone();
+        let jdot = *frame_jdot_qd(model, &mut data, q, qd, frame);
+        let m = crba(model, &mut data, q).clone();
+        let g = generalized_gravity(model, &mut data, q).clone();
+        let nle = nonlinear_effects(model, &mut data, q, qd).clone();
+        let tau = rnea(model, &mut data, q, qd, qdd).clone();
+        State { x, jac, jdot, m, g, nle, tau }
+    }
+}
+
+/// The state part of `compliant model --json` (everything but `"model"`): `frame`,
+/// `joint_order`, `q`, `qd`, `qdd`, `frame_position`, `frame_rotation` (row-major 3 x 3),
+/// `jacobian_world_aligned` (6 rows), `jdot_qd_classical`, `mass_matrix`, `gravity`,
+/// `nonlinear_effects`, `tau_rnea`: the key names of `shared/robots/oracles`.
+///
+/// # Panics
+/// If `q`, `qd`, `qdd` do not have `model.nv()` values or `frame` is not a frame id (the CLI
+/// checks both first).
+pub fn state_json(
+    model: &Model,
+    frame_name: &str,
+    frame: usize,
+    q: &[f64],
+    qd: &[f64],
+    qdd: &[f64],
+) -> serde_json::Value {
+    let s = State::compute(model, frame, q, qd, qdd);
+    let rot: Vec<Vec<f64>> =
+        (0..3).map(|r| (0..3).map(|c| s.x.rotation[(r, c)]).collect()).collect();
+    json!({
+        "frame": frame_name,
+        "joint_order": model.joints().iter().map(|j| j.name.clone()).collect::<Vec<_>>(),
+        "q": q, "qd": qd, "qdd": qdd,
+        "frame_position": s.x.translation.as_slice(),
+        "frame_rotation": rot,
+        "jacobian_world_aligned": rows(&s.jac),
+        "jdot_qd_classical": s.jdot.as_slice(),
+        "mass_matrix": rows(&s.m),
+        "gravity": s.g.as_slice(),
+        "nonlinear_effects": s.nle.as_slice(),
+        "tau_rnea": s.tau.as_slice(),
+    })
+}
+
+/// The `"model"` object of `compliant model --json`: name, DOFs, total mass, end frame,
+/// gravity, joints (kind, limits, armature, damping), bodies, locked joints, frame names.
+pub fn summary_json(model: &Model, frame: &str) -> serde_json::Value {
     json!({
         "name": model.name(),
         "dofs": model.nv(),
