@@ -90,7 +90,7 @@ def test_shape_and_value_errors():
 
 def test_frames_and_properties():
     m = compliant.Model.from_urdf("panda")
-    assert (m.name, m.nv, m.frame) == ("fer", 7, "fer_link8") or m.nv == 7
+    assert (m.name, m.nv, m.frame) == ("fer", 7, "fer_link8")
     assert "fer_link8" in m.frame_names and m.total_mass > 10
     q = np.zeros(7)
     # Another frame by name; the link-7 frame is 0.107 m before the flange along its z axis.

@@ -1,0 +1,110 @@
+"""Type stubs of the native module compliant._compliant (re-exported by ``compliant``)."""
+
+from os import PathLike
+from typing import Any, Mapping, Optional, Sequence, Union
+
+import numpy as np
+import numpy.typing as npt
+
+ArrayLike = npt.ArrayLike
+FloatArray = npt.NDArray[np.float64]
+StrPath = Union[str, "PathLike[str]"]
+
+__version__: str
+
+class CompliantError(Exception):
+    """Base class of every error raised by compliant; ``str(e)`` is the CLI's message."""
+
+class ConfigError(CompliantError):
+    """A config (TOML file, string or dict) is invalid: the message names the file, line, key."""
+
+class DataError(CompliantError):
+    """A data file or array is unusable: the message names the file, line and column."""
+
+class ModelError(CompliantError):
+    """A robot model (URDF) cannot be built or evaluated."""
+
+class Model:
+    """A robot model (URDF) with preallocated buffers.
+
+    Every state argument has shape ``(nv,)`` or ``(T, nv)``; with ``(T, nv)`` the results gain a
+    leading axis ``T`` and the loop runs in Rust without the GIL. Conventions are pinocchio's.
+    """
+
+    @staticmethod
+    def from_urdf(
+        path_or_name: StrPath,
+        frame: Optional[str] = None,
+        keep_all: bool = False,
+        lock: Optional[Mapping[str, float]] = None,
+    ) -> "Model":
+        """Load a URDF file or a built-in robot (``panda``, ``panda_hand``, ``panda_hand_sc``,
+        ``sawyer``) as ``compliant model`` does."""
+    @property
+    def name(self) -> str: ...
+    @property
+    def nv(self) -> int:
+        """Number of joints."""
+    @property
+    def joint_names(self) -> list[str]: ...
+    @property
+    def frame_names(self) -> list[str]: ...
+    @property
+    def frame(self) -> str:
+        """Default frame of ``frame_pose``, ``jacobian`` and ``jdot_qd``."""
+    @property
+    def total_mass(self) -> float: ...
+    def summary(self) -> dict[str, Any]:
+        """The ``"model"`` object of ``compliant model --json``."""
+    def state_dict(
+        self,
+        q: ArrayLike,
+        qd: Optional[ArrayLike] = None,
+        qdd: Optional[ArrayLike] = None,
+        frame: Optional[str] = None,
+    ) -> dict[str, Any]:
+        """Everything ``compliant model --q ... --json`` prints, same keys, arrays as NumPy."""
+    def rnea(self, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike) -> FloatArray:
+        """``M(q) qdd + C(q, qd) qd + g(q)``: ``(nv,)`` or ``(T, nv)``."""
+    def mass_matrix(self, q: ArrayLike) -> FloatArray:
+        """``M(q)``: ``(nv, nv)`` or ``(T, nv, nv)``."""
+    def gravity(self, q: ArrayLike) -> FloatArray:
+        """``g(q)``, the torque that holds the arm: ``(nv,)`` or ``(T, nv)``."""
+    def nonlinear_effects(self, q: ArrayLike, qd: ArrayLike) -> FloatArray:
+        """``C(q, qd) qd + g(q)``: ``(nv,)`` or ``(T, nv)``."""
+    def jacobian(self, q: ArrayLike, frame: Optional[str] = None) -> FloatArray:
+        """World-aligned Jacobian, linear rows first: ``(6, nv)`` or ``(T, 6, nv)``."""
+    def jdot_qd(self, q: ArrayLike, qd: ArrayLike, frame: Optional[str] = None) -> FloatArray:
+        """Classical ``Jdot qd`` (linear, angular): ``(6,)`` or ``(T, 6)``."""
+    def frame_pose(self, q: ArrayLike, frame: Optional[str] = None) -> FloatArray:
+        """Homogeneous pose ``[[R, p], [0, 1]]`` in the root frame: ``(4, 4)`` or ``(T, 4, 4)``."""
+
+class Demonstration:
+    """One demonstration: times ``t`` ``(T,)``, positions ``(T, M)``, optional force ``(T, M)``."""
+
+    def __init__(
+        self,
+        t: ArrayLike,
+        position: ArrayLike,
+        force: Optional[ArrayLike] = None,
+        dofs: Optional[Sequence[str]] = None,
+        source: Optional[str] = None,
+    ) -> None: ...
+    @staticmethod
+    def from_csv(path: StrPath, columns: Optional[Sequence[str]] = None) -> "Demonstration":
+        """Load a demonstration CSV (``t,x,y,z,fx,fy,fz``); ``columns`` keeps these DOFs."""
+    def to_csv(self, path: StrPath) -> None:
+        """Write the demonstration as CSV, losslessly and atomically."""
+    @property
+    def t(self) -> FloatArray: ...
+    @property
+    def position(self) -> FloatArray: ...
+    @property
+    def force(self) -> Optional[FloatArray]: ...
+    @property
+    def dofs(self) -> list[str]: ...
+    @property
+    def source(self) -> str: ...
+    @property
+    def duration(self) -> float: ...
+    def __len__(self) -> int: ...
