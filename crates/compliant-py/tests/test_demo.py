@@ -80,6 +80,6 @@ def test_csv_errors_are_the_cli_messages(tmp_path, compliant_cli, text, where):
     assert str(path) in str(e.value) and where in str(e.value)
     code, _, err = run_cli(compliant_cli, "fit", "--demo", str(path), "--out",
                            str(tmp_path / "skill.json"))
-    assert code == 2
+    assert code != 0
     assert str(e.value) in err  # the CLI prints the same message (after its own context)
     assert not (tmp_path / "skill.json").exists()

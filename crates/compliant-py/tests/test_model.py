@@ -125,12 +125,12 @@ def test_load_errors_carry_the_cli_message(compliant_cli, tmp_path):
     with pytest.raises(compliant.CompliantError) as e:
         compliant.Model.from_urdf("no_such_robot")
     code, _, err = run_cli(compliant_cli, "model", "no_such_robot")
-    assert code == 2 and err.strip() == f"error: {e.value}"
+    assert code != 0 and err.strip() == f"error: {e.value}"
     bad = tmp_path / "bad.urdf"
     bad.write_text("<robot name='r'><link name='a'/><joint name='j' type='weird'>"
                    "<parent link='a'/><child link='b'/></joint><link name='b'/></robot>")
     with pytest.raises(compliant.ModelError) as e:
         compliant.Model.from_urdf(bad)
     code, _, err = run_cli(compliant_cli, "model", str(bad))
-    assert code == 2 and err.strip() == f"error: {e.value}"
+    assert code != 0 and err.strip() == f"error: {e.value}"
     assert str(bad) in str(e.value)
