@@ -19,11 +19,6 @@ pub struct Rows<'a> {
 }
 
 impl Rows<'_> {
-    /// Number of rows (1 for a single row).
-    pub fn len(&self) -> usize {
-        self.batch.unwrap_or(1)
-    }
-
     /// Row `k` as a slice.
     pub fn row(&self, k: usize) -> &[f64] {
         let s = self.data.as_slice().expect("standard layout");

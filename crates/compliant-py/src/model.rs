@@ -75,7 +75,11 @@ impl Model {
                 f(model, data, k, row);
             }
         };
-        if batch.is_some() { py.detach(fill) } else { fill() }
+        if batch.is_some() {
+            py.detach(fill)
+        } else {
+            fill()
+        }
         let mut shape = Vec::with_capacity(per_row.len() + 1);
         shape.extend(batch);
         shape.extend_from_slice(per_row);
