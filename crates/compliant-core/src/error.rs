@@ -96,16 +96,32 @@ pub enum DataError {
         path: PathBuf,
     },
     /// A header column is not a known name.
-    #[error("{path}:1: column {column} `{name}`: {reason}")]
+    #[error("{path}:{line}: column {column} `{name}`: {reason}")]
     BadHeader {
         /// The file.
         path: PathBuf,
+        /// 1-based line of the header.
+        line: usize,
         /// 1-based column.
         column: usize,
         /// The header cell.
         name: String,
         /// Why it is not accepted.
         reason: String,
+    },
+    /// A column the column map asks for is not in the header.
+    #[error("{path}:{line}: no column `{name}` in the header (`{key}` is mapped to it){hint}")]
+    MissingColumn {
+        /// The file.
+        path: PathBuf,
+        /// 1-based line of the header.
+        line: usize,
+        /// The header name that was looked for.
+        name: String,
+        /// What it was to be read as (`t`, a DOF name, `f<dof>`).
+        key: String,
+        /// A suggestion (a similar header name), empty or starting with `; `.
+        hint: String,
     },
     /// Fewer data rows than the documented minimum.
     #[error("{path}: {rows} data rows, at least {min} are needed")]

@@ -16,6 +16,9 @@ pub mod csv;
 pub mod path;
 pub mod strokes;
 
-pub use csv::{MIN_ROWS, format_demo, load_demo, parse_demo, write_demo};
+pub use csv::{
+    CsvOptions, MIN_ROWS, OptionError, TimeUnit, format_demo, load_demo, load_demo_with, parse_demo,
+    parse_demo_with, write_demo,
+};
 pub use path::TimingOptions;
 pub use strokes::{GLYPHS, GlyphOptions, glyph_demo, glyph_strokes, line_demo};

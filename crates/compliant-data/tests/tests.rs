@@ -3,3 +3,4 @@
 
 mod csv;
 mod glyphs;
+mod import;
