@@ -21,6 +21,9 @@ pub mod path;
 pub mod strokes;
 
 pub use atomic::{write_atomic, write_atomic_path, write_atomic_with};
-pub use csv::{MIN_ROWS, format_demo, load_demo, parse_demo, write_demo};
+pub use csv::{
+    CsvOptions, MIN_ROWS, OptionError, TimeUnit, format_demo, load_demo, load_demo_with, parse_demo,
+    parse_demo_with, write_demo,
+};
 pub use path::TimingOptions;
 pub use strokes::{GLYPHS, GlyphOptions, glyph_demo, glyph_strokes, line_demo};
