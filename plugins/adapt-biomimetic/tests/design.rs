@@ -66,8 +66,8 @@ fn design_with_a_raw_gain_or_a_bad_target_is_rejected_by_key() {
     assert!(t.gains(3).is_ok());
 }
 
-fn input<'a>(x: &'a DVector<f64>, z: &'a DVector<f64>, phase: f64) -> LawInput<'a> {
-    LawInput { t: 0.0, dt: 1e-3, phase, x, xd: z, x_r: z, xd_r: z, f_d: z, f_ext: z }
+fn input<'a>(x: &'a DVector<f64>, z: &'a DVector<f64>, phase: f64, g: &'a [f64]) -> LawInput<'a> {
+    LawInput { t: 0.0, dt: 1e-3, phase, g, x, xd: z, x_r: z, xd_r: z, f_d: z, f_ext: z }
 }
 
 /// Held at a steady 1 cm error the designed law settles at `K_S(0) + alpha e^2 / beta`
@@ -80,9 +80,10 @@ fn designed_law_reaches_the_designed_stiffness_at_the_reference_error() {
         let mut law = law(&c, 1, 15);
         let (x, z) = (DVector::from_element(1, 0.01), DVector::zeros(1));
         let mut out = Impedance::zeros(1);
+        let g = g_at(15, 0.5);
         let mut at = |ticks: usize, law: &mut dyn AdaptationLaw| {
             for _ in 0..ticks {
-                law.step(&input(&x, &z, 0.5), &mut out).unwrap();
+                law.step(&input(&x, &z, 0.5, &g), &mut out).unwrap();
             }
             out.k_s[(0, 0)]
         };
@@ -128,15 +129,16 @@ fn after_the_skill_the_profiles_relax_to_the_initial_values_not_the_floor() {
             let mut law = law(&c, 3, 15);
             let (e, z) = (DVector::from_element(3, 0.01), DVector::zeros(3));
             let mut out = Impedance::zeros(3);
+            let g = g_at(15, 0.05);
             for _ in 0..2000 {
-                law.step(&input(&e, &z, 0.05), &mut out).unwrap();
+                law.step(&input(&e, &z, 0.05, &g), &mut out).unwrap();
             }
             assert!(out.k_s[(1, 1)] > 900.0, "{forget:?} {form:?}: raised {}", out.k_s[(1, 1)]);
             // The skill is over: the phase stays at its end (here 0.05, where the error was
             // learned, so the parametric form reads the raised weights), the error is gone.
             let mut lowest = f64::INFINITY;
             for _ in 0..20_000 {
-                law.step(&input(&z, &z, 0.05), &mut out).unwrap();
+                law.step(&input(&z, &z, 0.05, &g), &mut out).unwrap();
                 lowest = lowest.min(out.k_s[(1, 1)]);
             }
             let k = out.k_s[(1, 1)];
