@@ -471,7 +471,7 @@ fn bad_safety_config_is_a_build_error_naming_the_key() {
     ];
     for (cfg, key) in cases {
         let p = parts(2, 0.0, spring(2, 1.0, 1.0), joint());
-        let e = ControlLoop::with_safety(p, robot.spec(), 1, &cfg).err().expect(key).to_string();
+        let e = ControlLoop::with_safety(p, robot.spec(), 1, &cfg).expect_err(key).to_string();
         assert!(e.contains(key), "{key}: {e}");
     }
     // The tank needs a law that reports its regressor.

@@ -171,10 +171,13 @@ fn a_missing_mapped_column_names_the_file_line_key_and_a_similar_column() {
     assert!(m.contains("did you mean `field.pose.position.x`"), "{m}");
 }
 
+/// A column map, the experiment's DOFs (if any), and the error expected.
+type OptionCase<'a> = (Vec<(&'a str, &'a str)>, Option<Vec<&'a str>>, &'a str);
+
 #[test]
 fn bad_options_name_the_option() {
     let p = Path::new("a.csv");
-    let cases: [(Vec<(&str, &str)>, Option<Vec<&str>>, &str); 4] = [
+    let cases: [OptionCase<'_>; 4] = [
         (vec![("fz", "F")], None, "columns.fz: the force along `z`, but `z` itself is not mapped"),
         (vec![("x", "A"), ("y", "A")], None, "columns.y: column `A` is already mapped to `x`"),
         (vec![("q", "A")], Some(vec!["x"]), "columns.q: `q` is not a DOF of this experiment (x)"),

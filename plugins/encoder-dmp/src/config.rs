@@ -1,5 +1,5 @@
 //! The DMP's configuration (`[encoder] type = "dmp"`): gains, fit method, validation, and the
-//! trait implementation that connects it to [`crate::fit`] and [`crate::rollout`].
+//! trait implementation that connects it to `crate::fit` and `crate::rollout`.
 
 use compliant_core::{BuildError, CanonicalSystem, Demonstration};
 use compliant_encoder::{
@@ -89,7 +89,7 @@ impl DmpConfig {
     }
 
     /// Fit the weights (eq 30) to the demonstrations and report the reproduction RMSE per DOF
-    /// (see [`crate::fit`]).
+    /// (see `crate::fit`).
     ///
     /// # Errors
     /// An invalid config ([`EncoderError::Config`]), bad demonstrations, a failed regression.
