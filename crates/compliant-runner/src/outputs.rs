@@ -77,6 +77,16 @@ impl RunDir {
             .exit_code(ExitCode::Failure)
     }
 
+    /// Copy the file `rel` of the run directory `from` into this run, at the same `rel`.
+    ///
+    /// # Errors
+    /// I/O errors, with the path.
+    pub fn copy_from(&self, from: &Path, rel: &str) -> anyhow::Result<()> {
+        let bytes = std::fs::read(from.join(rel))
+            .with_context(|| format!("cannot read {}", from.join(rel).display()))?;
+        self.write(rel, &bytes)
+    }
+
     /// Move the finished run into place (replacing an old one only with `force`).
     ///
     /// # Errors

@@ -182,21 +182,21 @@ pub fn merge(shards: &[PathBuf], opts: &MergeOptions) -> anyhow::Result<Summary>
     let dir = RunDir::create(&opts.out, opts.force)?;
     let r = (|| -> anyhow::Result<Summary> {
         for (p, rel) in demos.values() {
-            copy_into(&dir, p, rel)?;
+            dir.copy_from(p, rel)?;
         }
         for (p, t) in trials.values() {
             if let Some(rel) = &t.csv {
-                copy_into(&dir, p, rel)?;
+                dir.copy_from(p, rel)?;
             }
             let learned = format!("trials/{}.learned.json", trial_stem(t));
             if p.join(&learned).exists() {
-                copy_into(&dir, p, &learned)?;
+                dir.copy_from(p, &learned)?;
             }
         }
         for entry in std::fs::read_dir(p0)? {
             let name = entry?.file_name().to_string_lossy().into_owned();
             if name.starts_with("config") {
-                copy_into(&dir, p0, &name)?;
+                dir.copy_from(p0, &name)?;
             }
         }
         let summary = Summary {
@@ -414,12 +414,6 @@ fn gather_databases(
         dst.add_trials(&new).map_err(|e| anyhow!("{}: {e}", target.display()))?;
     }
     Ok(added)
-}
-
-fn copy_into(dir: &RunDir, from: &Path, rel: &str) -> anyhow::Result<()> {
-    let bytes = std::fs::read(from.join(rel))
-        .with_context(|| format!("cannot read {}", from.join(rel).display()))?;
-    dir.write(rel, &bytes)
 }
 
 #[cfg(test)]

@@ -295,13 +295,13 @@ fn copy_kept(
     t: &TrialSummary,
 ) -> anyhow::Result<Option<compliant_adapt::LearnedProfiles>> {
     if let Some(rel) = &t.csv {
-        copy_into(dir, from, rel)?;
+        dir.copy_from(from, rel)?;
     }
     let rel = format!("trials/{}.learned.json", trial_stem(t));
     if !from.join(&rel).exists() {
         return Ok(None);
     }
-    copy_into(dir, from, &rel)?;
+    dir.copy_from(from, &rel)?;
     let text = std::fs::read_to_string(from.join(&rel))
         .with_context(|| format!("cannot read {}", from.join(&rel).display()))?;
     Ok(Some(
@@ -622,12 +622,6 @@ pub(crate) fn draw_figures(
         )?;
     }
     Ok(())
-}
-
-fn copy_into(dir: &RunDir, from: &Path, rel: &str) -> anyhow::Result<()> {
-    let bytes = std::fs::read(from.join(rel))
-        .with_context(|| format!("cannot read {}", from.join(rel).display()))?;
-    dir.write(rel, &bytes)
 }
 
 #[cfg(test)]
