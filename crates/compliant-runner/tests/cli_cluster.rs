@@ -373,8 +373,9 @@ impl CountAll for SqliteStore {
     }
 }
 
-#[test]
-fn sigterm_before_any_trial_finished_leaves_nothing() {
+/// A stop by `signal` before any trial finished writes nothing: no run directory, no staging
+/// directory, no database.
+fn stop_before_any_trial_finished_leaves_nothing(signal: &str) {
     let tmp = tempfile::tempdir().expect("tempdir");
     let d = tmp.path();
     let cfg = config(d, "early", &[0], 3.0);
@@ -397,13 +398,91 @@ fn sigterm_before_any_trial_finished_leaves_nothing() {
     let staging = d.join(format!(".run.partial-{pid}"));
     wait_for("the staging directory", || staging.exists());
     std::thread::sleep(Duration::from_millis(200));
-    Command::new("kill").arg("-TERM").arg(pid.to_string()).status().expect("kill");
+    Command::new("kill").arg(format!("-{signal}")).arg(pid.to_string()).status().expect("kill");
     let res = child.wait_with_output().expect("wait");
     let e = String::from_utf8_lossy(&res.stderr);
     assert_eq!(res.status.code(), Some(130), "{e}");
-    assert!(e.contains("before any trial finished: nothing was written"), "{e}");
+    assert!(
+        e.contains(&format!("interrupted by SIG{signal} before any trial finished: nothing was written")),
+        "{e}"
+    );
     assert!(!out.exists() && staging_dirs(d, "run").is_empty(), "no run and no staging directory");
     assert!(!db.exists(), "no database was created");
+}
+
+#[test]
+fn sigterm_before_any_trial_finished_leaves_nothing() {
+    stop_before_any_trial_finished_leaves_nothing("TERM");
+}
+
+#[test]
+fn sigint_before_any_trial_finished_leaves_nothing() {
+    stop_before_any_trial_finished_leaves_nothing("INT");
+}
+
+/// Ctrl-C (SIGINT) while two threads run trials: both trials in flight are abandoned, the
+/// finished ones are a consistent run directory and are in the database, nothing is left in
+/// staging, and `--resume` completes the run.
+#[test]
+fn sigint_with_two_threads_keeps_the_finished_trials_and_resume_completes_the_run() {
+    let tmp = tempfile::tempdir().expect("tempdir");
+    let d = tmp.path();
+    let db = d.join("skills.db");
+    let cfg = config(d, "ctrl_c", &[0, 1, 2, 3], 1.0);
+    let out = d.join("run");
+    let child = bin()
+        .arg("run")
+        .arg(&cfg)
+        .arg("--out")
+        .arg(&out)
+        .arg("--db")
+        .arg(&db)
+        .arg("--jobs")
+        .arg("2")
+        .arg("--no-figures")
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("spawn");
+    let pid = child.id();
+    let staging = d.join(format!(".run.partial-{pid}"));
+    wait_for("the first finished trial", || {
+        std::fs::read_dir(staging.join("trials"))
+            .map(|r| {
+                r.filter_map(Result::ok).any(|e| e.file_name().to_string_lossy().ends_with(".csv"))
+            })
+            .unwrap_or(false)
+    });
+    Command::new("kill").arg("-INT").arg(pid.to_string()).status().expect("kill");
+    let res = child.wait_with_output().expect("wait");
+    let e = String::from_utf8_lossy(&res.stderr);
+    assert_eq!(res.status.code(), Some(130), "exit code 130 on SIGINT: {e}");
+    assert!(e.contains("interrupted by SIGINT") && e.contains("--resume"), "{e}");
+    assert!(staging_dirs(d, "run").is_empty(), "no staging directory: {:?}", staging_dirs(d, "run"));
+    let s: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(s["interrupted"], true);
+    let done = s["trials"].as_array().unwrap().len();
+    assert!((1..12).contains(&done), "{done} of 12 trials finished before the stop");
+    let csvs = trial_csvs(&out);
+    assert_eq!(csvs.len(), done, "exactly the finished trials' CSVs: {:?}", csvs.keys());
+    let store = SqliteStore::open_existing(&db).unwrap();
+    assert_eq!(store.check_integrity().unwrap(), Vec::<String>::new(), "PRAGMA integrity_check");
+    assert_eq!(store.sweep_trials_count_all(), done);
+    drop(store);
+    let r = run_db(&cfg, &out, &db, &["--jobs", "2", "--no-figures", "--resume"]);
+    ok(&r, "resume");
+    let timing: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("timing.json")).unwrap()).unwrap();
+    assert_eq!(timing["trials_run"], 12 - done, "only the missing trials ran: {timing}");
+    assert_eq!(trial_csvs(&out).len(), 12);
+    // The trials that finished before the stop are kept as they were, byte for byte.
+    for (k, v) in &csvs {
+        assert!(trial_csvs(&out)[k] == *v, "{k} kept as it was");
+    }
+    let store = SqliteStore::open_existing(&db).unwrap();
+    assert_eq!(store.check_integrity().unwrap(), Vec::<String>::new());
+    assert_eq!(store.sweep_trials_count_all(), 12, "each trial stored once");
 }
 
 /// Store trials by (condition, seed), for comparing two databases' trials of one sweep.
@@ -529,7 +608,11 @@ fn slurm_job_array_and_afterok_merge_give_the_unsharded_results() {
         if std::env::var_os("COMPLIANT_REQUIRE_SLURM").is_some_and(|v| v == "1") {
             panic!("COMPLIANT_REQUIRE_SLURM=1 but SLURM is not usable: {why}");
         }
-        eprintln!(
+        // Written to the process's stderr directly, not through `eprintln!`, which the test
+        // harness captures and hides for a passing test: the skip must be seen.
+        use std::io::Write as _;
+        let _ = writeln!(
+            std::io::stderr(),
             "SKIPPED slurm_job_array_and_afterok_merge_give_the_unsharded_results: {why}. \
              `.ci/run` starts a single-node SLURM (`.ci/slurm up DIR`) and runs it."
         );
