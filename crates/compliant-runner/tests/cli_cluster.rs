@@ -584,21 +584,42 @@ fn sweep_files_run_without_slurm_give_the_unsharded_results() {
     assert_eq!(db_trials(&db).len(), 6, "the merge stores each trial once, also when run twice");
 }
 
-/// Whether a SLURM controller answers (`sinfo` with `SLURM_CONF` or the default config).
+/// Whether a SLURM controller answers (`sinfo` with `SLURM_CONF` or the default config), within
+/// 30 s (`sinfo` retries for a minute when its config file is missing, and longer when no
+/// controller answers).
 fn slurm_available() -> Result<(), String> {
-    match Command::new("sinfo").args(["-h", "-o", "%t"]).output() {
-        Err(e) => Err(format!("no sinfo ({e})")),
-        Ok(o) if !o.status.success() => {
-            Err(format!("sinfo failed: {}", String::from_utf8_lossy(&o.stderr).trim()))
+    if let Some(c) = std::env::var_os("SLURM_CONF")
+        && !Path::new(&c).is_file()
+    {
+        return Err(format!("SLURM_CONF={} is not a file", Path::new(&c).display()));
+    }
+    let mut child = match Command::new("sinfo")
+        .args(["-h", "-o", "%t"])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+    {
+        Err(e) => return Err(format!("no sinfo ({e})")),
+        Ok(c) => c,
+    };
+    let t0 = Instant::now();
+    while child.try_wait().map_err(|e| e.to_string())?.is_none() {
+        if t0.elapsed() > Duration::from_secs(30) {
+            let _ = child.kill();
+            let _ = child.wait();
+            return Err("sinfo did not answer within 30 s".into());
         }
-        Ok(o) => {
-            let s = String::from_utf8_lossy(&o.stdout).to_string();
-            if s.lines().any(|l| l.trim() == "idle" || l.trim() == "mix") {
-                Ok(())
-            } else {
-                Err(format!("no idle node (sinfo: {})", s.trim()))
-            }
-        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    let o = child.wait_with_output().map_err(|e| e.to_string())?;
+    if !o.status.success() {
+        return Err(format!("sinfo failed: {}", String::from_utf8_lossy(&o.stderr).trim()));
+    }
+    let s = String::from_utf8_lossy(&o.stdout).to_string();
+    if s.lines().any(|l| l.trim() == "idle" || l.trim() == "mix") {
+        Ok(())
+    } else {
+        Err(format!("no idle node (sinfo: {})", s.trim()))
     }
 }
 
