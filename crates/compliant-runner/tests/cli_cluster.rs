@@ -403,7 +403,9 @@ fn stop_before_any_trial_finished_leaves_nothing(signal: &str) {
     let e = String::from_utf8_lossy(&res.stderr);
     assert_eq!(res.status.code(), Some(130), "{e}");
     assert!(
-        e.contains(&format!("interrupted by SIG{signal} before any trial finished: nothing was written")),
+        e.contains(&format!(
+            "interrupted by SIG{signal} before any trial finished: nothing was written"
+        )),
         "{e}"
     );
     assert!(!out.exists() && staging_dirs(d, "run").is_empty(), "no run and no staging directory");
@@ -418,6 +420,47 @@ fn sigterm_before_any_trial_finished_leaves_nothing() {
 #[test]
 fn sigint_before_any_trial_finished_leaves_nothing() {
     stop_before_any_trial_finished_leaves_nothing("INT");
+}
+
+/// A second signal while the first is being handled ends the process at once (for a stop that
+/// hangs), with 130 and without the clean stop's message; what it leaves is what SIGKILL leaves
+/// (the staging directory; the database is never half-written: one transaction per write).
+#[test]
+fn a_second_signal_exits_at_once() {
+    let tmp = tempfile::tempdir().expect("tempdir");
+    let d = tmp.path();
+    let cfg = config(d, "twice", &[0], 3.0);
+    let out = d.join("run");
+    let child = bin()
+        .arg("run")
+        .arg(&cfg)
+        .arg("--out")
+        .arg(&out)
+        .arg("--no-db")
+        .arg("--jobs")
+        .arg("1")
+        .stderr(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::piped())
+        .spawn()
+        .expect("spawn");
+    let pid = child.id();
+    let staging = d.join(format!(".run.partial-{pid}"));
+    wait_for("the staging directory", || staging.exists());
+    std::thread::sleep(Duration::from_millis(200));
+    // Two different signals from one shell, microseconds apart: both are delivered (two of one
+    // kind could merge into one pending signal), the second while the first is handled.
+    let k = Command::new("sh")
+        .arg("-c")
+        .arg("kill -INT \"$0\"; kill -TERM \"$0\"")
+        .arg(pid.to_string())
+        .status()
+        .expect("kill");
+    assert!(k.success());
+    let res = child.wait_with_output().expect("wait");
+    let e = String::from_utf8_lossy(&res.stderr);
+    assert_eq!(res.status.code(), Some(130), "{e}");
+    assert!(!e.contains("interrupted by"), "no clean stop ran: {e}");
+    assert!(!out.exists(), "no run directory");
 }
 
 /// Ctrl-C (SIGINT) while two threads run trials: both trials in flight are abandoned, the
@@ -458,7 +501,11 @@ fn sigint_with_two_threads_keeps_the_finished_trials_and_resume_completes_the_ru
     let e = String::from_utf8_lossy(&res.stderr);
     assert_eq!(res.status.code(), Some(130), "exit code 130 on SIGINT: {e}");
     assert!(e.contains("interrupted by SIGINT") && e.contains("--resume"), "{e}");
-    assert!(staging_dirs(d, "run").is_empty(), "no staging directory: {:?}", staging_dirs(d, "run"));
+    assert!(
+        staging_dirs(d, "run").is_empty(),
+        "no staging directory: {:?}",
+        staging_dirs(d, "run")
+    );
     let s: serde_json::Value =
         serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
     assert_eq!(s["interrupted"], true);
