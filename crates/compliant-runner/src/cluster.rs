@@ -348,21 +348,40 @@ pub fn plan(config: &Path, opts: &SweepOptions) -> anyhow::Result<SweepPlan> {
             let mut submit = format!(
                 "#!/bin/bash\n{header}# Submits the shards as a job array and the merge once every shard succeeded\n\
                  # (afterok; a failed shard cancels the merge). Arguments go to the merge's sbatch:\n\
-                 # `bash submit.sh --wait` returns when the merge has finished, with its exit code.\n\
+                 # `bash submit.sh --wait` returns when the merge has finished, with its exit code\n\
+                 # (4 when SLURM cancelled it because a shard failed).\n\
                  set -euo pipefail\nhere=$(cd \"$(dirname \"$0\")\" && pwd)\nmkdir -p {}\n",
                 q(&dir.join("logs"))
             );
             if to_run.is_empty() {
-                submit.push_str("# Every shard is complete: only the merge.\nsbatch \"$@\" \"$here/merge.sbatch\"\n");
+                submit.push_str(
+                    "# Every shard is complete: only the merge.\narray=\"\"\n\
+                     merge=$(sbatch --parsable \"$@\" \"$here/merge.sbatch\")\n",
+                );
             } else {
                 let _ = write!(
                     submit,
                     "array=$(sbatch --parsable \"$here/shards.sbatch\")\narray=${{array%%;*}}\n\
                      echo \"shards: job array $array (tasks {})\"\n\
-                     sbatch --dependency=afterok:\"$array\" --kill-on-invalid-dep=yes \"$@\" \"$here/merge.sbatch\"\n",
+                     merge=$(sbatch --parsable --dependency=afterok:\"$array\" --kill-on-invalid-dep=yes \"$@\" \"$here/merge.sbatch\")\n",
                     array_spec(&to_run)
                 );
             }
+            // `sbatch --wait` exits 0 for a job that SLURM cancelled because its afterok could
+            // not be satisfied (a shard failed; measured with slurm 22.05): ask for its state.
+            let _ = write!(
+                submit,
+                "merge=${{merge%%;*}}\necho \"merge: job $merge\"\n\
+                 for a in \"$@\"; do\n  [ \"$a\" = --wait ] || continue\n  \
+                 state=$(scontrol -o show job \"$merge\" 2>/dev/null | sed -n 's/.* JobState=\\([A-Z_]*\\).*/\\1/p' || true)\n  \
+                 if [ -n \"$state\" ] && [ \"$state\" != COMPLETED ]; then\n    \
+                 echo \"error: the merge job $merge did not run to completion ($state); shard tasks:\" >&2\n    \
+                 [ -z \"$array\" ] || scontrol -o show job \"$array\" 2>/dev/null \\\n      \
+                 | sed -n 's/.* ArrayTaskId=\\([0-9]*\\) .* JobState=\\([A-Z_]*\\) .* ExitCode=\\([0-9:]*\\).*/  shard \\1: \\2 (exit code \\3)/p' >&2 || true\n    \
+                 echo \"logs in {}; run \\`compliant sweep\\` again with the same options and --resume --submit to rerun only the shards that did not complete\" >&2\n    \
+                 exit 4\n  fi\ndone\n",
+                dir.join("logs").display()
+            );
             let p = write("submit.sh", &submit)?;
 
             let mut local = format!(
@@ -521,7 +540,13 @@ pub fn submit(plan: &SweepPlan, target: Target, args: &[String]) -> anyhow::Resu
         .status()
         .with_context(|| format!("cannot run {}", plan.submit.display()))?;
     if !status.success() {
-        bail!("{} failed ({status})", plan.submit.display());
+        let e = anyhow!("{} failed ({status})", plan.submit.display());
+        // 4 from submit.sh: the merge did not run to completion (a shard failed).
+        return Err(if status.code() == Some(4) {
+            crate::exit::with_code(crate::exit::ExitCode::TrialFailed, e)
+        } else {
+            e
+        });
     }
     Ok(())
 }

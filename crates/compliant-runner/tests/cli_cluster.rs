@@ -672,18 +672,7 @@ fn slurm_available() -> Result<(), String> {
 
 #[test]
 fn slurm_job_array_and_afterok_merge_give_the_unsharded_results() {
-    if let Err(why) = slurm_available() {
-        if std::env::var_os("COMPLIANT_REQUIRE_SLURM").is_some_and(|v| v == "1") {
-            panic!("COMPLIANT_REQUIRE_SLURM=1 but SLURM is not usable: {why}");
-        }
-        // Written to the process's stderr directly, not through `eprintln!`, which the test
-        // harness captures and hides for a passing test: the skip must be seen.
-        use std::io::Write as _;
-        let _ = writeln!(
-            std::io::stderr(),
-            "SKIPPED slurm_job_array_and_afterok_merge_give_the_unsharded_results: {why}. \
-             `.ci/run` starts a single-node SLURM (`.ci/slurm up DIR`) and runs it."
-        );
+    if !need_slurm("slurm_job_array_and_afterok_merge_give_the_unsharded_results") {
         return;
     }
     let f = fixture();
@@ -717,13 +706,102 @@ fn slurm_job_array_and_afterok_merge_give_the_unsharded_results() {
     );
     eprintln!("SLURM sweep (2 array tasks and the merge) took {:.1} s", t0.elapsed().as_secs_f64());
     let s = String::from_utf8_lossy(&o.stdout);
-    assert!(s.contains("shards: job array") && s.contains("Submitted batch job"), "{s}");
+    assert!(s.contains("shards: job array") && s.contains("merge: job "), "{s}");
     for f in ["shard-0.out", "shard-1.out", "merge.out"] {
         assert!(dir.join("logs").join(f).is_file(), "log {f}: {}", logs());
     }
     assert!(logs().contains("6 trials merged into"), "{}", logs());
     assert_same(&f.reference, &out, "SLURM shards and merge against the unsharded run");
     assert_same_db_trials(&f.reference.with_extension("db"), &db, &out);
+}
+
+/// Skip (saying so on the real stderr) or, with `COMPLIANT_REQUIRE_SLURM=1`, fail when no SLURM
+/// answers. `true`: SLURM is there.
+fn need_slurm(test: &str) -> bool {
+    let Err(why) = slurm_available() else { return true };
+    if std::env::var_os("COMPLIANT_REQUIRE_SLURM").is_some_and(|v| v == "1") {
+        panic!("COMPLIANT_REQUIRE_SLURM=1 but SLURM is not usable: {why}");
+    }
+    // Written to the process's stderr directly, not through `eprintln!`, which the test
+    // harness captures and hides for a passing test: the skip must be seen.
+    use std::io::Write as _;
+    let _ = writeln!(
+        std::io::stderr(),
+        "SKIPPED {test}: {why}. `.ci/run` starts a single-node SLURM (`.ci/slurm up DIR`) and runs it."
+    );
+    false
+}
+
+/// `compliant sweep --slurm` with `args`, in the fixture's directory.
+fn sweep_cmd(f: &Fixture, name: &str, args: &[&str]) -> Output {
+    bin()
+        .arg("sweep")
+        .arg(&f.cfg)
+        .arg("--slurm")
+        .args(["--shards", "2", "--cpus", "1"])
+        .arg("--dir")
+        .arg(f.dir.join(format!("{name}.sweep")))
+        .arg("--out")
+        .arg(f.dir.join(format!("{name}-merged")))
+        .arg("--db")
+        .arg(f.dir.join(format!("{name}.db")))
+        .args(args)
+        .output()
+        .expect("sweep")
+}
+
+/// Issue 18.2 on a real SLURM: a shard task that fails makes SLURM cancel the afterok merge (no
+/// merged run); `compliant sweep --resume --submit` then submits an array of only that shard and
+/// the merge, which completes the set with the unsharded results.
+#[test]
+fn slurm_a_failed_shard_cancels_the_merge_and_resume_completes_the_set() {
+    if !need_slurm("slurm_a_failed_shard_cancels_the_merge_and_resume_completes_the_set") {
+        return;
+    }
+    let f = fixture();
+    let name = "slurmfail";
+    let dir = f.dir.join(format!("{name}.sweep"));
+    let out = f.dir.join(format!("{name}-merged"));
+    std::fs::create_dir_all(&dir).unwrap();
+    // Shard 1 cannot write its run directory: a plain file is in its place.
+    let blocker = dir.join("shard-1-of-2");
+    std::fs::write(&blocker, "not a run directory").unwrap();
+    let o = sweep_cmd(f, name, &["--submit", "--wait"]);
+    let text =
+        format!("{}\n{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr));
+    // `sbatch --wait` itself exits 0 for a job cancelled by its dependency; submit.sh asks
+    // SLURM for the state and exits 4 (trials did not complete), naming the failed shard.
+    assert_eq!(o.status.code(), Some(4), "the merge job must not succeed: {text}");
+    assert!(
+        text.contains("did not run to completion (CANCELLED)")
+            && text.contains("shard 1: FAILED (exit code 2:0)")
+            && text.contains("shard 0: COMPLETED"),
+        "{text}"
+    );
+    assert!(!out.exists(), "no merged run: {text}");
+    let log1 = std::fs::read_to_string(dir.join("logs/shard-1.out")).unwrap_or_default();
+    assert!(log1.contains("holds no run"), "shard 1 failed for the blocker: {log1}");
+    assert!(dir.join("shard-0-of-2/summary.json").is_file(), "shard 0 finished");
+    assert!(!dir.join("logs/merge.out").exists(), "the merge never ran (cancelled by afterok)");
+
+    std::fs::remove_file(&blocker).unwrap();
+    let o = sweep_cmd(f, name, &["--resume", "--submit", "--wait"]);
+    let text =
+        format!("{}\n{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr));
+    assert!(o.status.success(), "resume: {text}");
+    assert!(text.contains("6 trials in 2 shards; 1 to run (1)"), "{text}");
+    let script = std::fs::read_to_string(dir.join("shards.sbatch")).unwrap();
+    assert!(script.contains("#SBATCH --array=1\n"), "{script}");
+    assert_same(
+        &f.reference,
+        &out,
+        "SLURM failed shard resumed, merged, against the unsharded run",
+    );
+    assert_same_db_trials(
+        &f.reference.with_extension("db"),
+        &f.dir.join(format!("{name}.db")),
+        &out,
+    );
 }
 
 /// The Kubernetes manifests, read as YAML (by Python's `yaml` where installed), and their
