@@ -26,7 +26,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, anyhow, bail};
 
 use crate::experiment::Experiment;
-use crate::outputs::write_atomic;
+use crate::exit::ResultExt;
 use crate::shards::{ShardState, shard_dir_name, shard_state};
 use crate::sweep::config_hash;
 
@@ -270,7 +270,9 @@ pub fn plan(config: &Path, opts: &SweepOptions) -> anyhow::Result<SweepPlan> {
     let mut files = Vec::new();
     let mut write = |name: &str, text: &str| -> anyhow::Result<PathBuf> {
         let p = dir.join(name);
-        write_atomic(&p, text.as_bytes())?;
+        compliant_data::write_atomic(&p, text.as_bytes())
+            .with_context(|| format!("cannot write {}", p.display()))
+            .exit_code(crate::exit::ExitCode::Failure)?;
         files.push(p.clone());
         Ok(p)
     };

@@ -10,6 +10,7 @@ use compliant_encoder::{FitReport, MotionParams, ProfileParams};
 use compliant_robot::{DemoRequest, RobotBackend};
 use nalgebra::{DMatrix, Vector3};
 
+use crate::exit::{ExitCode, ResultExt};
 use crate::config::{DemoConfig, ExperimentConfig, TutorPath};
 use crate::outputs::Series;
 use crate::signal::interp;
@@ -81,7 +82,7 @@ pub fn demonstrate(
             let mut out = Vec::new();
             for f in files {
                 let p = base_dir.join(f);
-                let d = compliant_data::load_demo(&p).map_err(|e| anyhow!("{e}"))?;
+                let d = compliant_data::load_demo(&p).exit_code(ExitCode::Data)?;
                 let thr = c.metrics.contact_threshold;
                 pen.push(
                     (0..d.len())
@@ -121,15 +122,16 @@ pub fn demonstrate(
         }
     };
     for d in &demos {
-        d.validate().map_err(|e| anyhow!("demonstration: {e}"))?;
+        d.validate().map_err(|e| anyhow!("demonstration: {e}")).exit_code(ExitCode::Data)?;
         if d.dofs != dofs {
-            bail!(
+            return Err(anyhow!(
                 "demonstration {} has DOFs {:?}, the controller's {:?} space has {:?}",
                 d.source,
                 d.dofs,
                 c.controller.space,
                 dofs
-            );
+            ))
+            .exit_code(ExitCode::Data);
         }
     }
     Ok(Demonstrations { demos, pen, stored })
@@ -160,22 +162,24 @@ fn stored_skill(
             dofs
         );
     }
-    let mut parts = crate::skill::build_parts(c.skill.components(), dofs)
-        .map_err(|e| anyhow!("{}: {}", e.component.experiment_key(), e.error))?;
-    let (enc, fe) = (&mut parts.encoder, &mut parts.force);
-    enc.load_params(&sk.motion)
-        .map_err(|e| anyhow!("skill `{name}`: {e} (does [skill] match the stored skill?)"))?;
-    fe.load_params(&sk.force)
-        .map_err(|e| anyhow!("skill `{name}`: {e} (does [skill] match the stored skill?)"))?;
+    use crate::skill::BuildPartsError;
+    let parts = crate::skill::build_parts(c.skill.components(), dofs, &sk.motion, Some(&sk.force))
+        .map_err(|e| match e {
+            BuildPartsError::Config(e) => anyhow!("{}: {}", e.component.experiment_key(), e.error),
+            BuildPartsError::Params { error, .. } => {
+                anyhow!("skill `{name}`: {error} (does [skill] match the stored skill?)")
+            }
+        })?;
+    let (mut enc, mut fe) = (parts.encoder, parts.force.expect("built with force parameters"));
     enc.begin_demonstrated().map_err(|e| anyhow!("skill `{name}`: {e}"))?;
     let n = (sk.motion.duration / c.dt).round() as usize + 1;
-    let mut r = compliant_encoder::Reference::zeros(dofs.len());
+    let mut r = compliant_encoder::Reference::zeros(dofs.len(), parts.basis.len());
     let (mut pos, mut frc) = (DMatrix::zeros(n, dofs.len()), DMatrix::zeros(n, dofs.len()));
     let mut fd = vec![0.0; dofs.len()];
     let mut t = Vec::with_capacity(n);
     for k in 0..n {
         enc.step(if k == 0 { 0.0 } else { c.dt }, &mut r);
-        fe.eval(r.phase, &mut fd);
+        fe.eval(r.phase, r.g.as_slice(), &mut fd);
         pos.row_mut(k).copy_from(&r.x.transpose());
         for (j, v) in fd.iter().enumerate() {
             frc[(k, j)] = *v;

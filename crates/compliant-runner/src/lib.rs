@@ -8,8 +8,9 @@
 //!
 //! Subcommands live in `cmd/`, one module each; [`main`] only dispatches. How a run flows
 //! through the other modules: [`experiment`]'s module docs. Every error is printed as one
-//! paragraph (never a backtrace) and exits with the code of [`exit`] (2 unless the error says
-//! otherwise).
+//! paragraph (never a backtrace) and exits with the documented code of its kind ([`exit`]: 2
+//! usage or config, 3 input data, 4 a trial failed or safe-stopped, 130 interrupted, 1 an
+//! output could not be written).
 
 #![warn(missing_docs)]
 
@@ -17,6 +18,13 @@ pub mod cluster;
 mod cmd;
 pub mod config;
 pub mod demo;
+/// `compliant model` as library functions: load a model the way the CLI does
+/// ([`model::load_model`], [`model::resolve_frame`]) and its JSON ([`model::summary_json`],
+/// [`model::state_json`]). The Python bindings use these, so both give the same numbers and
+/// errors.
+pub mod model {
+    pub use crate::cmd::model::{load_model, resolve_frame, state_json, summary_json};
+}
 pub mod document;
 pub mod exit;
 pub mod experiment;
@@ -67,8 +75,8 @@ enum Command {
     Skills(cmd::skills::Args),
 }
 
-/// Parse the command line, run the subcommand, and exit with [`exit::code_of`] the error on an
-/// error (printed as one paragraph on stderr).
+/// Parse the command line, run the subcommand, and on an error print it as one paragraph on
+/// stderr and exit with its code ([`exit::code_of`]).
 pub fn main() {
     let cli = Cli::parse();
     let result = match cli.command {

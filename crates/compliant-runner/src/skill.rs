@@ -1,7 +1,7 @@
 //! Phase 1 of the paper, the only implementation: fitting the motion and the desired force to
 //! demonstrations ([`fit`], Sec. IV-B, eqs 24-33), the [`Skill`] record ([`skill_record`]),
-//! building the runtime parts from the three component configs ([`build_parts`]) or from a
-//! stored skill ([`rebuild_skill`]); and the skill config of `compliant fit` (`skill.toml`,
+//! building the runtime parts from the three component configs and fitted parameters
+//! ([`build_parts`]) or from a stored skill ([`rebuild_skill`]); and the skill config of `compliant fit` (`skill.toml`,
 //! [`fit_skill`]). `compliant run` fits through [`fit`] too (`crate::learn`).
 //!
 //! # The skill TOML
@@ -34,10 +34,13 @@ use anyhow::{Context, anyhow, bail};
 use compliant_basis::{Basis, BasisConfig, BasisContext};
 use compliant_core::{BuildError, ControlSpace, Demonstration};
 use compliant_encoder::{
-    EncoderContext, FitReport, MotionParams, ProfileContext, ProfileEncoder, ProfileEncoderConfig,
-    ProfileParams, TrajectoryEncoder, TrajectoryEncoderConfig,
+    EncoderContext, EncoderError, FitReport, MotionFit, MotionParams, ProfileContext,
+    ProfileEncoderConfig, ProfileParams, ProfileRollout, TrajectoryEncoderConfig,
+    TrajectoryRollout,
 };
 use compliant_skilldb::{SKILL_FORMAT_VERSION, Skill};
+
+use crate::exit::{ExitCode, ResultExt};
 use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
 
@@ -59,32 +62,9 @@ pub struct SkillConfig {
     pub encoder: Option<Box<dyn TrajectoryEncoderConfig>>,
     /// The desired-force encoder of eqs 31-33 (`type = "force_profile"` by default).
     pub force: Option<Box<dyn ProfileEncoderConfig>>,
-}
-
-/// 1-based line of a key path (`basis.n`) in a TOML text: the line of the table header
-/// `[basis]` followed by the first `n = ...` below it, or the header itself. Best effort (for
-/// messages only).
-fn key_line(text: &str, path: &str) -> Option<usize> {
-    let mut parts = path.split('.').filter(|p| !p.is_empty() && *p != "?");
-    let first = parts.next()?;
-    let last = path.rsplit('.').next().unwrap_or(first);
-    let lines: Vec<&str> = text.lines().collect();
-    let key_at = |from: usize, key: &str| {
-        lines[from..]
-            .iter()
-            .position(|l| {
-                let l = l.trim_start();
-                l.starts_with('[') && from > 0 && !l.starts_with(&format!("[{first}"))
-                    || l.strip_prefix(key).is_some_and(|r| r.trim_start().starts_with('='))
-            })
-            .filter(|i| !lines[from + i].trim_start().starts_with('['))
-            .map(|i| from + i + 1)
-    };
-    match lines.iter().position(|l| l.trim() == format!("[{first}]")) {
-        Some(h) if last != first => key_at(h + 1, last).or(Some(h + 1)),
-        Some(h) => Some(h + 1),
-        None => key_at(0, first),
-    }
+    /// The document it was read from (for locating build errors), if read from TOML.
+    #[serde(skip)]
+    pub source: Option<crate::document::Document>,
 }
 
 /// A component config of the default type, through typetag (so this module names no plugin).
@@ -96,22 +76,43 @@ fn default_component<T: serde::de::DeserializeOwned>(what: &str, ty: &str) -> an
 
 impl SkillConfig {
     /// Parse a skill TOML document; `origin` (a file name) prefixes error messages, which carry
-    /// the TOML line and key.
+    /// the TOML line and key (`file:line: `key.path`: message`, as experiment configs do).
     ///
     /// # Errors
-    /// Syntax errors, unknown keys, unknown component types.
+    /// Syntax errors, unknown keys, unknown component types, values of the wrong type: a
+    /// [`crate::document::ConfigError`] (exit code 2).
     pub fn from_toml(text: &str, origin: &str) -> anyhow::Result<Self> {
-        // Syntax first (toml's own error has the line), then the typed config with the key path.
-        let table: toml::Table = toml::from_str(text).map_err(|e| {
-            let line = e.span().map(|r| text[..r.start.min(text.len())].lines().count().max(1));
-            let at = line.map(|l| format!(":{l}")).unwrap_or_default();
-            anyhow!("{origin}{at}: {}", e.message().trim())
-        })?;
-        serde_path_to_error::deserialize(toml::Value::Table(table)).map_err(|e| {
-            let path = e.path().to_string();
-            let line = key_line(text, &path).map(|l| format!(":{l}")).unwrap_or_default();
-            let msg = e.inner().to_string().split_whitespace().collect::<Vec<_>>().join(" ");
-            anyhow!("{origin}{line}: `{path}`: {}", msg.trim())
+        use crate::document::{ConfigError, Document, KeyPath, refine_path};
+        let doc = Document::parse(std::path::Path::new(origin), text.to_string())?;
+        let mut cfg: Self = serde_path_to_error::deserialize(toml::Value::Table(doc.table.clone()))
+            .map_err(|e| {
+                let message = e.inner().message().split_whitespace().collect::<Vec<_>>().join(" ");
+                let path = refine_path(&doc.table, &KeyPath::from(e.path()), &message);
+                ConfigError {
+                    file: doc.path.clone(),
+                    line: doc.locate(&path).map(|(l, _)| l),
+                    path: path.to_string(),
+                    message,
+                }
+            })?;
+        cfg.source = Some(doc);
+        Ok(cfg)
+    }
+
+    /// A [`PartsError`] of a component built from this config, located in its document (the
+    /// other errors unchanged).
+    fn locate(&self, e: anyhow::Error) -> anyhow::Error {
+        use crate::document::{ConfigError, KeyPath};
+        let (Some(doc), Some(p)) = (&self.source, e.downcast_ref::<PartsError>()) else {
+            return e;
+        };
+        let (field, message) = p.field_and_reason();
+        let path = KeyPath::parse(&field);
+        anyhow::Error::new(ConfigError {
+            file: doc.path.clone(),
+            line: doc.locate(&path).map(|(l, _)| l),
+            path: field,
+            message,
         })
     }
 
@@ -120,7 +121,7 @@ impl SkillConfig {
     /// # Errors
     /// As [`SkillConfig::from_toml`], plus I/O errors naming the file.
     pub fn load(path: &std::path::Path) -> anyhow::Result<Self> {
-        let text = std::fs::read_to_string(path)
+        let text = compliant_core::read_text(path, 16 << 20)
             .with_context(|| format!("{}: cannot read the skill config", path.display()))?;
         Self::from_toml(&text, &path.display().to_string())
     }
@@ -220,7 +221,7 @@ impl Component {
 
 /// A component config that does not build: which one, and its [`BuildError`].
 #[derive(Debug, thiserror::Error)]
-#[error("{}.{error}", component.skill_key())]
+#[error("{}", self.display())]
 pub struct PartsError {
     /// The component.
     pub component: Component,
@@ -228,44 +229,109 @@ pub struct PartsError {
     pub error: BuildError,
 }
 
-/// The runtime parts of a skill: basis, trajectory encoder and force profile, sharing the basis.
-pub struct SkillParts {
-    /// The basis `g(s)` (eqs 29, 32).
-    pub basis: Arc<dyn Basis>,
-    /// The trajectory encoder (DMP, eqs 24-30).
-    pub encoder: Box<dyn TrajectoryEncoder>,
-    /// The desired-force profile (eqs 31-33).
-    pub force: Box<dyn ProfileEncoder>,
-}
+impl PartsError {
+    /// The full key path in a skill TOML (`basis.n`) and what is wrong.
+    pub fn field_and_reason(&self) -> (String, String) {
+        let c = self.component.skill_key();
+        match &self.error {
+            BuildError::InvalidField { field, reason } => (format!("{c}.{field}"), reason.clone()),
+            BuildError::DimensionMismatch { field, expected, found } => {
+                (format!("{c}.{field}"), format!("expected {expected} values, got {found}"))
+            }
+            other => (c.to_string(), other.to_string()),
+        }
+    }
 
-impl std::fmt::Debug for SkillParts {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("SkillParts")
-            .field("basis", &self.basis)
-            .field("encoder", &self.encoder.name())
-            .field("force", &self.force.name())
-            .finish()
+    /// `` `basis.n`: must be at least 1 ``.
+    fn display(&self) -> String {
+        let (f, r) = self.field_and_reason();
+        format!("`{f}`: {r}")
     }
 }
 
-/// Build basis, encoder and force profile from their configs for `dofs` (unfitted; load
-/// parameters with `load_params`, or fit them with [`fit`]).
+/// The skill's basis and the contexts its two encoders fit and build in, the configs checked.
+#[derive(Debug, Clone)]
+pub struct SkillContexts {
+    /// The basis `g(s)` (eqs 29, 32), one per skill.
+    pub basis: Arc<dyn Basis>,
+    /// The trajectory encoder's context.
+    pub motion: EncoderContext,
+    /// The desired-force encoder's context.
+    pub force: ProfileContext,
+}
+
+/// Build the basis for `dofs` and check the encoder configs against it (no data needed: what
+/// `compliant check` validates).
 ///
 /// # Errors
-/// The first component that does not build, with its [`BuildError`].
-pub fn build_parts(c: Components<'_>, dofs: &[String]) -> Result<SkillParts, PartsError> {
+/// The first component that does not build or validate, with its [`BuildError`].
+pub fn contexts(c: Components<'_>, dofs: &[String]) -> Result<SkillContexts, PartsError> {
     let at = |component| move |error| PartsError { component, error };
     let phase = c.encoder.phase();
     let basis = c.basis.build(&BasisContext { phase }).map_err(at(Component::Basis))?;
-    let encoder = c
-        .encoder
-        .build(&EncoderContext { basis: basis.clone(), dofs: dofs.to_vec() })
-        .map_err(at(Component::Encoder))?;
-    let force = c
-        .force
-        .build(&ProfileContext { basis: basis.clone(), dofs: dofs.len() })
-        .map_err(at(Component::Force))?;
-    Ok(SkillParts { basis, encoder, force })
+    let motion = EncoderContext { basis: basis.clone(), dofs: dofs.to_vec() };
+    c.encoder.validate(&motion).map_err(at(Component::Encoder))?;
+    let force = ProfileContext { basis: basis.clone(), dofs: dofs.len() };
+    c.force.validate(&force).map_err(at(Component::Force))?;
+    Ok(SkillContexts { basis, motion, force })
+}
+
+/// The runtime parts of a skill: the basis, and the trajectory and force rollouts on it.
+#[derive(Debug)]
+pub struct SkillParts {
+    /// The basis `g(s)` (eqs 29, 32).
+    pub basis: Arc<dyn Basis>,
+    /// The trajectory rollout (DMP, eqs 24-30), ready for the demonstrated movement.
+    pub encoder: Box<dyn TrajectoryRollout>,
+    /// The desired-force profile (eqs 31-33); `None` when built without force parameters.
+    pub force: Option<Box<dyn ProfileRollout>>,
+}
+
+/// Why [`build_parts`] failed.
+#[derive(Debug, thiserror::Error)]
+pub enum BuildPartsError {
+    /// A component config does not build or validate.
+    #[error(transparent)]
+    Config(#[from] PartsError),
+    /// The parameters do not fit the components (`what`: "motion" or "desired force").
+    #[error("{what}: {error}")]
+    Params {
+        /// Which parameters.
+        what: &'static str,
+        /// Why.
+        error: EncoderError,
+    },
+}
+
+/// Build the skill's basis and the rollouts of `motion` and `force` (fitted by [`fit`] or
+/// stored) from the three component configs, for `dofs`.
+///
+/// # Errors
+/// A component config that does not build ([`BuildPartsError::Config`], named by its table);
+/// parameters whose sizes or values do not fit ([`BuildPartsError::Params`]).
+pub fn build_parts(
+    c: Components<'_>,
+    dofs: &[String],
+    motion: &MotionParams,
+    force: Option<&ProfileParams>,
+) -> Result<SkillParts, BuildPartsError> {
+    let ctx = contexts(c, dofs)?;
+    let params = |what| {
+        move |error| match error {
+            EncoderError::Config(error) => {
+                let component =
+                    if what == "motion" { Component::Encoder } else { Component::Force };
+                BuildPartsError::Config(PartsError { component, error })
+            }
+            error => BuildPartsError::Params { what, error },
+        }
+    };
+    let encoder = c.encoder.build(&ctx.motion, motion).map_err(params("motion"))?;
+    let force = match force {
+        Some(p) => Some(c.force.build(&ctx.force, p).map_err(params("desired force"))?),
+        None => None,
+    };
+    Ok(SkillParts { basis: ctx.basis, encoder, force })
 }
 
 /// Phases and forces of the demonstrations, time-normalized as the encoder does
@@ -338,37 +404,45 @@ pub struct Fitted {
 pub fn fit(c: Components<'_>, demos: &[Demonstration]) -> anyhow::Result<Fitted> {
     let first = demos.first().ok_or_else(|| anyhow!("no demonstration given"))?;
     for d in demos {
-        d.validate().map_err(|e| anyhow!("demonstration {e}"))?;
+        d.validate().map_err(|e| anyhow!("demonstration {e}")).exit_code(ExitCode::Data)?;
         if d.dofs != first.dofs {
-            bail!(
+            return Err(anyhow!(
                 "demonstrations have different DOFs: {} has {:?}, {} has {:?}",
                 first.source,
                 first.dofs,
                 d.source,
                 d.dofs
-            );
+            ))
+            .exit_code(ExitCode::Data);
         }
     }
     let dofs = first.dofs.clone();
     // Before any fitting: a mixed recording is the user's mistake, not a numerical failure.
     let samples = force_samples(demos, c.encoder.phase())?;
-    let mut parts = build_parts(c, &dofs)?;
-    let fit = parts.encoder.fit(demos).map_err(|e| anyhow!("fitting the motion: {e}"))?;
-    let motion = parts.encoder.params().map_err(|e| anyhow!("fitting the motion: {e}"))?;
+    let ctx = contexts(c, &dofs)?;
+    let MotionFit { params: motion, report: fit } =
+        c.encoder
+        .fit(&ctx.motion, demos)
+        .map_err(|e| anyhow!("fitting the motion: {e}"))
+        .exit_code(ExitCode::Data)?;
     let (force, force_rmse) = match samples {
         Some((s, values)) => {
-            parts.force.fit(&s, &values).map_err(|e| anyhow!("fitting the desired force: {e}"))?;
+            let fitting = |e| anyhow!("fitting the desired force: {e}");
+            let params = c.force.fit(&ctx.force, &s, &values).map_err(fitting)?;
+            let mut profile = c.force.build(&ctx.force, &params).map_err(fitting)?;
             let m = dofs.len();
             let mut sq = vec![0.0; m];
             let mut out = vec![0.0; m];
+            let mut g = vec![0.0; ctx.basis.len()];
             for (k, sk) in s.iter().enumerate() {
-                parts.force.eval(*sk, &mut out);
+                ctx.basis.eval(*sk, &mut g);
+                profile.eval(*sk, &g, &mut out);
                 for j in 0..m {
                     sq[j] += (out[j] - values[(k, j)]).powi(2);
                 }
             }
             let rmse = sq.iter().map(|v| (v / s.len() as f64).sqrt()).collect();
-            (Some(parts.force.params()), Some(rmse))
+            (Some(params), Some(rmse))
         }
         None => (None, None),
     };
@@ -477,7 +551,7 @@ pub fn fit_skill(
     let (basis, encoder, force) =
         (config.basis_config()?, config.encoder_config()?, config.force_config()?);
     let c = Components { basis: basis.as_ref(), encoder: encoder.as_ref(), force: force.as_ref() };
-    let fitted = fit(c, demos)?;
+    let fitted = fit(c, demos).map_err(|e| config.locate(e))?;
     let dofs = &fitted.dofs;
     let space = config.space.unwrap_or_else(|| {
         let joint = dofs.iter().all(|d| {
@@ -497,8 +571,8 @@ pub fn fit_skill(
     Ok(FittedSkill { skill, force_rmse: fitted.force_rmse })
 }
 
-/// Rebuild a stored skill's basis, trajectory encoder (with its motion parameters loaded, ready
-/// for the demonstrated rollout) and force profile (with `theta_Fd` loaded).
+/// Rebuild a stored skill's basis, trajectory rollout (of its motion parameters, ready for the
+/// demonstrated rollout) and force profile (of `theta_Fd`).
 ///
 /// # Errors
 /// An unsupported format version, a component type not linked into this build, or parameters
@@ -518,10 +592,51 @@ pub fn rebuild_skill(skill: &Skill) -> anyhow::Result<SkillParts> {
     let force: Box<dyn ProfileEncoderConfig> =
         serde_json::from_value(skill.force_encoder.clone()).context("skill `force_encoder`")?;
     let c = Components { basis: basis.as_ref(), encoder: encoder.as_ref(), force: force.as_ref() };
-    let mut parts = build_parts(c, &skill.dofs)?;
-    parts.encoder.load_params(&skill.motion).map_err(|e| anyhow!("skill `motion`: {e}"))?;
-    parts.force.load_params(&skill.force).map_err(|e| anyhow!("skill `force`: {e}"))?;
-    Ok(parts)
+    build_parts(c, &skill.dofs, &skill.motion, Some(&skill.force)).map_err(|e| match e {
+        BuildPartsError::Config(e) => anyhow!("{e}"),
+        BuildPartsError::Params { what, error } => {
+            let key = if what == "motion" { "motion" } else { "force" };
+            anyhow!("skill `{key}`: {error}")
+        }
+    })
+}
+
+/// Build the bundle's skill (basis, encoder, force profile from its configs, its parameters
+/// loaded: [`rebuild_skill`]) and check the rest against it: the phase of the encoder config,
+/// and every trial's learned profiles (`M x N`). `compliant skills import` runs this before it
+/// stores anything.
+///
+/// # Errors
+/// The first disagreement, naming the field.
+pub fn check_bundle(bundle: &compliant_skilldb::SkillBundle) -> anyhow::Result<()> {
+    let s = &bundle.skill;
+    let parts = rebuild_skill(s)?;
+    let phase = parts.encoder.phase();
+    if phase.alpha_s.to_bits() != s.phase.alpha_s.to_bits() {
+        bail!(
+            "`phase.alpha_s` is {}, but the `encoder` config gives {}",
+            s.phase.alpha_s,
+            phase.alpha_s
+        );
+    }
+    let (m, n) = (s.dofs.len(), parts.basis.len());
+    for (i, t) in bundle.trials.iter().enumerate() {
+        if let Some(l) = &t.learned {
+            for (what, a) in
+                [("theta_KS", &l.theta_ks), ("theta_KD", &l.theta_kd), ("theta_F", &l.theta_f)]
+            {
+                if a.shape() != (m, n) {
+                    bail!(
+                        "`trials[{i}].learned.{what}` is {}x{}, but the skill has {m} DOFs and \
+                         its basis {n} functions",
+                        a.nrows(),
+                        a.ncols()
+                    );
+                }
+            }
+        }
+    }
+    Ok(())
 }
 
 #[cfg(test)]
@@ -559,16 +674,17 @@ mod skill_tests {
         let back: Skill = serde_json::from_str(&json).unwrap();
         let mut a = rebuild_skill(&back).unwrap();
         let mut b = rebuild_skill(&skill).unwrap();
-        let mut ra = compliant_encoder::Reference::zeros(3);
+        let mut ra = compliant_encoder::Reference::zeros(3, 30);
         let mut rb = ra.clone();
         for _ in 0..500 {
             a.encoder.step(1e-3, &mut ra);
             b.encoder.step(1e-3, &mut rb);
         }
         assert_eq!(ra.x, rb.x);
+        assert_eq!(ra.g, rb.g);
         let (mut fa, mut fb) = ([0.0; 3], [0.0; 3]);
-        a.force.eval(0.5, &mut fa);
-        b.force.eval(0.5, &mut fb);
+        a.force.as_mut().unwrap().eval(ra.phase, ra.g.as_slice(), &mut fa);
+        b.force.as_mut().unwrap().eval(rb.phase, rb.g.as_slice(), &mut fb);
         assert_eq!(fa, fb);
     }
 

@@ -3,6 +3,7 @@
 
 use std::path::PathBuf;
 
+use crate::exit::{ExitCode, with_code};
 use crate::sweep::{RunOptions, parse_shard};
 
 /// Arguments of `compliant run`.
@@ -49,7 +50,8 @@ pub struct Args {
 ///
 /// # Errors
 /// Config errors (file, line, key path), setup and I/O errors; SIGINT/SIGTERM (exit code 130,
-/// the finished trials kept, see [`crate::interrupt`]).
+/// the finished trials kept, see [`crate::interrupt`]); after a complete run whose outputs are
+/// written, an error with exit code 4 when a trial failed or safe-stopped.
 pub fn run(args: Args) -> anyhow::Result<()> {
     crate::interrupt::install()
         .map_err(|e| anyhow::anyhow!("cannot install the SIGINT/SIGTERM handlers: {e}"))?;
@@ -84,6 +86,31 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             r.wall_s,
             r.dir.display()
         );
+    }
+    let stopped: Vec<String> = r
+        .summary
+        .trials
+        .iter()
+        .filter_map(|t| {
+            let why = match (&t.error, &t.safe_stop) {
+                (Some(e), _) => e.clone(),
+                (None, Some(s)) => s.to_string(),
+                (None, None) => return None,
+            };
+            Some(format!("condition `{}` seed {}: {why}", t.condition, t.seed))
+        })
+        .collect();
+    if !stopped.is_empty() {
+        return Err(with_code(
+            ExitCode::TrialFailed,
+            anyhow::anyhow!(
+                "{} of {} trials did not finish ({}); the run is complete in {}",
+                stopped.len(),
+                r.summary.trials.len(),
+                stopped.join("; "),
+                r.dir.display()
+            ),
+        ));
     }
     Ok(())
 }
