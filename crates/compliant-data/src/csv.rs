@@ -387,7 +387,12 @@ pub fn parse_demo_with(
                 text: text.to_string(),
             })?;
             if !value.is_finite() {
-                return Err(DataError::NonFinite { path: path.clone(), line, column: c + 1, value });
+                return Err(DataError::NonFinite {
+                    path: path.clone(),
+                    line,
+                    column: c + 1,
+                    value,
+                });
             }
             Ok(value)
         };
@@ -519,7 +524,12 @@ fn plain_layout(
 }
 
 /// The DOFs in the caller's order; a missing one is an error.
-fn reorder(layout: Layout, wanted: &[String], path: &Path, line: usize) -> Result<Layout, DataError> {
+fn reorder(
+    layout: Layout,
+    wanted: &[String],
+    path: &Path,
+    line: usize,
+) -> Result<Layout, DataError> {
     let mut out = Layout { dofs: Vec::new(), time: layout.time, position: vec![], force: vec![] };
     for w in wanted {
         let Some(j) = layout.dofs.iter().position(|d| d == w) else {
@@ -659,8 +669,7 @@ impl Decimal {
             return None;
         }
         let digits = format!("{int}{frac}");
-        if !digits.bytes().all(|b| b.is_ascii_digit())
-            || digits.trim_start_matches('0').len() > 36
+        if !digits.bytes().all(|b| b.is_ascii_digit()) || digits.trim_start_matches('0').len() > 36
         {
             return None;
         }

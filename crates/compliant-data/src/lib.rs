@@ -22,8 +22,8 @@ pub mod strokes;
 
 pub use atomic::{write_atomic, write_atomic_path, write_atomic_with};
 pub use csv::{
-    CsvOptions, MIN_ROWS, OptionError, TimeUnit, format_demo, load_demo, load_demo_with, parse_demo,
-    parse_demo_with, write_demo,
+    CsvOptions, MIN_ROWS, OptionError, TimeUnit, format_demo, load_demo, load_demo_with,
+    parse_demo, parse_demo_with, write_demo,
 };
 pub use path::TimingOptions;
 pub use strokes::{GLYPHS, GlyphOptions, glyph_demo, glyph_strokes, line_demo};

@@ -95,14 +95,7 @@ fn rostopic_bom_and_semicolon_files_read_into_the_plain_files_demonstration() {
     // `;`-separated, quoted fields, columns in another order, time in ms, a unit row comment.
     let mut semi = String::from("# exported by a logger\n\"Fz [N]\";\"Time\";\"Z\";\"Y\";\"X\"\n");
     for r in samples() {
-        semi += &format!(
-            "\"{}\";\"{}\";{};{};\"{}\"\n",
-            r[4],
-            format_ms(r[0]),
-            r[3],
-            r[2],
-            r[1]
-        );
+        semi += &format!("\"{}\";\"{}\";{};{};\"{}\"\n", r[4], format_ms(r[0]), r[3], r[2], r[1]);
     }
     let opt = CsvOptions {
         columns: [("t", "Time"), ("x", "X"), ("y", "Y"), ("z", "Z"), ("fz", "Fz [N]")]
@@ -208,10 +201,7 @@ fn a_bad_header_after_comments_names_its_own_line() {
 
 #[test]
 fn unmapped_cells_may_hold_anything_mapped_cells_must_be_numbers() {
-    let opt = CsvOptions {
-        columns: vec![("x".into(), "pos".into())],
-        ..Default::default()
-    };
+    let opt = CsvOptions { columns: vec![("x".into(), "pos".into())], ..Default::default() };
     let p = Path::new("a.csv");
     let d = parse_demo_with("time,note,pos\n0,\"a, b\",1\n1,,2\n2,x,3\n", p, &opt).unwrap();
     assert_eq!(d.position.column(0).iter().copied().collect::<Vec<_>>(), [1.0, 2.0, 3.0]);

@@ -25,8 +25,8 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, anyhow, bail};
 
-use crate::experiment::Experiment;
 use crate::exit::ResultExt;
+use crate::experiment::Experiment;
 use crate::shards::{ShardState, shard_dir_name, shard_state};
 use crate::sweep::config_hash;
 

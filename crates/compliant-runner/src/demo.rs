@@ -10,8 +10,8 @@ use compliant_encoder::{FitReport, MotionParams, ProfileParams};
 use compliant_robot::{DemoRequest, RobotBackend};
 use nalgebra::{DMatrix, Vector3};
 
-use crate::exit::{ExitCode, ResultExt};
 use crate::config::{DemoConfig, ExperimentConfig, TutorPath};
+use crate::exit::{ExitCode, ResultExt};
 use crate::outputs::Series;
 use crate::signal::interp;
 

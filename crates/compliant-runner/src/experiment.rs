@@ -107,10 +107,8 @@ impl Experiment {
             let dofs = match c.controller.space {
                 ControlSpace::Task => dof_names(ControlSpace::Task, &[]),
                 ControlSpace::Joint => {
-                    let ctx = compliant_robot::BackendContext {
-                        seed: 0,
-                        base_dir: self.file.base_dir(),
-                    };
+                    let ctx =
+                        compliant_robot::BackendContext { seed: 0, base_dir: self.file.base_dir() };
                     let b = c
                         .backend
                         .build(&ctx)

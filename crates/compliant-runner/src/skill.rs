@@ -420,8 +420,8 @@ pub fn fit(c: Components<'_>, demos: &[Demonstration]) -> anyhow::Result<Fitted>
     // Before any fitting: a mixed recording is the user's mistake, not a numerical failure.
     let samples = force_samples(demos, c.encoder.phase())?;
     let ctx = contexts(c, &dofs)?;
-    let MotionFit { params: motion, report: fit } =
-        c.encoder
+    let MotionFit { params: motion, report: fit } = c
+        .encoder
         .fit(&ctx.motion, demos)
         .map_err(|e| anyhow!("fitting the motion: {e}"))
         .exit_code(ExitCode::Data)?;

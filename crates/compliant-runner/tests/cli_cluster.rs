@@ -32,7 +32,9 @@ fn ok(out: &Output, what: &str) {
 }
 
 /// A small sweep on the simulated Panda catching a ball: two fixed stiffnesses and the adaptive
-/// law, `seeds` seeds, `duration` seconds, with sensor noise so that the seed matters.
+/// law, `seeds` seeds, `duration` seconds, with sensor noise so that the seed matters. (The
+/// stiffnesses stay at most 1000 N/m: from 1500 up, fixed, the safety layer's joint-velocity
+/// limit stops these trials when the ball lands, and a safe-stopped trial makes a run exit 4.)
 fn config(dir: &Path, name: &str, seeds: &[u64], duration: f64) -> PathBuf {
     let p = dir.join(format!("{name}.toml"));
     let base = root().join("examples/experiments/catch_ball.toml");
@@ -53,7 +55,7 @@ duration = {duration}
 name = "sigma"
 key = "law.k_s_init"
 with = {{ law = {{ q_s = 0.0, q_d = 0.0, q_f = 0.0 }} }}
-values = [[1000.0, 1000.0, 1000.0, 1000.0, 1000.0, 500.0, 500.0], [3000.0, 3000.0, 3000.0, 3000.0, 3000.0, 1500.0, 1500.0]]
+values = [[500.0, 500.0, 500.0, 500.0, 500.0, 250.0, 250.0], [1000.0, 1000.0, 1000.0, 1000.0, 1000.0, 500.0, 500.0]]
 [[sweep]]
 name = "adaptive"
 key = "law.q_s"
