@@ -23,7 +23,7 @@ fn stored(name: &str) -> Skill {
 
 /// The skill fitted now from `demo` (with `config`, if any) under `name`.
 fn refit(demo: &str, config: Option<&str>, name: &str) -> Skill {
-    let demos = vec![compliant_data::load_demo(&repo(demo)).unwrap()];
+    let demos = vec![compliant_data::load_demo(repo(demo)).unwrap()];
     let mut cfg = match config {
         Some(c) => SkillConfig::load(&repo(c)).unwrap(),
         None => SkillConfig::default(),
