@@ -60,8 +60,8 @@ fn run_catch(ball: CatchBallConfig, k: f64, d: f64, steps: usize) -> compliant_r
 
 /// Hand-made case 1 (rigid cup, no liner): a stiff, lightly damped joint hold (3000 N m/rad,
 /// 10 N m s/rad) is pushed down by the 1 kg ball and springs back fast enough (deceleration
-/// above g) to throw it: contact at the free-fall time, a gap of more than 20 ms, and the ball
-/// back in the cup.
+/// above g) to throw it: contact at the free-fall time, a rebound (the ball's bottom at least
+/// 5 mm above the cup floor for at least 50 ms), and the ball back in the cup.
 #[test]
 fn stiff_hold_rebounds() {
     let r = run_catch(rigid_cup(), 3000.0, 10.0, 1500);
@@ -71,6 +71,10 @@ fn stiff_hold_rebounds() {
     // sqrt(2 (1.6 - 0.05 - 0.586) / 9.81) = 0.443 s (+1 step).
     assert!((t - 0.444).abs() < 0.003, "first contact at {t}");
     assert_eq!(r["rebound"], Metric::Flag(true), "{r:?}");
+    let Metric::Value(flight) = r["rebound_flight_s"] else { panic!() };
+    assert!(flight >= 0.05, "{r:?}");
+    let Metric::Value(up) = r["rebound_clearance_m"] else { panic!() };
+    assert!(up >= 0.005, "{r:?}");
     assert_eq!(r["caught"], Metric::Flag(true), "{r:?}");
 }
 
@@ -181,19 +185,20 @@ fn liner_compresses_by_weight_over_stiffness() {
 /// oscillator with `zeta = c / (2 sqrt(k (m + m_d)))` = 0.44, which returns
 /// `exp(-pi zeta / sqrt(1 - zeta^2))` = 0.213 of the velocity. The ball rises
 /// `e^2 H` = 2.97 cm above the pad for the fall `H` = 0.944 m. With 16 substeps the simulated
-/// rebound is within 10 % of that (the cup's small motion and the integrator). With one substep
-/// (the default) the implicit pad at `omega dt` = 0.7 is numerically overdamped and the ball
-/// rises less than a third of it (documented in docs/scenes.md; the outcome of a catch does
-/// not hinge on it).
+/// rebound is within 10 % of that (the cup's small motion and the integrator) and is a rebound
+/// (at least 5 mm above the floor for at least 50 ms). With one substep (the default) the
+/// implicit pad at `omega dt` = 0.7 is numerically overdamped and the ball rises less than a
+/// third of it: a hop of a few millimetres that loses contact for more than 20 ms (a rebound
+/// under the old 20 ms bookkeeping gap) but stays under 5 mm, so it is not a rebound; with the
+/// height threshold lowered to 2 mm (and the 50 ms kept) it is one.
 #[test]
 fn liner_bounce_matches_the_kelvin_voigt_restitution() {
     let l = CupLiner::default();
     let m = 0.1;
     let zeta = l.damping / (2.0 * (l.stiffness * (m + l.mass)).sqrt());
     let e = m / (m + l.mass) * (-std::f64::consts::PI * zeta / (1.0 - zeta * zeta).sqrt()).exp();
-    let mut heights = Vec::new();
-    for substeps in [16, 1] {
-        let ball = CatchBallConfig { ball_mass: m, ..Default::default() };
+    let run = |substeps, clearance| {
+        let ball = CatchBallConfig { ball_mass: m, rebound_clearance: clearance, ..Default::default() };
         let mut b = panda(catch_cfg(ball, substeps));
         let q0 = b.initial_q().to_vec();
         // Ball bottom at release above the pad's top at rest.
@@ -202,15 +207,24 @@ fn liner_bounce_matches_the_kelvin_voigt_restitution() {
             let tau = joint_pd(&b, &q0, 3000.0, 100.0);
             b.step(&tau).unwrap();
         }
-        let r = b.report();
-        assert_eq!(r["rebound"], Metric::Flag(true), "{r:?}");
-        let Metric::Value(h) = r["rebound_height_m"] else { panic!() };
-        heights.push((h, e * e * fall));
-    }
-    let (h16, want) = heights[0];
+        (b.report(), e * e * fall)
+    };
+    let value = |r: &compliant_robot::SceneReport, k: &str| {
+        let Metric::Value(v) = r[k] else { panic!("{k}: {r:?}") };
+        v
+    };
+    let (r16, want) = run(16, 0.005);
+    assert_eq!(r16["rebound"], Metric::Flag(true), "{r16:?}");
+    let h16 = value(&r16, "rebound_height_m");
     assert!((h16 - want).abs() < 0.1 * want, "16 substeps: rebound {h16} m, closed form {want} m");
-    let (h1, _) = heights[1];
+    let (r1, _) = run(1, 0.005);
+    let h1 = value(&r1, "rebound_height_m");
     assert!(h1 < want / 3.0, "1 substep: rebound {h1} m");
+    assert!(value(&r1, "rebound_clearance_m") < 0.005, "{r1:?}");
+    assert!(value(&r1, "longest_gap_s") > 0.02, "{r1:?}");
+    assert_eq!(r1["rebound"], Metric::Flag(false), "{r1:?}");
+    let (r1_low, _) = run(1, 0.002);
+    assert_eq!(r1_low["rebound"], Metric::Flag(true), "{r1_low:?}");
 }
 
 /// With the liner the hold still shapes the bounce (the pad makes the impact last 10-20 ms,

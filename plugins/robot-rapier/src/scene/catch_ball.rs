@@ -43,9 +43,14 @@ pub struct CatchBallConfig {
     pub cup_segments: usize,
     /// Cup mass \[kg\], added to the hand's body in the model. Default 0.1.
     pub cup_mass: f64,
-    /// A gap of at least this long \[s\] without ball-cup contact after the first contact counts
-    /// as a rebound. Default 0.02 (20 steps at 1 ms: a real bounce, not contact chatter).
-    pub rebound_gap_s: f64,
+    /// A rebound is a flight of the ball after its first contact with the cup (no contact with
+    /// any part of the cup) in which the ball's bottom rises at least this far \[m\] above the
+    /// cup floor's current position (the liner's top, or the rigid bottom; along the cup axis)
+    /// ... Default 0.005.
+    pub rebound_clearance: f64,
+    /// ... and that lasts at least this long \[s\]. Default 0.05 (a free hop from a cup at
+    /// rest that rises 5 mm is in the air for 64 ms).
+    pub rebound_duration: f64,
     /// The compliant liner on the cup's bottom (a foam pad under a thin rigid disk). Default:
     /// see [`CupLiner`]; `stiffness = 0` removes it (the rigid cup).
     pub liner: CupLiner,
@@ -106,7 +111,8 @@ impl Default for CatchBallConfig {
             cup_wall: 0.006,
             cup_segments: 12,
             cup_mass: 0.1,
-            rebound_gap_s: 0.02,
+            rebound_clearance: 0.005,
+            rebound_duration: 0.05,
             liner: CupLiner::default(),
         }
     }
@@ -124,7 +130,8 @@ impl CatchBallConfig {
         BuildError::check_positive(&format!("{p}cup_depth"), self.cup_depth)?;
         BuildError::check_positive(&format!("{p}cup_wall"), self.cup_wall)?;
         BuildError::check_positive(&format!("{p}cup_mass"), self.cup_mass)?;
-        BuildError::check_non_negative(&format!("{p}rebound_gap_s"), self.rebound_gap_s)?;
+        BuildError::check_positive(&format!("{p}rebound_clearance"), self.rebound_clearance)?;
+        BuildError::check_positive(&format!("{p}rebound_duration"), self.rebound_duration)?;
         let l = &self.liner;
         BuildError::check_non_negative(&format!("{p}liner.stiffness"), l.stiffness)?;
         if l.enabled() {
@@ -193,6 +200,16 @@ impl CatchBallConfig {
 }
 
 impl CatchState {
+    /// The rebound (issue 12.5): after the first ball-cup contact, a flight (an interval in
+    /// which the ball touches no part of the cup: no contact force from the solver) that lasts
+    /// at least `rebound_duration` and in which the ball's bottom rises at least
+    /// `rebound_clearance` above the cup floor's current position. The flight is timed from the
+    /// last step in contact to the next one (or to now); `1e-9` s absorbs the rounding of
+    /// summed step times.
+    fn rebounded(&self) -> bool {
+        self.first_contact.is_some() && self.rebound_flight >= self.cfg.rebound_duration - 1e-9
+    }
+
     /// Height of the cup's floor above the cup frame at rest \[m\]: the liner's thickness.
     fn floor(&self) -> f64 {
         if self.cfg.liner.enabled() { self.cfg.liner.thickness } else { 0.0 }
@@ -212,6 +229,18 @@ pub(super) struct CatchState {
     pub contact_steps: usize,
     pub steps: usize,
     pub max_height_after_contact: f64,
+    /// Largest clearance of the ball's bottom above the floor's current position after the
+    /// first contact \[m\].
+    pub max_clearance: f64,
+    /// Largest clearance in the current flight (since the last contact) \[m\].
+    pub flight_clearance: f64,
+    /// Longest flight (contact-free interval after a contact) in which the clearance reached
+    /// `rebound_clearance` \[s\]; an ongoing flight counts.
+    pub rebound_flight: f64,
+    /// Since when the clearance has been at least `rebound_clearance` without interruption.
+    pub above_since: Option<f64>,
+    /// Longest such interval \[s\] (reported for comparison; not the definition).
+    pub longest_above: f64,
     pub in_cup: bool,
     pub cup_pose: Isometry3<f64>,
     /// The liner's disk body, if the cup has a liner.
@@ -365,6 +394,11 @@ pub(super) fn build(
         contact_steps: 0,
         steps: 0,
         max_height_after_contact: 0.0,
+        max_clearance: 0.0,
+        flight_clearance: 0.0,
+        rebound_flight: 0.0,
+        above_since: None,
+        longest_above: 0.0,
         in_cup: false,
         cup_pose: *tool_world,
         liner,
@@ -382,6 +416,17 @@ impl Scene for CatchState {
         let c = self;
         c.steps += 1;
         c.cup_pose = *tool;
+        if let Some(disk) = c.liner {
+            let d = nv(world.bodies[disk].translation());
+            let rest = c.cfg.liner.thickness - LINER_DISK / 2.0;
+            c.liner_compression = rest - tool.inverse_transform_point(&d.into()).z;
+            c.liner_max_compression = c.liner_max_compression.max(c.liner_compression);
+        }
+        let ball = nv(world.bodies[c.ball].translation());
+        let local = tool.inverse_transform_point(&ball.into());
+        let bottom = local.z - c.cfg.ball_radius;
+        // The floor where it is now: the liner's top moves with its compression.
+        let clearance = bottom - (c.floor() - c.liner_compression);
         let contact = c.cup.iter().any(|&h| touching(world, h, c.ball_collider));
         if contact {
             c.contact_steps += 1;
@@ -391,23 +436,29 @@ impl Scene for CatchState {
             if let Some(last) = c.last_contact {
                 c.longest_gap = c.longest_gap.max(t - last);
             }
+            // A flight ends at a contact; the next one starts from the floor.
             c.last_contact = Some(t);
+            c.flight_clearance = 0.0;
         }
-        let ball = nv(world.bodies[c.ball].translation());
-        let local = tool.inverse_transform_point(&ball.into());
         if c.first_contact.is_some() {
-            c.max_height_after_contact =
-                c.max_height_after_contact.max(local.z - c.cfg.ball_radius - c.floor());
+            c.max_height_after_contact = c.max_height_after_contact.max(bottom - c.floor());
+            c.max_clearance = c.max_clearance.max(clearance);
+            if clearance >= c.cfg.rebound_clearance {
+                let start = *c.above_since.get_or_insert(t);
+                c.longest_above = c.longest_above.max(t - start);
+            } else {
+                c.above_since = None;
+            }
         }
         if let Some(last) = c.last_contact {
             // An ongoing gap counts too (the ball may be in flight at the end).
             c.longest_gap = c.longest_gap.max(t - last);
-        }
-        if let Some(disk) = c.liner {
-            let d = nv(world.bodies[disk].translation());
-            let rest = c.cfg.liner.thickness - LINER_DISK / 2.0;
-            c.liner_compression = rest - tool.inverse_transform_point(&d.into()).z;
-            c.liner_max_compression = c.liner_max_compression.max(c.liner_compression);
+            if !contact {
+                c.flight_clearance = c.flight_clearance.max(clearance);
+                if c.flight_clearance >= c.cfg.rebound_clearance {
+                    c.rebound_flight = c.rebound_flight.max(t - last);
+                }
+            }
         }
         let radial = (local.x * local.x + local.y * local.y).sqrt();
         c.in_cup = radial < c.cfg.cup_inner_radius
@@ -424,10 +475,10 @@ impl Scene for CatchState {
             r.insert("first_contact_s".into(), Metric::Value(t));
         }
         r.insert("caught".into(), Metric::Flag(c.in_cup));
-        r.insert(
-            "rebound".into(),
-            Metric::Flag(c.first_contact.is_some() && c.longest_gap >= c.cfg.rebound_gap_s),
-        );
+        r.insert("rebound".into(), Metric::Flag(c.rebounded()));
+        r.insert("rebound_flight_s".into(), Metric::Value(c.rebound_flight));
+        r.insert("rebound_clearance_m".into(), Metric::Value(c.max_clearance));
+        r.insert("time_above_clearance_s".into(), Metric::Value(c.longest_above));
         r.insert("longest_gap_s".into(), Metric::Value(c.longest_gap));
         r.insert("rebound_height_m".into(), Metric::Value(c.max_height_after_contact));
         if c.liner.is_some() {
