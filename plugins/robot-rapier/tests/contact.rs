@@ -198,7 +198,8 @@ fn liner_bounce_matches_the_kelvin_voigt_restitution() {
     let zeta = l.damping / (2.0 * (l.stiffness * (m + l.mass)).sqrt());
     let e = m / (m + l.mass) * (-std::f64::consts::PI * zeta / (1.0 - zeta * zeta).sqrt()).exp();
     let run = |substeps, clearance| {
-        let ball = CatchBallConfig { ball_mass: m, rebound_clearance: clearance, ..Default::default() };
+        let ball =
+            CatchBallConfig { ball_mass: m, rebound_clearance: clearance, ..Default::default() };
         let mut b = panda(catch_cfg(ball, substeps));
         let q0 = b.initial_q().to_vec();
         // Ball bottom at release above the pad's top at rest.

@@ -435,6 +435,9 @@ impl Scene for CatchState {
             }
             if let Some(last) = c.last_contact {
                 c.longest_gap = c.longest_gap.max(t - last);
+                if c.flight_clearance >= c.cfg.rebound_clearance {
+                    c.rebound_flight = c.rebound_flight.max(t - last);
+                }
             }
             // A flight ends at a contact; the next one starts from the floor.
             c.last_contact = Some(t);
