@@ -344,6 +344,20 @@ impl RapierBackend {
         &self.arm.world
     }
 
+    /// Number of solver contact points after the last step: the contacts the constraint
+    /// solver saw, over every contact pair of the world (for benches and diagnostics such as
+    /// `robot/step_contacts/<k>`; not used on the step path).
+    pub fn contact_points(&self) -> usize {
+        self.arm
+            .world
+            .narrow_phase
+            .contact_pairs()
+            .map(|p| {
+                p.solver_manifolds().iter().map(|m| m.data.solver_contacts.len()).sum::<usize>()
+            })
+            .sum()
+    }
+
     /// The rapier world, mutably: for profiling (`physics_pipeline.counters`) only; changing
     /// bodies here bypasses the backend's bookkeeping.
     pub fn world_mut(&mut self) -> &mut PhysicsWorld {

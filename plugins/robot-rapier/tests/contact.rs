@@ -101,15 +101,22 @@ fn missed_ball_is_not_caught() {
 /// The ball resting in the cup weighs on the tool: the sensed force is its weight, straight
 /// down (m g = 9.81 N on the robot along -z), to 1 %, once the cup has settled (2 s after
 /// the release, stiff critically damped hold), and the torque about the cup centre is small
-/// (the ball rests on the axis of the rigid cup).
+/// (the ball rests on the axis of the rigid cup). The solver's contact count
+/// (`contact_points`) is 0 while the ball falls and between 1 and 4 (one ball-bottom manifold)
+/// once it rests.
 #[test]
 fn resting_ball_weighs_on_the_tool() {
     let mut b = panda(catch_cfg(rigid_cup(), 1));
     let q0 = b.initial_q().to_vec();
-    for _ in 0..2500 {
+    for k in 0..2500 {
+        if k == 100 {
+            assert_eq!(b.contact_points(), 0);
+        }
         let tau = joint_pd(&b, &q0, 3000.0, 100.0);
         b.step(&tau).unwrap();
     }
+    let n = b.contact_points();
+    assert!((1..=4).contains(&n), "{n} contact points");
     let w = b.state().wrench_true;
     assert!((w[2] + 9.81).abs() < 0.1, "{w:?}");
     assert!(w[0].abs() < 0.05 && w[1].abs() < 0.05, "{w:?}");
