@@ -90,6 +90,8 @@ pub struct RapierBackend {
     signal_names: Vec<String>,
     /// Their values at the current state.
     signals: Vec<f64>,
+    /// Switch each joint limit's constraint on only near the limit ([`ArmWorld::gate_limits`]).
+    gate_limits: bool,
 }
 
 /// The force fields' running state: the force at the current state (what acts during the next
@@ -298,6 +300,7 @@ impl RapierBackend {
             fields: FieldState::default(),
             signal_names,
             signals,
+            gate_limits: true,
         };
         b.refresh(false);
         Ok(b)
@@ -342,6 +345,22 @@ impl RapierBackend {
     /// The rapier world (for tests and figures).
     pub fn world(&self) -> &PhysicsWorld {
         &self.arm.world
+    }
+
+    /// Turn the gating of the joint limits' constraints ([`ArmWorld::gate_limits`], on by
+    /// default) on or off; off, every limited joint's constraint is built at every step as
+    /// rapier does by itself. For the test that both give the same trajectory and for benches.
+    pub fn set_limit_gating(&mut self, on: bool) {
+        self.gate_limits = on;
+        if !on {
+            // Restore every limit (a gated-off one would otherwise stay off).
+            self.arm.set_limits(|_, _| true);
+        }
+    }
+
+    /// Number of joints whose limit constraint is in rapier's solver for the next step.
+    pub fn active_limit_constraints(&self) -> usize {
+        self.arm.active_limits()
     }
 
     /// Number of solver contact points after the last step: the contacts the constraint
@@ -514,6 +533,10 @@ impl RobotBackend for RapierBackend {
             let h = self.arm.bodies[self.tool_body];
             let p = gv(&self.state.tool_position);
             self.arm.world.bodies[h].add_force_at_point(gv(&push), p, true);
+        }
+        if self.gate_limits {
+            let st = &self.state;
+            self.arm.gate_limits(st.q.as_slice(), st.qd.as_slice(), self.cfg.dt);
         }
         self.arm.world.step();
         self.steps += 1;

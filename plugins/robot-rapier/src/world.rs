@@ -90,7 +90,13 @@ pub(crate) struct ArmWorld {
     pub axes: Vec<Vector3<f64>>,
     /// Joint kinds.
     pub kinds: Vec<JointKind>,
+    /// Position limits `[lower, upper]` of each joint built with a rapier limit.
+    pub limits: Vec<Option<[f64; 2]>>,
 }
+
+/// Margin \[rad or m\] inside a joint limit within which [`ArmWorld::gate_limits`] keeps the
+/// limit's constraint in the solver (plus twice the distance the joint travels in a step).
+const LIMIT_MARGIN: f64 = 1e-3;
 
 impl ArmWorld {
     /// Build the arm of `model` at joint positions `q0` with zero velocity.
@@ -157,6 +163,7 @@ impl ArmWorld {
         let mut coord = Vec::with_capacity(model.nv());
         let mut axes = Vec::with_capacity(model.nv());
         let mut kinds = Vec::with_capacity(model.nv());
+        let mut limits = Vec::with_capacity(model.nv());
         for j in model.joints() {
             let axis = gv(&j.axis.into_inner());
             let r = Rotation::from_rotation_arc(Vector::X, axis.normalize());
@@ -173,6 +180,9 @@ impl ArmWorld {
                 .contacts_enabled(false);
             if s.joint_limits && j.limits.lower.is_finite() && j.limits.upper.is_finite() {
                 builder = builder.limits(ax, [j.limits.lower, j.limits.upper]);
+                limits.push(Some([j.limits.lower, j.limits.upper]));
+            } else {
+                limits.push(None);
             }
             let h = world
                 .multibody_joints
@@ -207,7 +217,7 @@ impl ArmWorld {
             }
         }
 
-        let mut arm = ArmWorld { world, bodies, joints, dof, links, coord, axes, kinds };
+        let mut arm = ArmWorld { world, bodies, joints, dof, links, coord, axes, kinds, limits };
         arm.set_state(q0, None);
         arm
     }
@@ -241,6 +251,50 @@ impl ArmWorld {
         }
         mb.forward_kinematics(&self.world.bodies, true);
         mb.update_rigid_bodies(&mut self.world.bodies, true);
+    }
+
+    /// Keep each joint's limit constraint in rapier's solver only for the steps where it can
+    /// act (issue 17.4). rapier builds a multibody limit constraint for every limited joint at
+    /// every step (one solve with the mass matrix's LU each), but gives it zero impulse bounds
+    /// unless the joint is already beyond the limit at the step's start
+    /// (`unit_joint_limit_constraint`: `min_enabled = q < lower`); such a constraint changes
+    /// nothing. So the limit is switched on when `q` (the joint's state now, the value rapier
+    /// reads) is within `LIMIT_MARGIN` plus twice this step's travel `|qd| dt` of either limit
+    /// or beyond it, and off elsewhere: the same impulses, 5 % fewer instructions per step in
+    /// the catch scene (docs/benchmarks-sim.md). Not allocating.
+    pub fn gate_limits(&mut self, q: &[f64], qd: &[f64], dt: f64) {
+        self.set_limits(|jj, [lo, hi]| {
+            let m = LIMIT_MARGIN + 2.0 * qd[jj].abs() * dt;
+            q[jj] < lo + m || q[jj] > hi - m
+        });
+    }
+
+    /// Switch the rapier limit of each limited joint `jj` (limits `[lower, upper]`) on or off
+    /// as `on(jj, limits)` says; joints built without a limit are left alone.
+    pub fn set_limits(&mut self, mut on: impl FnMut(usize, [f64; 2]) -> bool) {
+        let Some(&h0) = self.joints.first() else { return };
+        let (mb, _) = self.world.multibody_joints.get_mut(h0).expect("joint");
+        for jj in 0..self.joints.len() {
+            let Some(lim) = self.limits[jj] else { continue };
+            let axis =
+                if self.coord[jj] == 3 { JointAxesMask::ANG_X } else { JointAxesMask::LIN_X };
+            let link = mb.link_mut(self.links[jj]).expect("link");
+            link.joint.data.limit_axes.set(axis, on(jj, lim));
+        }
+    }
+
+    /// Number of joints whose limit is switched on in rapier now.
+    pub fn active_limits(&self) -> usize {
+        let Some(&h0) = self.joints.first() else { return 0 };
+        let (mb, _) = self.world.multibody_joints.get(h0).expect("joint");
+        (0..self.joints.len())
+            .filter(|&jj| {
+                let axis =
+                    if self.coord[jj] == 3 { JointAxesMask::ANG_X } else { JointAxesMask::LIN_X };
+                let link = mb.link(self.links[jj]).expect("link");
+                link.joint.data.limit_axes.contains(axis)
+            })
+            .count()
     }
 
     /// Read `q` and `qd` into `q`, `qd`.

@@ -158,3 +158,48 @@ fn multibody_kinematics_match_the_model() {
         }
     }
 }
+
+/// Issue 17.4: gating the joint limits' constraints (on only within a margin of the limit)
+/// leaves the trajectory bit-identical to rapier's own handling (every limit's constraint built
+/// every step), including while a joint is pressed against its limit. The Panda's joint 4
+/// starts 0.5 deg inside its upper limit (-4 deg) and is driven into it by 5 N m beyond gravity
+/// compensation for 0.5 s, the other joints held by a PD; with gating on, the limit is in the
+/// solver at contact and only the joints near a limit are (fewer than all seven at the start).
+#[test]
+fn gated_joint_limits_give_the_same_trajectory_as_rapier_alone() {
+    let run = |gated: bool| {
+        let q0_deg = Some(vec![0.0, -90.0, 0.0, -4.5, 0.0, 94.5, 45.0]);
+        let mut b = panda(ArmConfig { q0_deg, ..ArmConfig::default() });
+        b.set_limit_gating(gated);
+        let q0 = b.initial_q().to_vec();
+        let upper = b.spec().position_limits[3].1;
+        let mut traj = Vec::new();
+        let (mut first_active, mut max_active, mut at_limit) = (usize::MAX, 0, false);
+        for k in 0..500 {
+            let st = b.state();
+            let mut tau = b.model().gravity().clone();
+            for j in 0..7 {
+                tau[j] += 3000.0 * (q0[j] - st.q[j]) - 100.0 * st.qd[j];
+            }
+            tau[3] = b.model().gravity()[3] + 5.0;
+            b.step(&tau).unwrap();
+            let st = b.state();
+            at_limit |= st.q[3] > upper - 1e-3;
+            traj.push((st.q.clone(), st.qd.clone()));
+            let n = b.active_limit_constraints();
+            if k == 0 {
+                first_active = n;
+            }
+            max_active = max_active.max(n);
+        }
+        (traj, first_active, max_active, at_limit)
+    };
+    let (gated, first, max, at_limit) = run(true);
+    let (plain, all, _, _) = run(false);
+    assert!(at_limit, "joint 4 did not reach its limit");
+    assert_eq!(all, 7);
+    assert!(first < 7 && max >= 1, "gated: {first} limits at the start, at most {max}");
+    for (k, (a, b)) in gated.iter().zip(&plain).enumerate() {
+        assert_eq!(a, b, "step {k}: gated and plain trajectories differ");
+    }
+}
