@@ -27,8 +27,9 @@ pub struct TrialOutcome {
 /// Run one trial.
 ///
 /// # Errors
-/// Build errors (located in the config) and setup errors. A divergence during the run is not an
-/// error: the trial stops and its summary says why.
+/// Build errors (located in the config) and setup errors. A divergence or a safe stop during the
+/// run is not an error: the trial stops (after the safe behaviour's ramp) and its summary says
+/// why (`error`, `safe_stop`).
 pub fn run_trial(
     exp: &Experiment,
     trial: &TrialSpec,
@@ -37,7 +38,7 @@ pub fn run_trial(
     let i = trial.condition;
     let c = &exp.configs[i];
     let Rig { mut backend, spec, dofs, control: mut lp } =
-        crate::rig::build(exp, i, trial.seed, Some(skill)).map_err(|e| anyhow!(e))?;
+        crate::rig::build(exp, i, trial.seed, skill).map_err(|e| anyhow!(e))?;
     let ticks = (c.duration / c.dt).round() as usize;
     // Reproductions: `iterations` of them, each starting from the profiles the previous one
     // learned (Algorithm 1's skill refinement); the outputs are those of the last one.
@@ -66,6 +67,8 @@ pub fn run_trial(
         tool.clear();
         signals.clear();
         for _ in 0..ticks {
+            // SIGINT/SIGTERM abandons the trial (a load of one flag, outside the control tick).
+            crate::interrupt::check()?;
             let p = backend.state().tool_position;
             tool.push([p.x, p.y, p.z]);
             signals.extend_from_slice(backend.signals());
@@ -73,6 +76,10 @@ pub fn run_trial(
                 error = Some(format!("iteration {it}, t = {:.3} s: {e}", backend.state().t));
                 tool.pop();
                 signals.truncate(tool.len() * nsig);
+                break;
+            }
+            // A safe stop ends the trial once the safe behaviour's ramp is complete.
+            if lp.stop_settled() {
                 break;
             }
         }
@@ -89,10 +96,11 @@ pub fn run_trial(
             }
             per_iteration.push(e);
         }
-        if error.is_some() {
+        if error.is_some() || lp.safe_stop().is_some() {
             break;
         }
     }
+    let safe_stop = lp.safe_stop();
     let rec = lp.record();
     let scene = backend.report();
 
@@ -122,6 +130,7 @@ pub fn run_trial(
     let mut summary =
         crate::metrics::summarize(trial, name, &c.metrics, skill, &full, scene, error);
     summary.iterations = per_iteration;
+    summary.safe_stop = safe_stop;
     let law = lp.law().name().to_string();
     Ok(TrialOutcome { summary, series: Series { columns, rows }, learned, law })
 }

@@ -95,6 +95,10 @@ impl AdaptationLaw for ErrorScheduled {
     fn name(&self) -> &'static str {
         "error_scheduled"
     }
+
+    fn regressor(&self) -> Option<&ResolvedRegressor> {
+        Some(&ResolvedRegressor::Error)
+    }
 }
 
 #[cfg(test)]
@@ -113,6 +117,7 @@ mod tests {
                 t: 0.0,
                 dt: 1e-3,
                 phase: 1.0,
+                g: &[],
                 x: &x,
                 xd: &z,
                 x_r: &z,

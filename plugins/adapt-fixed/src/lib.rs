@@ -145,6 +145,10 @@ impl AdaptationLaw for FixedImpedance {
     fn name(&self) -> &'static str {
         "fixed_impedance"
     }
+
+    fn regressor(&self) -> Option<&ResolvedRegressor> {
+        Some(&self.regressor)
+    }
 }
 
 #[cfg(test)]
@@ -160,6 +164,7 @@ mod tests {
             dt: 1e-3,
             basis: MockBasis::shared(5, 4.0),
             start: DVector::zeros(m),
+            alpha_track: 30.0,
         }
     }
 
@@ -193,6 +198,7 @@ mod tests {
             t: 0.0,
             dt: 1e-3,
             phase: 1.0,
+            g: &[0.0; 5],
             x: &x,
             xd: &xd,
             x_r: &xr,
