@@ -95,6 +95,37 @@ impl Impedance {
             w: DVector::zeros(m),
         }
     }
+
+    /// Diagonal gains and feedforward, the form of most laws (eq 34 is diagonal): for each DOF
+    /// `m`, `gains(m) = (K_S,mm, K_D,mm, F_m)`; the off-diagonal entries of `k_s`, `k_d` are
+    /// zeroed. Does not allocate.
+    #[inline]
+    pub fn set_diagonal(&mut self, mut gains: impl FnMut(usize) -> (f64, f64, f64)) {
+        self.k_s.fill(0.0);
+        self.k_d.fill(0.0);
+        for m in 0..self.f.len() {
+            let (k_s, k_d, f) = gains(m);
+            self.k_s[(m, m)] = k_s;
+            self.k_d[(m, m)] = k_d;
+            self.f[m] = f;
+        }
+    }
+
+    /// No reference adaptation (eqs 14-18 not used): the adapted reference is the encoder's,
+    /// `x_r, xd_r` of `input`. Does not allocate.
+    #[inline]
+    pub fn pass_reference(&mut self, input: &LawInput<'_>) {
+        self.x_r.copy_from(input.x_r);
+        self.xd_r.copy_from(input.xd_r);
+    }
+
+    /// The feedback force `w = -F - K_S x~ - K_D xd~` of eq 6 from this impedance and the law's
+    /// `regressor` ([`ResolvedRegressor::feedback`]); call it last, after the gains and the
+    /// reference are written. Does not allocate.
+    #[inline]
+    pub fn feedback(&mut self, regressor: &ResolvedRegressor, input: &LawInput<'_>) {
+        regressor.feedback(input, self);
+    }
 }
 
 /// Learned parameter vectors of the impedance and feedforward profiles (eq 34), each `M x N`.

@@ -5,8 +5,8 @@
 //! macros name their own crates (`docs/extending.md`).
 
 pub use crate::{
-    AdaptationLaw, AdaptationLawConfig, Impedance, LawContext, LawError, LawInput, LearnedProfiles,
-    Regressor, ResolvedRegressor, check_finite,
+    AdaptationLaw, AdaptationLawConfig, DofScale, Impedance, LawContext, LawError, LawInput,
+    LearnedProfiles, Regressor, ResolvedRegressor, SteadyError, check_finite,
 };
 pub use compliant_basis::Basis;
 pub use compliant_core::{BuildError, ControlSpace, PerDof};

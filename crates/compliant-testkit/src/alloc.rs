@@ -62,3 +62,8 @@ pub fn allocations_in<F: FnOnce()>(f: F) -> usize {
     f();
     allocations() - before
 }
+
+/// Whether [`CountingAlloc`] is the global allocator of this binary (an allocation is counted).
+pub fn is_counting() -> bool {
+    allocations_in(|| drop(std::hint::black_box(Box::new(0u64)))) > 0
+}

@@ -1,5 +1,9 @@
 //! Conformance checks for `compliant_adapt::AdaptationLaw` implementations.
 //!
+//! [`check_law_contract`] holds a law to the trait's contract (a non-finite input changes
+//! nothing, `reset` restores the initial values, a tick allocates nothing, the law runs on
+//! another thread); every law should pass it.
+//!
 //! [`check_law_converges`] closes the loop of eqs 1-6 around a law on a 1-DOF mass in a known
 //! environment `f_ext = F* + K* x + D* xd` (eq 7) and measures how well the law's
 //! compensation `-w = F + K_S x~ + K_D xd~` matches `f_ext` and how well the mass tracks.
@@ -7,9 +11,11 @@
 //! `m xdd = tau + f_ext`, `tau = m xdd_e - Gamma eps + w` (eq 3 with `C = G = 0`), integrated
 //! with semi-implicit Euler at `dt`.
 
-use compliant_adapt::{AdaptationLaw, Impedance, LawError, LawInput};
+use compliant_adapt::{AdaptationLaw, Impedance, LawContext, LawError, LawInput};
 use compliant_basis::Basis;
 use nalgebra::DVector;
+
+use crate::LawTick;
 
 /// The 1-DOF test bed.
 #[derive(Debug, Clone, PartialEq)]
@@ -202,4 +208,206 @@ pub fn check_law_converges(
         ));
     }
     Ok(r)
+}
+
+/// Ticks of each run in [`check_law_contract`].
+pub const CONTRACT_TICKS: usize = 300;
+
+/// The inputs of [`check_law_contract`]: a reference moving about `ctx.start` (5 cm or 0.05 rad
+/// sinusoids, one phase per DOF), a measured state off it by up to 1 cm, a varying external
+/// force, a desired force, the phase `s = exp(-4 t / T)` over the run and `g(s)` of `ctx.basis`.
+pub fn contract_ticks(ctx: &LawContext) -> Vec<LawTick> {
+    let m = ctx.dofs.len();
+    let duration = CONTRACT_TICKS as f64 * ctx.dt;
+    let mut tick = LawTick::on(m, ctx.basis.as_ref());
+    tick.dt = ctx.dt;
+    (0..CONTRACT_TICKS)
+        .map(|k| {
+            let t = k as f64 * ctx.dt;
+            tick.t = t;
+            tick.phase = (-4.0 * t / duration).exp();
+            ctx.basis.eval(tick.phase, &mut tick.g);
+            for i in 0..m {
+                let (w, p) = (2.0 * std::f64::consts::PI * 0.7, i as f64);
+                tick.x_r[i] = ctx.start[i] + 0.05 * (w * t + p).sin();
+                tick.xd_r[i] = 0.05 * w * (w * t + p).cos();
+                tick.x[i] = tick.x_r[i] + 0.01 * (3.0 * t + 2.0 * p).sin();
+                tick.xd[i] = tick.xd_r[i] + 0.03 * (3.0 * t + 2.0 * p).cos();
+                tick.f_d[i] = 0.5 * p;
+                tick.f_ext[i] = 1.0 + 2.0 * (t + p).sin();
+            }
+            tick.clone()
+        })
+        .collect()
+}
+
+fn same(a: &Impedance, b: &Impedance) -> Option<&'static str> {
+    let bits = |x: &[f64], y: &[f64]| x.iter().zip(y).all(|(p, q)| p.to_bits() == q.to_bits());
+    [
+        ("k_s", bits(a.k_s.as_slice(), b.k_s.as_slice())),
+        ("k_d", bits(a.k_d.as_slice(), b.k_d.as_slice())),
+        ("f", bits(a.f.as_slice(), b.f.as_slice())),
+        ("x_r", bits(a.x_r.as_slice(), b.x_r.as_slice())),
+        ("xd_r", bits(a.xd_r.as_slice(), b.xd_r.as_slice())),
+        ("w", bits(a.w.as_slice(), b.w.as_slice())),
+    ]
+    .into_iter()
+    .find(|(_, ok)| !ok)
+    .map(|(name, _)| name)
+}
+
+/// A tick with one input made non-finite: which input, on which DOF, with which value.
+fn corrupt(tick: &LawTick, k: usize) -> (LawTick, String) {
+    let mut bad = tick.clone();
+    let m = bad.x.len();
+    let value = [f64::NAN, f64::INFINITY, f64::NEG_INFINITY][(k / 90) % 3];
+    let dof = (k / 30) % m.max(1);
+    let field = (k / 10) % 9;
+    let name = match field {
+        0 => {
+            bad.x[dof] = value;
+            "x"
+        }
+        1 => {
+            bad.xd[dof] = value;
+            "xd"
+        }
+        2 => {
+            bad.x_r[dof] = value;
+            "x_r"
+        }
+        3 => {
+            bad.xd_r[dof] = value;
+            "xd_r"
+        }
+        4 => {
+            bad.f_d[dof] = value;
+            "f_d"
+        }
+        5 => {
+            bad.f_ext[dof] = value;
+            "f_ext"
+        }
+        6 => {
+            bad.t = value;
+            "t"
+        }
+        7 => {
+            bad.dt = value;
+            "dt"
+        }
+        _ => {
+            bad.phase = value;
+            "phase"
+        }
+    };
+    let dof = if field < 6 { format!("[{dof}]") } else { String::new() };
+    (bad, format!("{name}{dof} = {value}"))
+}
+
+/// One run over `ticks` from a reset, every output starting as NaN (so a field the law does
+/// not write shows). With `corrupted`, every tenth tick is first given with one input
+/// non-finite: the law must return [`LawError::NonFinite`] and leave `out` as it was.
+fn contract_run(
+    law: &mut dyn AdaptationLaw,
+    ticks: &[LawTick],
+    corrupted: bool,
+) -> Result<Vec<Impedance>, String> {
+    let m = law.dofs();
+    let mut out = Impedance::zeros(m);
+    for v in [&mut out.k_s, &mut out.k_d] {
+        v.fill(f64::NAN);
+    }
+    for v in [&mut out.f, &mut out.x_r, &mut out.xd_r, &mut out.w] {
+        v.fill(f64::NAN);
+    }
+    law.reset();
+    let mut outs = Vec::with_capacity(ticks.len());
+    for (k, tick) in ticks.iter().enumerate() {
+        if corrupted && k % 10 == 5 {
+            let (bad, what) = corrupt(tick, k);
+            let before = out.clone();
+            let r = law.step(&bad.input(), &mut out);
+            if !matches!(r, Err(LawError::NonFinite { .. })) {
+                return Err(format!("tick {k}: with {what} the law returned {r:?}, not NonFinite"));
+            }
+            if let Some(f) = same(&before, &out) {
+                return Err(format!("tick {k}: with {what} the law changed its output `{f}`"));
+            }
+        }
+        let input = tick.input();
+        let mut r = Ok(());
+        let n = crate::alloc::allocations_in(|| r = law.step(&input, &mut out));
+        r.map_err(|e| format!("tick {k}: the law failed on finite inputs: {e}"))?;
+        if n != 0 {
+            return Err(format!("tick {k}: step allocated {n} times"));
+        }
+        let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
+        let written = [
+            ("k_s", finite(out.k_s.as_slice())),
+            ("k_d", finite(out.k_d.as_slice())),
+            ("f", finite(out.f.as_slice())),
+            ("x_r", finite(out.x_r.as_slice())),
+            ("xd_r", finite(out.xd_r.as_slice())),
+            ("w", finite(out.w.as_slice())),
+        ];
+        if let Some((f, _)) = written.iter().find(|(_, ok)| !ok) {
+            return Err(format!("tick {k}: output `{f}` is not finite (not written?)"));
+        }
+        outs.push(out.clone());
+    }
+    Ok(outs)
+}
+
+fn compare(what: &str, want: &[Impedance], got: &[Impedance]) -> Result<(), String> {
+    for (k, (a, b)) in want.iter().zip(got).enumerate() {
+        if let Some(f) = same(a, b) {
+            return Err(format!("{what}: output `{f}` differs at tick {k}"));
+        }
+    }
+    Ok(())
+}
+
+/// Check a law against the [`AdaptationLaw`] contract on the inputs of [`contract_ticks`]
+/// (`ctx` is the context `law` was built with):
+/// - `dofs()` is the context's `M`; every tick writes every output field, finite;
+/// - **non-finite input**: a tick with one input (`x`, `xd`, `x_r`, `xd_r`, `f_d`, `f_ext` on
+///   one DOF, or `t`, `dt`, `phase`) NaN or infinite returns [`LawError::NonFinite`], leaves the
+///   outputs unchanged, and changes nothing inside: the run's later outputs are bit-identical to
+///   a run without those ticks;
+/// - **reset**: after `reset` the same inputs give bit-identical outputs and the same
+///   [`AdaptationLaw::learned`] profiles as after the first reset;
+/// - **no allocation** in any tick (needs [`crate::alloc::CountingAlloc`] as the test binary's
+///   `#[global_allocator]`; the check fails if it is not);
+/// - **`Send`**: the law runs on another thread and gives the same outputs there.
+///
+/// # Errors
+/// A message naming the tick, the input and the output that broke the contract.
+pub fn check_law_contract(law: &mut dyn AdaptationLaw, ctx: &LawContext) -> Result<(), String> {
+    if !crate::alloc::is_counting() {
+        return Err("install `compliant_testkit::alloc::CountingAlloc` as the test binary's \
+                    #[global_allocator]: the contract includes no allocation per tick"
+            .into());
+    }
+    if law.dofs() != ctx.dofs.len() {
+        return Err(format!("dofs() is {}, the context has {}", law.dofs(), ctx.dofs.len()));
+    }
+    let ticks = contract_ticks(ctx);
+    law.reset();
+    let learned = law.learned();
+    let first = contract_run(law, &ticks, false)?;
+    let again = contract_run(law, &ticks, false)?;
+    compare("after reset", &first, &again)?;
+    law.reset();
+    if law.learned() != learned {
+        return Err("learned() after a second reset differs from after the first".into());
+    }
+    let corrupted = contract_run(law, &ticks, true)?;
+    compare("after non-finite inputs were rejected", &first, &corrupted)?;
+    let on_thread = std::thread::scope(|s| {
+        s.spawn(|| contract_run(&mut *law, &ticks, false))
+            .join()
+            .map_err(|_| "the law panicked on another thread".to_string())
+    })??;
+    compare("on another thread", &first, &on_thread)
 }

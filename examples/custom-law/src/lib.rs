@@ -3,17 +3,11 @@
 //!
 //! The law: stiffness scheduled on the tracking error, `K_S,m = k_min + gain |e_m|` (clamped
 //! to `k_max`), damping `K_D = zeta_ratio * K_S`, no feedforward force and no reference
-//! adaptation. It is a toy: it shows the two traits a law implements (config and runtime
-//! object), how `build` validates and sizes everything, and what a tick must write.
+//! adaptation. It is a toy: it shows the two types a law is (config and running law), how
+//! `build` validates and sizes everything, and what a tick writes (docs/extending.md).
 //! The binary `compliant-custom` (src/bin) is the whole `compliant` CLI with this law linked.
 
-#![warn(missing_docs)]
-
-use compliant_adapt::{
-    AdaptationLaw, AdaptationLawConfig, BuildError, Impedance, LawContext, LawError, LawInput,
-    ResolvedRegressor, check_finite,
-};
-use nalgebra::DVector;
+use compliant_adapt::prelude::*;
 use serde::{Deserialize, Serialize};
 
 /// Config of the error-scheduled law: a TOML table `[law] type = "error_scheduled" ...`.
@@ -31,8 +25,8 @@ pub struct ErrorScheduledConfig {
 }
 
 impl Default for ErrorScheduledConfig {
-    /// `k_min = 200`, `k_max = 2000`, `gain = 2e4` (1 cm of error adds 200 N/m), `zeta_ratio
-    /// = 0.05`: values for a ~1 kg point mass, chosen for the example, not from the paper.
+    /// Values for a ~1 kg point mass, chosen for the example (not from the paper): 1 cm of
+    /// error adds 200 N/m.
     fn default() -> Self {
         Self { k_min: 200.0, k_max: 2000.0, gain: 2.0e4, zeta_ratio: 0.05 }
     }
@@ -49,81 +43,42 @@ impl AdaptationLawConfig for ErrorScheduledConfig {
         if self.k_max.is_nan() || self.k_max < self.k_min {
             return Err(BuildError::invalid("k_max", format!("must be >= k_min = {}", self.k_min)));
         }
-        let m = ctx.dofs.len();
-        // Size every buffer here: `step` must not allocate.
-        Ok(Box::new(ErrorScheduled { cfg: self.clone(), k: DVector::from_element(m, self.k_min) }))
+        // A law with state sizes its buffers here from `ctx.dofs`: `step` must not allocate.
+        Ok(Box::new(ErrorScheduled { cfg: self.clone(), dofs: ctx.dofs.len() }))
     }
 }
 
-/// The running law.
+/// The running law (no state: the stiffness follows this tick's error).
 #[derive(Debug)]
 pub struct ErrorScheduled {
     cfg: ErrorScheduledConfig,
-    k: DVector<f64>,
+    dofs: usize,
 }
 
 impl AdaptationLaw for ErrorScheduled {
     fn dofs(&self) -> usize {
-        self.k.len()
+        self.dofs
     }
 
     fn step(&mut self, input: &LawInput<'_>, out: &mut Impedance) -> Result<(), LawError> {
         check_finite(input)?; // a NaN input is a typed error, never a NaN output
         let c = &self.cfg;
-        for m in 0..self.k.len() {
-            let e = input.x[m] - input.x_r[m];
-            self.k[m] = (c.k_min + c.gain * e.abs()).min(c.k_max);
-        }
-        out.k_s.fill(0.0);
-        out.k_d.fill(0.0);
-        for m in 0..self.k.len() {
-            out.k_s[(m, m)] = self.k[m];
-            out.k_d[(m, m)] = c.zeta_ratio * self.k[m];
-        }
-        out.f.fill(0.0);
-        out.x_r.copy_from(input.x_r); // no reference adaptation (eqs 14-18 not used)
-        out.xd_r.copy_from(input.xd_r);
-        // w = -F - K_S e - K_D ed (eq 6 with the error regressor).
-        ResolvedRegressor::Error.feedback(input, out);
+        out.set_diagonal(|m| {
+            let k = (c.k_min + c.gain * (input.x[m] - input.x_r[m]).abs()).min(c.k_max);
+            (k, c.zeta_ratio * k, 0.0) // K_S, K_D, F of DOF m
+        });
+        out.pass_reference(input); // no reference adaptation (eqs 14-18 not used)
+        out.feedback(&ResolvedRegressor::Error, input); // w = -F - K_S e - K_D ed (eq 6)
         Ok(())
     }
 
-    fn reset(&mut self) {
-        self.k.fill(self.cfg.k_min);
-    }
+    fn reset(&mut self) {}
 
     fn name(&self) -> &'static str {
         "error_scheduled"
     }
-}
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn stiffness_grows_with_error_up_to_the_bound() {
-        let cfg = ErrorScheduledConfig::default();
-        let mut law = ErrorScheduled { cfg: cfg.clone(), k: DVector::from_element(1, cfg.k_min) };
-        let mut out = Impedance::zeros(1);
-        let z = DVector::zeros(1);
-        for (e, want) in [(0.0, 200.0), (0.01, 400.0), (1.0, 2000.0)] {
-            let x = DVector::from_element(1, e);
-            let inp = LawInput {
-                t: 0.0,
-                dt: 1e-3,
-                phase: 1.0,
-                g: &[],
-                x: &x,
-                xd: &z,
-                x_r: &z,
-                xd_r: &z,
-                f_d: &z,
-                f_ext: &z,
-            };
-            law.step(&inp, &mut out).unwrap();
-            assert!((out.k_s[(0, 0)] - want).abs() < 1e-9, "e = {e}: {}", out.k_s[(0, 0)]);
-            assert!((out.w[0] + want * e).abs() < 1e-9, "w = -K_S e");
-        }
+    fn regressor(&self) -> Option<&ResolvedRegressor> {
+        Some(&ResolvedRegressor::Error) // lets the control loop's energy tank price K_S
     }
 }

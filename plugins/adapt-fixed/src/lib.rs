@@ -127,16 +127,9 @@ impl AdaptationLaw for FixedImpedance {
     fn step(&mut self, input: &LawInput<'_>, out: &mut Impedance) -> Result<(), LawError> {
         debug_assert_eq!(out.f.len(), self.k.len());
         check_finite(input)?;
-        out.k_s.fill(0.0);
-        out.k_d.fill(0.0);
-        for i in 0..self.k.len() {
-            out.k_s[(i, i)] = self.k[i];
-            out.k_d[(i, i)] = self.d[i];
-        }
-        out.f.copy_from(&self.f);
-        out.x_r.copy_from(input.x_r);
-        out.xd_r.copy_from(input.xd_r);
-        self.regressor.feedback(input, out);
+        out.set_diagonal(|i| (self.k[i], self.d[i], self.f[i]));
+        out.pass_reference(input);
+        out.feedback(&self.regressor, input);
         Ok(())
     }
 
