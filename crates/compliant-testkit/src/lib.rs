@@ -15,10 +15,15 @@ use compliant_basis::Basis;
 use compliant_core::ControlSpace;
 use nalgebra::DVector;
 
+pub use backend::check_backend;
+pub use basis::check_basis;
+pub use encoder::{check_profile_encoder, check_trajectory_encoder};
 pub use law::{check_law_contract, check_law_converges};
 
 pub mod alloc;
+pub mod backend;
 pub mod basis;
+pub mod encoder;
 pub mod law;
 pub mod mock;
 
