@@ -37,3 +37,25 @@ fn full_law_and_controller_tick_does_not_allocate() {
         assert_eq!(n, 0, "{form:?} {update:?} {matrix:?}: {n} allocations");
     }
 }
+
+/// The testkit's law contract (non-finite inputs change nothing, reset restores, no allocation
+/// per tick, Send) for every form, update and matrix variant.
+#[test]
+fn every_variant_keeps_the_law_contract() {
+    use compliant_adapt::AdaptationLaw;
+    let variants = [
+        (Form::Parametric, Update::Projection, Matrix::Diagonal),
+        (Form::Parametric, Update::PaperExact, Matrix::Diagonal),
+        (Form::Parametric, Update::PaperPractical, Matrix::Diagonal),
+        (Form::Trajectory, Update::Projection, Matrix::Diagonal),
+        (Form::Trajectory, Update::Projection, Matrix::Full),
+    ];
+    for (form, update, matrix) in variants {
+        let cfg = BiomimeticConfig { form, update, matrix, ..BiomimeticConfig::drawing() };
+        let ctx = ctx(3, 15);
+        let mut law = cfg.build_law(&ctx).unwrap();
+        let law: &mut dyn AdaptationLaw = &mut law;
+        compliant_testkit::check_law_contract(law, &ctx)
+            .unwrap_or_else(|e| panic!("{form:?} {update:?} {matrix:?}: {e}"));
+    }
+}

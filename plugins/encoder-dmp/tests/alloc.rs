@@ -57,3 +57,25 @@ fn dmp_step_does_not_allocate() {
     assert_eq!(n, 0);
     assert!(out.x.iter().all(|v| v.is_finite()));
 }
+
+/// The testkit's encoder contract (sizes, no allocation per step, g = the basis at the phase,
+/// restart and rebuild replay bit-identically, goal reached, bad `begin` rejected, Send), for
+/// both fit methods.
+#[test]
+fn dmp_keeps_the_encoder_contract() {
+    let basis: Arc<dyn Basis> =
+        Arc::new(Flat((0..15).map(|i| (-4.0 * i as f64 / 14.0).exp()).collect()));
+    let ctx = EncoderContext { basis, dofs: vec!["x".into(), "y".into()] };
+    let demos: Vec<_> = (0..2)
+        .map(|k| {
+            let a = 0.3 + 0.01 * k as f64;
+            demo_from_fn(&["x", "y"], 1.5, 1000.0, move |r| vec![a * min_jerk(r), -0.2 * r * r])
+        })
+        .collect();
+    for fit in [compliant_encoder_dmp::FitMethod::Lwr, compliant_encoder_dmp::FitMethod::LeastSquares]
+    {
+        let cfg = DmpConfig { fit, ..DmpConfig::default() };
+        compliant_testkit::check_trajectory_encoder(&cfg, &ctx, &demos, 1e-2)
+            .unwrap_or_else(|e| panic!("{fit:?}: {e}"));
+    }
+}

@@ -26,3 +26,17 @@ fn update_and_eval_do_not_allocate() {
     });
     assert_eq!(n, 0);
 }
+
+/// The testkit's profile-encoder contract (sizes, bad samples rejected, eval finite, a function
+/// of (s, g), no allocation, Send) on a smooth 3-DOF force profile.
+#[test]
+fn force_profile_keeps_the_encoder_contract() {
+    let (cfg, basis) = (ForceProfileConfig::default(), TestBasis::shared(15));
+    let ctx = ProfileContext { basis, dofs: 3 };
+    let s: Vec<f64> = (0..500).map(|k| (-4.0 * k as f64 / 499.0).exp()).collect();
+    let values = nalgebra::DMatrix::from_fn(500, 3, |k, m| {
+        (m as f64 + 1.0) * (3.0 * s[k]).sin() - 5.0 * (m == 2) as u8 as f64
+    });
+    let params = compliant_testkit::check_profile_encoder(&cfg, &ctx, &s, &values).unwrap();
+    assert_eq!(params.weights.shape(), (3, 15));
+}
