@@ -23,6 +23,8 @@ use std::collections::BTreeMap;
 use std::fmt::Debug;
 
 pub use compliant_core::{BuildError, ControlSpace, Demonstration};
+
+pub mod prelude;
 use nalgebra::{DMatrix, DVector, Matrix3, Matrix6xX, UnitQuaternion, Vector3, Vector6};
 use serde::{Deserialize, Serialize};
 
@@ -509,6 +511,16 @@ pub trait RobotBackend: Send {
 
     /// Short name of the implementation.
     fn name(&self) -> &'static str;
+}
+
+impl Debug for dyn RobotBackend {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("RobotBackend")
+            .field("name", &self.name())
+            .field("robot", &self.spec().name)
+            .field("dofs", &self.spec().dofs())
+            .finish()
+    }
 }
 
 /// What a backend needs to be built.
