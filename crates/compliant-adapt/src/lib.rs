@@ -197,6 +197,13 @@ pub trait AdaptationLaw: Send {
 
     /// Short name of the implementation (e.g. `"biomimetic"`).
     fn name(&self) -> &'static str;
+
+    /// The regressor `x~, xd~` the law's `w` uses (eq 6), if it uses a [`ResolvedRegressor`]:
+    /// the control loop's energy tank needs it to price stiffness changes and to correct `w`
+    /// when it scales a stiffness increase down. Default: none (the tank cannot be used).
+    fn regressor(&self) -> Option<&ResolvedRegressor> {
+        None
+    }
 }
 
 impl Debug for dyn AdaptationLaw {

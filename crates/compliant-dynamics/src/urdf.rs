@@ -155,8 +155,14 @@ impl Model {
         options: &ModelOptions,
     ) -> Result<Model, ModelError> {
         let path = path.as_ref();
-        let text = std::fs::read_to_string(path)
-            .map_err(|source| ModelError::Io { path: path.to_owned(), source })?;
+        let io = |source| ModelError::Io { path: path.to_owned(), source };
+        // Only a regular file of at most 64 MiB is read (not a device such as /dev/zero).
+        let meta = std::fs::metadata(path).map_err(io)?;
+        if !meta.is_file() || meta.len() > 64 << 20 {
+            let why = if meta.is_file() { "larger than 64 MiB" } else { "not a regular file" };
+            return Err(io(std::io::Error::new(std::io::ErrorKind::InvalidInput, why)));
+        }
+        let text = std::fs::read_to_string(path).map_err(io)?;
         Model::from_urdf_str(&text, options)
     }
 
@@ -267,6 +273,22 @@ fn build(
         });
     }
 
+    let [bx, by, bz] = options.base.xyz;
+    let [br, bp, byaw] = options.base.rpy;
+    if !options.base.xyz.iter().chain(options.base.rpy.iter()).all(|v| v.is_finite()) {
+        return Err(ModelError::InvalidOption {
+            option: "base",
+            name: "model".into(),
+            reason: "xyz and rpy must be finite",
+        });
+    }
+    // The root link's placement in the model's (world) frame, body 0: every placement below
+    // hangs on it, so the base pose is a fixed joint between the world and the URDF root.
+    let base = Se3 {
+        rotation: Rotation3::from_euler_angles(br, bp, byaw).into_inner(),
+        translation: Vector3::new(bx, by, bz),
+    };
+
     let mut out_joints: Vec<Joint> = Vec::new();
     let mut bodies: Vec<Body> = Vec::new();
     let mut inertias: Vec<Inertia> = Vec::new();
@@ -296,7 +318,7 @@ fn build(
         visited[li] = true;
         let link = &links[li];
         let (body, placement) = match parent_joint[li] {
-            None => (0, Se3::identity()),
+            None => (0, base),
             Some(ji) => {
                 let j = &joints[ji];
                 let lock = options.locked_joints.get(&j.name).copied();

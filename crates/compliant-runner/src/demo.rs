@@ -10,6 +10,7 @@ use compliant_encoder::{FitReport, MotionParams, ProfileParams};
 use compliant_robot::{DemoRequest, RobotBackend};
 use nalgebra::{DMatrix, Vector3};
 
+use crate::exit::{ExitCode, ResultExt};
 use crate::config::{DemoConfig, ExperimentConfig, TutorPath};
 use crate::outputs::Series;
 use crate::signal::interp;
@@ -81,7 +82,7 @@ pub fn demonstrate(
             let mut out = Vec::new();
             for f in files {
                 let p = base_dir.join(f);
-                let d = compliant_data::load_demo(&p).map_err(|e| anyhow!("{e}"))?;
+                let d = compliant_data::load_demo(&p).exit_code(ExitCode::Data)?;
                 let thr = c.metrics.contact_threshold;
                 pen.push(
                     (0..d.len())
@@ -121,15 +122,16 @@ pub fn demonstrate(
         }
     };
     for d in &demos {
-        d.validate().map_err(|e| anyhow!("demonstration: {e}"))?;
+        d.validate().map_err(|e| anyhow!("demonstration: {e}")).exit_code(ExitCode::Data)?;
         if d.dofs != dofs {
-            bail!(
+            return Err(anyhow!(
                 "demonstration {} has DOFs {:?}, the controller's {:?} space has {:?}",
                 d.source,
                 d.dofs,
                 c.controller.space,
                 dofs
-            );
+            ))
+            .exit_code(ExitCode::Data);
         }
     }
     Ok(Demonstrations { demos, pen, stored })

@@ -64,8 +64,8 @@ pub fn build(exp: &Experiment, i: usize, seed: u64, skill: &LearnedSkill) -> Res
     let (encoder, force) = a.rollouts.expect("assembled with a skill");
     let ticks = (c.duration / c.dt).round() as usize;
     let parts = LoopParts { encoder, force, law: a.law, controller: c.controller.clone() };
-    let control =
-        ControlLoop::new(parts, &a.spec, ticks).map_err(|e| exp.file.build_error(i, "", &e))?;
+    let control = ControlLoop::with_safety(parts, &a.spec, ticks, &c.safety)
+        .map_err(|e| exp.file.build_error(i, "", &e))?;
     Ok(Rig { backend: a.backend, spec: a.spec, dofs: a.dofs, control })
 }
 
@@ -133,7 +133,7 @@ fn assemble(
         alpha_track: c.controller.alpha_track,
     };
     let law = c.law.build(&law_ctx).map_err(|e| loc("law", &e))?;
-    ControlLoop::check(&c.controller, &spec, law.as_ref()).map_err(|e| loc("", &e))?;
+    ControlLoop::check(&c.controller, &spec, law.as_ref(), &c.safety).map_err(|e| loc("", &e))?;
     if (spec.dt - c.dt).abs() > 1e-12 {
         return Err(exp
             .file

@@ -39,6 +39,8 @@ use compliant_encoder::{
     TrajectoryRollout,
 };
 use compliant_skilldb::{SKILL_FORMAT_VERSION, Skill};
+
+use crate::exit::{ExitCode, ResultExt};
 use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
 
@@ -60,32 +62,9 @@ pub struct SkillConfig {
     pub encoder: Option<Box<dyn TrajectoryEncoderConfig>>,
     /// The desired-force encoder of eqs 31-33 (`type = "force_profile"` by default).
     pub force: Option<Box<dyn ProfileEncoderConfig>>,
-}
-
-/// 1-based line of a key path (`basis.n`) in a TOML text: the line of the table header
-/// `[basis]` followed by the first `n = ...` below it, or the header itself. Best effort (for
-/// messages only).
-fn key_line(text: &str, path: &str) -> Option<usize> {
-    let mut parts = path.split('.').filter(|p| !p.is_empty() && *p != "?");
-    let first = parts.next()?;
-    let last = path.rsplit('.').next().unwrap_or(first);
-    let lines: Vec<&str> = text.lines().collect();
-    let key_at = |from: usize, key: &str| {
-        lines[from..]
-            .iter()
-            .position(|l| {
-                let l = l.trim_start();
-                l.starts_with('[') && from > 0 && !l.starts_with(&format!("[{first}"))
-                    || l.strip_prefix(key).is_some_and(|r| r.trim_start().starts_with('='))
-            })
-            .filter(|i| !lines[from + i].trim_start().starts_with('['))
-            .map(|i| from + i + 1)
-    };
-    match lines.iter().position(|l| l.trim() == format!("[{first}]")) {
-        Some(h) if last != first => key_at(h + 1, last).or(Some(h + 1)),
-        Some(h) => Some(h + 1),
-        None => key_at(0, first),
-    }
+    /// The document it was read from (for locating build errors), if read from TOML.
+    #[serde(skip)]
+    pub source: Option<crate::document::Document>,
 }
 
 /// A component config of the default type, through typetag (so this module names no plugin).
@@ -97,22 +76,43 @@ fn default_component<T: serde::de::DeserializeOwned>(what: &str, ty: &str) -> an
 
 impl SkillConfig {
     /// Parse a skill TOML document; `origin` (a file name) prefixes error messages, which carry
-    /// the TOML line and key.
+    /// the TOML line and key (`file:line: `key.path`: message`, as experiment configs do).
     ///
     /// # Errors
-    /// Syntax errors, unknown keys, unknown component types.
+    /// Syntax errors, unknown keys, unknown component types, values of the wrong type: a
+    /// [`crate::document::ConfigError`] (exit code 2).
     pub fn from_toml(text: &str, origin: &str) -> anyhow::Result<Self> {
-        // Syntax first (toml's own error has the line), then the typed config with the key path.
-        let table: toml::Table = toml::from_str(text).map_err(|e| {
-            let line = e.span().map(|r| text[..r.start.min(text.len())].lines().count().max(1));
-            let at = line.map(|l| format!(":{l}")).unwrap_or_default();
-            anyhow!("{origin}{at}: {}", e.message().trim())
-        })?;
-        serde_path_to_error::deserialize(toml::Value::Table(table)).map_err(|e| {
-            let path = e.path().to_string();
-            let line = key_line(text, &path).map(|l| format!(":{l}")).unwrap_or_default();
-            let msg = e.inner().to_string().split_whitespace().collect::<Vec<_>>().join(" ");
-            anyhow!("{origin}{line}: `{path}`: {}", msg.trim())
+        use crate::document::{ConfigError, Document, KeyPath, refine_path};
+        let doc = Document::parse(std::path::Path::new(origin), text.to_string())?;
+        let mut cfg: Self = serde_path_to_error::deserialize(toml::Value::Table(doc.table.clone()))
+            .map_err(|e| {
+                let message = e.inner().message().split_whitespace().collect::<Vec<_>>().join(" ");
+                let path = refine_path(&doc.table, &KeyPath::from(e.path()), &message);
+                ConfigError {
+                    file: doc.path.clone(),
+                    line: doc.locate(&path).map(|(l, _)| l),
+                    path: path.to_string(),
+                    message,
+                }
+            })?;
+        cfg.source = Some(doc);
+        Ok(cfg)
+    }
+
+    /// A [`PartsError`] of a component built from this config, located in its document (the
+    /// other errors unchanged).
+    fn locate(&self, e: anyhow::Error) -> anyhow::Error {
+        use crate::document::{ConfigError, KeyPath};
+        let (Some(doc), Some(p)) = (&self.source, e.downcast_ref::<PartsError>()) else {
+            return e;
+        };
+        let (field, message) = p.field_and_reason();
+        let path = KeyPath::parse(&field);
+        anyhow::Error::new(ConfigError {
+            file: doc.path.clone(),
+            line: doc.locate(&path).map(|(l, _)| l),
+            path: field,
+            message,
         })
     }
 
@@ -121,7 +121,7 @@ impl SkillConfig {
     /// # Errors
     /// As [`SkillConfig::from_toml`], plus I/O errors naming the file.
     pub fn load(path: &std::path::Path) -> anyhow::Result<Self> {
-        let text = std::fs::read_to_string(path)
+        let text = compliant_core::read_text(path, 16 << 20)
             .with_context(|| format!("{}: cannot read the skill config", path.display()))?;
         Self::from_toml(&text, &path.display().to_string())
     }
@@ -221,12 +221,32 @@ impl Component {
 
 /// A component config that does not build: which one, and its [`BuildError`].
 #[derive(Debug, thiserror::Error)]
-#[error("{}.{error}", component.skill_key())]
+#[error("{}", self.display())]
 pub struct PartsError {
     /// The component.
     pub component: Component,
     /// Its error (with the field).
     pub error: BuildError,
+}
+
+impl PartsError {
+    /// The full key path in a skill TOML (`basis.n`) and what is wrong.
+    pub fn field_and_reason(&self) -> (String, String) {
+        let c = self.component.skill_key();
+        match &self.error {
+            BuildError::InvalidField { field, reason } => (format!("{c}.{field}"), reason.clone()),
+            BuildError::DimensionMismatch { field, expected, found } => {
+                (format!("{c}.{field}"), format!("expected {expected} values, got {found}"))
+            }
+            other => (c.to_string(), other.to_string()),
+        }
+    }
+
+    /// `` `basis.n`: must be at least 1 ``.
+    fn display(&self) -> String {
+        let (f, r) = self.field_and_reason();
+        format!("`{f}`: {r}")
+    }
 }
 
 /// The skill's basis and the contexts its two encoders fit and build in, the configs checked.
@@ -384,15 +404,16 @@ pub struct Fitted {
 pub fn fit(c: Components<'_>, demos: &[Demonstration]) -> anyhow::Result<Fitted> {
     let first = demos.first().ok_or_else(|| anyhow!("no demonstration given"))?;
     for d in demos {
-        d.validate().map_err(|e| anyhow!("demonstration {e}"))?;
+        d.validate().map_err(|e| anyhow!("demonstration {e}")).exit_code(ExitCode::Data)?;
         if d.dofs != first.dofs {
-            bail!(
+            return Err(anyhow!(
                 "demonstrations have different DOFs: {} has {:?}, {} has {:?}",
                 first.source,
                 first.dofs,
                 d.source,
                 d.dofs
-            );
+            ))
+            .exit_code(ExitCode::Data);
         }
     }
     let dofs = first.dofs.clone();
@@ -400,7 +421,10 @@ pub fn fit(c: Components<'_>, demos: &[Demonstration]) -> anyhow::Result<Fitted>
     let samples = force_samples(demos, c.encoder.phase())?;
     let ctx = contexts(c, &dofs)?;
     let MotionFit { params: motion, report: fit } =
-        c.encoder.fit(&ctx.motion, demos).map_err(|e| anyhow!("fitting the motion: {e}"))?;
+        c.encoder
+        .fit(&ctx.motion, demos)
+        .map_err(|e| anyhow!("fitting the motion: {e}"))
+        .exit_code(ExitCode::Data)?;
     let (force, force_rmse) = match samples {
         Some((s, values)) => {
             let fitting = |e| anyhow!("fitting the desired force: {e}");
@@ -527,7 +551,7 @@ pub fn fit_skill(
     let (basis, encoder, force) =
         (config.basis_config()?, config.encoder_config()?, config.force_config()?);
     let c = Components { basis: basis.as_ref(), encoder: encoder.as_ref(), force: force.as_ref() };
-    let fitted = fit(c, demos)?;
+    let fitted = fit(c, demos).map_err(|e| config.locate(e))?;
     let dofs = &fitted.dofs;
     let space = config.space.unwrap_or_else(|| {
         let joint = dofs.iter().all(|d| {
@@ -575,6 +599,44 @@ pub fn rebuild_skill(skill: &Skill) -> anyhow::Result<SkillParts> {
             anyhow!("skill `{key}`: {error}")
         }
     })
+}
+
+/// Build the bundle's skill (basis, encoder, force profile from its configs, its parameters
+/// loaded: [`rebuild_skill`]) and check the rest against it: the phase of the encoder config,
+/// and every trial's learned profiles (`M x N`). `compliant skills import` runs this before it
+/// stores anything.
+///
+/// # Errors
+/// The first disagreement, naming the field.
+pub fn check_bundle(bundle: &compliant_skilldb::SkillBundle) -> anyhow::Result<()> {
+    let s = &bundle.skill;
+    let parts = rebuild_skill(s)?;
+    let phase = parts.encoder.phase();
+    if phase.alpha_s.to_bits() != s.phase.alpha_s.to_bits() {
+        bail!(
+            "`phase.alpha_s` is {}, but the `encoder` config gives {}",
+            s.phase.alpha_s,
+            phase.alpha_s
+        );
+    }
+    let (m, n) = (s.dofs.len(), parts.basis.len());
+    for (i, t) in bundle.trials.iter().enumerate() {
+        if let Some(l) = &t.learned {
+            for (what, a) in
+                [("theta_KS", &l.theta_ks), ("theta_KD", &l.theta_kd), ("theta_F", &l.theta_f)]
+            {
+                if a.shape() != (m, n) {
+                    bail!(
+                        "`trials[{i}].learned.{what}` is {}x{}, but the skill has {m} DOFs and \
+                         its basis {n} functions",
+                        a.nrows(),
+                        a.ncols()
+                    );
+                }
+            }
+        }
+    }
+    Ok(())
 }
 
 #[cfg(test)]

@@ -1401,4 +1401,8 @@ impl AdaptationLaw for Biomimetic {
     fn name(&self) -> &'static str {
         "biomimetic"
     }
+
+    fn regressor(&self) -> Option<&ResolvedRegressor> {
+        Some(&self.regressor)
+    }
 }
