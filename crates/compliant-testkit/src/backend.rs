@@ -97,7 +97,7 @@ pub fn check_backend(backend: &mut dyn RobotBackend, no_alloc: bool) -> Result<(
             spec.effort_limits.len()
         ));
     }
-    if !(spec.dt.is_finite() && spec.dt > 0.0) {
+    if !spec.dt.is_finite() || spec.dt <= 0.0 {
         return Err(format!("dt = {}", spec.dt));
     }
     backend.reset();

@@ -43,7 +43,7 @@ fn roll(
                 return Err(format!("step {k}: reference `{name}` is not finite (not written?)"));
             }
         }
-        if !(out.phase > 0.0 && out.phase <= last_phase) {
+        if out.phase.is_nan() || out.phase <= 0.0 || out.phase > last_phase {
             return Err(format!("step {k}: phase {} after {last_phase}", out.phase));
         }
         last_phase = out.phase;
@@ -127,7 +127,7 @@ pub fn check_trajectory_encoder(
             p.goal.len()
         ));
     }
-    if !(p.duration.is_finite() && p.duration > 0.0) {
+    if !p.duration.is_finite() || p.duration <= 0.0 {
         return Err(format!("fit: duration {}", p.duration));
     }
     if fit.report.rmse.len() != m || !fit.report.rmse.iter().all(|e| e.is_finite()) {
@@ -136,13 +136,13 @@ pub fn check_trajectory_encoder(
     let build = || cfg.build(ctx, p).map_err(|e| format!("build: {e}"));
     let (mut one, mut two) = (build()?, build()?);
     if one.dofs() != m || one.basis_len() != n {
-        return Err(format!("dofs() {} basis_len() {}, expected {m}, {n}", one.dofs(), n));
+        return Err(format!("dofs() {}, basis_len() {}: expected {m}, {n}", one.dofs(), one.basis_len()));
     }
     let seconds = 3.0 * p.duration;
     let first = roll(one.as_mut(), ctx, seconds)?;
     let (start, goal) = (p.start.as_slice(), p.goal.as_slice());
     let e = goal_error(&first, start, goal);
-    if !(e <= goal_tolerance) {
+    if e.is_nan() || e > goal_tolerance {
         return Err(format!("demonstrated movement: {e:.2e} of the movement from the goal"));
     }
     one.begin_demonstrated().map_err(|e| format!("begin_demonstrated: {e}"))?;
@@ -153,7 +153,7 @@ pub fn check_trajectory_encoder(
     let short = 0.8 * p.duration;
     one.begin(&start2, &goal2, short).map_err(|e| format!("begin: {e}"))?;
     let e = goal_error(&roll(one.as_mut(), ctx, 3.0 * short)?, &start2, &goal2);
-    if !(e <= goal_tolerance) {
+    if e.is_nan() || e > goal_tolerance {
         return Err(format!("begin (new start, goal, duration): {e:.2e} from the goal"));
     }
     let mut nan = start2.clone();
