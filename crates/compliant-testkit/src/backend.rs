@@ -126,13 +126,17 @@ pub fn check_backend(backend: &mut dyn RobotBackend, no_alloc: bool) -> Result<(
     let first = run(backend, 200, no_alloc)?;
     let before = backend.state().clone();
     let mut nan = DVector::zeros(n);
-    for (what, tau) in [("a torque of n + 1 entries", DVector::zeros(n + 1)), ("NaN", {
-        nan[0] = f64::NAN;
-        nan.clone()
-    }), ("an infinite torque", {
-        nan[0] = f64::INFINITY;
-        nan.clone()
-    })] {
+    for (what, tau) in [
+        ("a torque of n + 1 entries", DVector::zeros(n + 1)),
+        ("NaN", {
+            nan[0] = f64::NAN;
+            nan.clone()
+        }),
+        ("an infinite torque", {
+            nan[0] = f64::INFINITY;
+            nan.clone()
+        }),
+    ] {
         match backend.step(&tau) {
             Err(BackendError::TorqueLength { .. } | BackendError::NonFiniteTorque { .. }) => {}
             r => return Err(format!("step with {what} returned {r:?}")),

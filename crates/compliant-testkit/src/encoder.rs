@@ -136,7 +136,11 @@ pub fn check_trajectory_encoder(
     let build = || cfg.build(ctx, p).map_err(|e| format!("build: {e}"));
     let (mut one, mut two) = (build()?, build()?);
     if one.dofs() != m || one.basis_len() != n {
-        return Err(format!("dofs() {}, basis_len() {}: expected {m}, {n}", one.dofs(), one.basis_len()));
+        return Err(format!(
+            "dofs() {}, basis_len() {}: expected {m}, {n}",
+            one.dofs(),
+            one.basis_len()
+        ));
     }
     let seconds = 3.0 * p.duration;
     let first = roll(one.as_mut(), ctx, seconds)?;
@@ -147,7 +151,11 @@ pub fn check_trajectory_encoder(
     }
     one.begin_demonstrated().map_err(|e| format!("begin_demonstrated: {e}"))?;
     same_refs("after begin_demonstrated", &first, &roll(one.as_mut(), ctx, seconds)?)?;
-    same_refs("a second rollout of the same parameters", &first, &roll(two.as_mut(), ctx, seconds)?)?;
+    same_refs(
+        "a second rollout of the same parameters",
+        &first,
+        &roll(two.as_mut(), ctx, seconds)?,
+    )?;
     let start2: Vec<f64> = start.iter().map(|s| s + 0.1).collect();
     let goal2: Vec<f64> = goal.iter().map(|g| g - 0.05).collect();
     let short = 0.8 * p.duration;

@@ -72,7 +72,8 @@ fn dmp_keeps_the_encoder_contract() {
             demo_from_fn(&["x", "y"], 1.5, 1000.0, move |r| vec![a * min_jerk(r), -0.2 * r * r])
         })
         .collect();
-    for fit in [compliant_encoder_dmp::FitMethod::Lwr, compliant_encoder_dmp::FitMethod::LeastSquares]
+    for fit in
+        [compliant_encoder_dmp::FitMethod::Lwr, compliant_encoder_dmp::FitMethod::LeastSquares]
     {
         let cfg = DmpConfig { fit, ..DmpConfig::default() };
         compliant_testkit::check_trajectory_encoder(&cfg, &ctx, &demos, 1e-2)

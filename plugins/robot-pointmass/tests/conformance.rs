@@ -5,11 +5,8 @@
 use compliant_core::PerDof;
 use compliant_robot::Push;
 use compliant_robot_pointmass::PointMassConfig;
-use compliant_testkit::alloc::CountingAlloc;
 
-#[global_allocator]
-static ALLOC: CountingAlloc = CountingAlloc;
-
+// The counting allocator is tests.rs's global allocator.
 #[test]
 fn point_mass_keeps_the_backend_contract() {
     for dofs in [1, 3] {

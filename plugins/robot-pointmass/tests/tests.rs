@@ -9,6 +9,8 @@ use nalgebra::DVector;
 #[global_allocator]
 static ALLOC: CountingAlloc = CountingAlloc;
 
+mod conformance;
+
 /// Constant force (gravity + push + constant torque): the exact step (and RK4) reproduce the
 /// parabola to rounding.
 #[test]
