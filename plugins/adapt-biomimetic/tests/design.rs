@@ -66,8 +66,11 @@ fn design_with_a_raw_gain_or_a_bad_target_is_rejected_by_key() {
     assert!(t.gains(3).is_ok());
 }
 
+/// A tick's input at `phase`, with `g` the values of `common::basis(15)` there (leaked,
+/// one per call, under 1 MB over the whole test).
 fn input<'a>(x: &'a DVector<f64>, z: &'a DVector<f64>, phase: f64) -> LawInput<'a> {
-    LawInput { t: 0.0, dt: 1e-3, phase, x, xd: z, x_r: z, xd_r: z, f_d: z, f_ext: z }
+    let g: &'static [f64] = Box::leak(g_at(15, phase).into_boxed_slice());
+    LawInput { t: 0.0, dt: 1e-3, phase, g, x, xd: z, x_r: z, xd_r: z, f_d: z, f_ext: z }
 }
 
 /// Held at a steady 1 cm error the designed law settles at `K_S(0) + alpha e^2 / beta`
