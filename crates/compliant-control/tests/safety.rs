@@ -556,12 +556,26 @@ fn energy_tank_keeps_an_adversarial_stiffness_schedule_passive() {
     let (h, levels) = energies(&unguarded);
     assert!(levels.iter().all(Option::is_none), "no tank column without the tank");
     let gain = h.last().unwrap() / h[0];
+    println!(
+        "pump, tank off: H(0) = {:.3e} J, H(10 s) = {:.3e} J (x{gain:.0}), peak {:.3e} J",
+        h[0],
+        h.last().unwrap(),
+        h.iter().copied().fold(0.0, f64::max)
+    );
     assert!(gain > 100.0, "the pump must gain energy without the guard: x{gain}");
 
     let guarded = SafetyConfig { tank: Some(tank.clone()), ..unguarded };
     let (h, levels) = energies(&guarded);
     let h0 = h[0];
     let peak = h.iter().copied().fold(0.0, f64::max);
+    println!(
+        "pump, tank on (s(0) = {:.0e} J): H(0) = {h0:.3e} J, H(10 s) = {:.3e} J (x{:.2}), peak \
+         {peak:.3e} J, first tick with an empty tank {:?}",
+        tank.initial,
+        h.last().unwrap(),
+        h.last().unwrap() / h0,
+        levels.iter().position(|l| l.is_some_and(|l| l < 1e-9))
+    );
     // Discrete time: the semi-implicit Euler step of the mock adds O(dt) to the energy balance.
     assert!(
         peak <= (h0 + tank.initial) * 1.01,
@@ -576,6 +590,114 @@ fn energy_tank_keeps_an_adversarial_stiffness_schedule_passive() {
     let levels: Vec<f64> = levels.into_iter().map(|l| l.expect("tank column")).collect();
     assert!(levels.iter().all(|l| (tank.min..=tank.max).contains(l)), "levels in [min, max]");
     assert!(levels.iter().any(|l| *l < 1e-9), "the tank runs empty: the guard is active");
+}
+
+/// A stiffness that rises on a held, deflected spring: `K_S` ramps from `from` to `to` over
+/// `ramp` ticks, whatever the state (no damping, no feedforward).
+struct Ramp {
+    from: f64,
+    to: f64,
+    ramp: u64,
+    k: u64,
+}
+
+impl AdaptationLaw for Ramp {
+    fn dofs(&self) -> usize {
+        1
+    }
+    fn step(&mut self, input: &LawInput<'_>, out: &mut Impedance) -> Result<(), LawError> {
+        let u = (self.k as f64 / self.ramp as f64).min(1.0);
+        self.k += 1;
+        out.k_s[(0, 0)] = self.from + (self.to - self.from) * u;
+        out.k_d[(0, 0)] = 0.0;
+        out.f[0] = 0.0;
+        out.x_r[0] = input.x_r[0];
+        out.xd_r[0] = input.xd_r[0];
+        ResolvedRegressor::Error.feedback(input, out);
+        Ok(())
+    }
+    fn reset(&mut self) {
+        self.k = 0;
+    }
+    fn name(&self) -> &'static str {
+        "ramp"
+    }
+    fn regressor(&self) -> Option<&ResolvedRegressor> {
+        Some(&ResolvedRegressor::Error)
+    }
+}
+
+/// Issue 14.3's phenomenon in its plainest form, tank off and on: a 1 kg point mass at rest,
+/// 1 cm from its reference, `K_S` rising from 10 to 40 N/m in 50 ms (the mass moves 0.1 mm in
+/// that time). Without the guard the stiffness change injects `1/2 dK x^2`: the energy
+/// `H = 1/2 m v^2 + 1/2 (Gamma alpha + K_S) x^2` becomes about four times `H(0)` and stays
+/// there (the undamped mass then oscillates with it). With the tank (`s(0) = 1e-4 J`) the
+/// increase is paid from the tank until it is empty and then scaled down: `H` never exceeds
+/// `H(0) + s(0)`, and the applied stiffness stops near `K(0) + 2 s(0) / x^2 = 12 N/m`.
+#[test]
+fn energy_tank_stops_a_rising_stiffness_from_injecting_energy() {
+    let (m, dt, ticks, x0) = (1.0, 1e-3, 2_000, 0.01);
+    let cfg = ControllerConfig {
+        space: ControlSpace::Joint,
+        alpha_track: 0.1,
+        gamma: PerDof::Scalar(0.1),
+        ..Default::default()
+    };
+    let spring_const = 0.1 * 0.1;
+    let tank = TankConfig { initial: 1e-4, max: 1e-3, min: 0.0 };
+    let energies = |safety: &SafetyConfig| {
+        let mut robot = MockRobot::point_mass(1, m, dt);
+        let law = Box::new(Ramp { from: 10.0, to: 40.0, ramp: 50, k: 0 });
+        let p = parts(1, 0.0, law, cfg.clone());
+        let mut lp = ControlLoop::with_safety(p, robot.spec(), ticks, safety).unwrap();
+        lp.begin_demonstrated().unwrap();
+        robot.set_state(&DVector::from_element(1, x0), &DVector::zeros(1));
+        assert_eq!(run(&mut lp, &mut robot, ticks), None);
+        let rows: Vec<(f64, f64, Option<f64>)> = lp
+            .record()
+            .rows()
+            .map(|r| {
+                let h = 0.5 * m * r.xd[0] * r.xd[0]
+                    + 0.5 * (spring_const + r.k_s[0]) * r.x[0] * r.x[0];
+                (h, r.k_s[0], r.tank)
+            })
+            .collect();
+        rows
+    };
+    let off = energies(&SafetyConfig::default());
+    let on = energies(&SafetyConfig { tank: Some(tank.clone()), ..Default::default() });
+    let h0 = 0.5 * (spring_const + 10.0) * x0 * x0;
+    let peak = |r: &[(f64, f64, Option<f64>)]| r.iter().map(|x| x.0).fold(0.0, f64::max);
+    let (off_end, on_end) = (off.last().unwrap(), on.last().unwrap());
+    println!(
+        "ramp, tank off: H(0) = {h0:.3e} J, peak {:.3e} J (x{:.2}), H(2 s) = {:.3e} J, K_S end \
+         {:.1} N/m",
+        peak(&off),
+        peak(&off) / h0,
+        off_end.0,
+        off_end.1
+    );
+    println!(
+        "ramp, tank on (s(0) = {:.0e} J): peak {:.3e} J (x{:.2}), H(2 s) = {:.3e} J, K_S end \
+         {:.2} N/m, tank end {:.2e} J",
+        tank.initial,
+        peak(&on),
+        peak(&on) / h0,
+        on_end.0,
+        on_end.1,
+        on_end.2.unwrap()
+    );
+    assert!((off[0].0 - h0).abs() < 1e-3 * h0, "H(0) {} vs {h0}", off[0].0);
+    // Off: the injected 1/2 dK x^2 (30 N/m over a 1 cm deflection, less the 0.1 mm the mass
+    // moves during the ramp) shows up as energy, and stays.
+    assert!(peak(&off) > 3.5 * h0, "the rising stiffness must inject energy: {}", peak(&off));
+    assert!(off_end.0 > 3.5 * h0, "and the energy stays: {}", off_end.0);
+    assert_eq!(off_end.1, 40.0);
+    // On: bounded by H(0) + s(0) (1 % for the Euler step), the stiffness scaled down.
+    let bound = (h0 + tank.initial) * 1.01;
+    assert!(peak(&on) <= bound, "peak {} vs H(0) + s(0) = {bound}", peak(&on));
+    assert!(on_end.1 < 12.5, "the stiffness increase is scaled down: {}", on_end.1);
+    assert!(on_end.2.unwrap() < 1e-9, "the tank is spent");
 }
 
 /// Every tick with the safety layer and the tank on, healthy or in the safe behaviour, is
