@@ -631,7 +631,14 @@ fn urdf_cases() -> Vec<Case> {
             bad(with("<origin xyz=\"0 0 0.1\"/><axis", "<origin xyz=\"0 zero 0.1\"/><axis")),
             &model,
             3,
-            &["bad.urdf"],
+            &["bad.urdf", "joint 'j1'", "<origin xyz=", "`zero` is not a number"],
+        ),
+        case(
+            "two numbers for a mass",
+            bad(with("<mass value=\"1.0\"/>", "<mass value=\"1.0 2.0\"/>")),
+            &model,
+            3,
+            &["bad.urdf", "link 'link1'", "<mass value=", "expected one number, found 2"],
         ),
         case(
             "a link with two parents",

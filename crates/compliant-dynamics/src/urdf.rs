@@ -31,6 +31,12 @@ fn prescan(text: &str) -> Result<PreScan, ModelError> {
             message: format!("root element is <{}>, expected <robot>", root.name),
         });
     }
+    for child in &root.children {
+        if let xml::Xml::ElementNode(e) = child {
+            let name = e.get_attribute("name", None).unwrap_or("");
+            check_numbers(e, &format!("{} '{name}'", e.name))?;
+        }
+    }
     let mut has_inertial = HashSet::new();
     for link in root.get_children("link", None) {
         if let Some(name) = link.get_attribute("name", None)
@@ -51,6 +57,67 @@ fn prescan(text: &str) -> Result<PreScan, ModelError> {
         }
     }
     Ok(PreScan { has_inertial })
+}
+
+/// The numeric attributes of the URDF elements a model reads, with how many numbers each holds.
+const NUMERIC: &[(&str, &str, usize)] = &[
+    ("origin", "xyz", 3),
+    ("origin", "rpy", 3),
+    ("axis", "xyz", 3),
+    ("mass", "value", 1),
+    ("inertia", "ixx", 1),
+    ("inertia", "ixy", 1),
+    ("inertia", "ixz", 1),
+    ("inertia", "iyy", 1),
+    ("inertia", "iyz", 1),
+    ("inertia", "izz", 1),
+    ("limit", "lower", 1),
+    ("limit", "upper", 1),
+    ("limit", "effort", 1),
+    ("limit", "velocity", 1),
+    ("dynamics", "damping", 1),
+    ("dynamics", "friction", 1),
+    ("mimic", "multiplier", 1),
+    ("mimic", "offset", 1),
+    ("box", "size", 3),
+    ("cylinder", "radius", 1),
+    ("cylinder", "length", 1),
+    ("capsule", "radius", 1),
+    ("capsule", "length", 1),
+    ("sphere", "radius", 1),
+    ("mesh", "scale", 3),
+];
+
+/// Every numeric attribute below `e` (a top-level `<link>` or `<joint>`, named by `owner`)
+/// holds the right count of numbers: urdf-rs reports `xyz="0 zero 0.1"` as "expected 3 found
+/// 2" without saying where.
+fn check_numbers(e: &xml::Element, owner: &str) -> Result<(), ModelError> {
+    for &(elem, attr, count) in NUMERIC {
+        if e.name != elem {
+            continue;
+        }
+        let Some(v) = e.get_attribute(attr, None) else { continue };
+        let bad = |what: String| ModelError::Urdf {
+            message: format!("{owner}: <{elem} {attr}=\"{v}\">: {what}"),
+        };
+        let mut n = 0;
+        for word in v.split_whitespace() {
+            if word.parse::<f64>().is_err() {
+                return Err(bad(format!("`{word}` is not a number")));
+            }
+            n += 1;
+        }
+        if n != count {
+            let want = if count == 1 { "one number".into() } else { format!("{count} numbers") };
+            return Err(bad(format!("expected {want}, found {n}")));
+        }
+    }
+    for child in &e.children {
+        if let xml::Xml::ElementNode(c) = child {
+            check_numbers(c, owner)?;
+        }
+    }
+    Ok(())
 }
 
 fn pose_to_iso(p: &urdf_rs::Pose) -> Isometry3<f64> {
