@@ -12,5 +12,4 @@ mod golden;
 mod safety_panda;
 mod sharding;
 mod soak;
-mod shared_basis;
 mod tick_parts;

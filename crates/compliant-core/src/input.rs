@@ -10,9 +10,19 @@ use std::path::Path;
 /// is also enforced while reading, for a file that grows).
 ///
 /// # Errors
-/// The OS error, `InvalidInput` for a non-regular file or one over the bound, `InvalidData`
-/// for text that is not UTF-8.
+/// As [`read_bytes`], and `InvalidData` for text that is not UTF-8.
 pub fn read_text(path: &Path, max_bytes: u64) -> std::io::Result<String> {
+    String::from_utf8(read_bytes(path, max_bytes)?).map_err(|_| {
+        std::io::Error::new(std::io::ErrorKind::InvalidData, "stream did not contain valid UTF-8")
+    })
+}
+
+/// Read an input file of at most `max_bytes` bytes as bytes (regular files only, as
+/// [`read_text`]).
+///
+/// # Errors
+/// The OS error, `InvalidInput` for a non-regular file or one over the bound.
+pub fn read_bytes(path: &Path, max_bytes: u64) -> std::io::Result<Vec<u8>> {
     use std::io::{Error, ErrorKind};
     let f = std::fs::File::open(path)?;
     let meta = f.metadata()?;
@@ -33,8 +43,7 @@ pub fn read_text(path: &Path, max_bytes: u64) -> std::io::Result<String> {
     if bytes.len() as u64 > max_bytes {
         return Err(too_big());
     }
-    String::from_utf8(bytes)
-        .map_err(|_| Error::new(ErrorKind::InvalidData, "stream did not contain valid UTF-8"))
+    Ok(bytes)
 }
 
 #[cfg(test)]

@@ -25,7 +25,7 @@ mod phase;
 
 pub use demo::Demonstration;
 pub use error::{BuildError, DataError};
-pub use input::read_text;
+pub use input::{read_bytes, read_text};
 pub use perdof::PerDof;
 pub use phase::CanonicalSystem;
 

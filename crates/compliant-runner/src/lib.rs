@@ -14,20 +14,31 @@
 
 #![warn(missing_docs)]
 
+pub mod cluster;
 mod cmd;
 pub mod config;
 pub mod demo;
+/// `compliant model` as library functions: load a model the way the CLI does
+/// ([`model::load_model`], [`model::resolve_frame`]) and its JSON ([`model::summary_json`],
+/// [`model::state_json`]). The Python bindings use these, so both give the same numbers and
+/// errors.
+pub mod model {
+    pub use crate::cmd::model::{load_model, resolve_frame, state_json, summary_json};
+}
 pub mod document;
 pub mod exit;
 pub mod experiment;
 pub mod hash;
+pub mod interrupt;
 pub mod learn;
 pub mod metrics;
 pub mod outputs;
 pub mod plots;
 mod registry;
+pub mod resume;
 pub mod rig;
 pub mod scales;
+pub mod shards;
 pub mod signal;
 pub mod skill;
 pub mod sweep;
@@ -58,6 +69,8 @@ enum Command {
     Check(cmd::check::Args),
     /// Merge the results of sharded runs.
     Merge(cmd::merge::Args),
+    /// Write the files that run a sweep's shards on SLURM or Kubernetes, and merge them.
+    Sweep(cmd::sweep::Args),
     /// Manage the parametric skill database.
     Skills(cmd::skills::Args),
 }
@@ -72,6 +85,7 @@ pub fn main() {
         Command::Run(a) => cmd::run::run(a),
         Command::Check(a) => cmd::check::run(a),
         Command::Merge(a) => cmd::merge::run(a),
+        Command::Sweep(a) => cmd::sweep::run(a),
         Command::Skills(a) => cmd::skills::run(a),
     };
     if let Err(e) = result {

@@ -1,17 +1,18 @@
-//! Run directories, atomic writes, the per-trial time series and the run summary.
+//! Run directories, the per-trial time series and the run summary.
 //!
 //! # Design
 //! A run is written into a staging directory `.<name>.partial-<pid>` beside the final one, every
-//! file through [`write_atomic`] (temporary file, then rename), and the staging directory is
-//! renamed to the run directory only when everything is written: an interrupted run never
-//! leaves a half-written run directory, and an existing run directory is replaced only with
-//! `--force`.
+//! file through [`compliant_data::write_atomic`] (temporary file, fsync, rename), and the staging
+//! directory is renamed to the run directory only when everything is written: a run directory
+//! is never half-written, and an existing one is replaced only with `--force` (or `--resume`,
+//! which keeps its finished trials). A run stopped by SIGINT/SIGTERM commits the trials that
+//! finished as a consistent run directory whose summary says `interrupted` (see
+//! `crate::interrupt`); the staging directory is removed on every path except SIGKILL.
 //!
 //! The summary ([`Summary`]) holds no wall-clock times (those go to `timing.json`), so two runs
 //! of one config and seed, or a merge of shards and the unsharded run, give identical files.
 
 use std::collections::BTreeMap;
-use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, bail};
@@ -22,29 +23,6 @@ use crate::exit::{ExitCode, ResultExt};
 
 /// Version of `summary.json`.
 pub const SUMMARY_FORMAT_VERSION: u32 = 1;
-
-/// Write `bytes` to `path` atomically: a temporary file in the same directory, then rename.
-///
-/// # Errors
-/// I/O errors, with the path.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> anyhow::Result<()> {
-    write_atomic_inner(path, bytes).exit_code(ExitCode::Failure)
-}
-
-fn write_atomic_inner(path: &Path, bytes: &[u8]) -> anyhow::Result<()> {
-    let dir = path.parent().unwrap_or(Path::new("."));
-    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
-    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-    let tmp = dir.join(format!(".{name}.tmp-{}", std::process::id()));
-    {
-        let mut f = std::fs::File::create(&tmp)
-            .with_context(|| format!("cannot write {}", tmp.display()))?;
-        f.write_all(bytes).with_context(|| format!("cannot write {}", tmp.display()))?;
-        f.sync_all().ok();
-    }
-    std::fs::rename(&tmp, path).with_context(|| format!("cannot rename to {}", path.display()))?;
-    Ok(())
-}
 
 /// A run directory being written.
 #[derive(Debug)]
@@ -91,7 +69,12 @@ impl RunDir {
     /// # Errors
     /// I/O errors.
     pub fn write(&self, rel: &str, bytes: &[u8]) -> anyhow::Result<()> {
-        write_atomic(&self.file(rel), bytes)
+        let path = self.file(rel);
+        let dir = path.parent().unwrap_or(&self.staging);
+        std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+        compliant_data::write_atomic(&path, bytes)
+            .with_context(|| format!("cannot write {}", path.display()))
+            .exit_code(ExitCode::Failure)
     }
 
     /// Move the finished run into place (replacing an old one only with `force`).
@@ -103,15 +86,36 @@ impl RunDir {
     }
 
     fn commit_inner(self) -> anyhow::Result<PathBuf> {
+        // An old run directory is moved aside first and removed only once the new one is in
+        // place, so at every moment one complete run directory exists.
+        let mut old = None;
         if self.path.exists() {
             if !self.force {
                 bail!("run directory {} appeared while running; not replaced", self.path.display());
             }
-            std::fs::remove_dir_all(&self.path)
-                .with_context(|| format!("cannot remove old {}", self.path.display()))?;
+            let aside = self.staging.with_file_name(
+                self.staging.file_name().map_or_else(String::new, |n| {
+                    n.to_string_lossy().replacen(".partial-", ".old-", 1)
+                }),
+            );
+            std::fs::rename(&self.path, &aside)
+                .with_context(|| format!("cannot move the old {} aside", self.path.display()))?;
+            old = Some(aside);
         }
-        std::fs::rename(&self.staging, &self.path)
-            .with_context(|| format!("cannot move the run to {}", self.path.display()))?;
+        if let Err(e) = std::fs::rename(&self.staging, &self.path) {
+            if let Some(aside) = &old {
+                std::fs::rename(aside, &self.path).ok();
+            }
+            return Err(e)
+                .with_context(|| format!("cannot move the run to {}", self.path.display()));
+        }
+        if let Some(aside) = old {
+            std::fs::remove_dir_all(&aside)
+                .with_context(|| format!("cannot remove the old run {}", aside.display()))?;
+        }
+        let parent = self.path.parent().filter(|p| !p.as_os_str().is_empty());
+        compliant_data::atomic::sync_dir(parent.unwrap_or(Path::new(".")))
+            .with_context(|| format!("cannot flush the directory of {}", self.path.display()))?;
         Ok(self.path.clone())
     }
 
@@ -183,6 +187,11 @@ pub struct Summary {
     pub figures: FigureSettings,
     /// The trials of this run, by index.
     pub trials: Vec<TrialSummary>,
+    /// The run was interrupted (SIGINT/SIGTERM): it holds only the trials that finished, and
+    /// `compliant run --resume` runs the rest. Not written when false, so a complete run's
+    /// file is the same as before this field existed.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub interrupted: bool,
 }
 
 impl Summary {
@@ -265,6 +274,13 @@ impl Summary {
                 row[0] = format!("{} ({s})", row[0]);
             }
             out.push_str(&format!("| {} |\n", row.join(" | ")));
+        }
+        if self.interrupted {
+            out.push_str(&format!(
+                "\nInterrupted: {} trials of this run finished; `compliant run CONFIG --resume` \
+                 runs the rest.\n",
+                self.trials.len()
+            ));
         }
         out
     }

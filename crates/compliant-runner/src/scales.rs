@@ -57,6 +57,7 @@ pub fn law_scales(exp: &Experiment) -> anyhow::Result<String> {
             dt: c.dt,
             basis,
             start: DVector::zeros(m),
+            alpha_track: c.controller.alpha_track,
         };
         let gamma = c.controller.gamma.expand("gamma", m).map_err(|e| loc("controller", &e))?;
         let alpha = c.controller.alpha_track;

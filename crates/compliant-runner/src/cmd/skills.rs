@@ -230,7 +230,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             if file == Path::new("-") {
                 out.write_all(text.as_bytes())?;
             } else {
-                write_atomic(&file, text.as_bytes())?;
+                compliant_data::write_atomic(&file, text.as_bytes())
+                    .with_context(|| format!("cannot write {}", file.display()))
+                    .exit_code(ExitCode::Failure)?;
                 let msg = format!(
                     "exported skill `{name}` ({} trials, {} tags) to {}",
                     bundle.trials.len(),
@@ -365,23 +367,6 @@ fn report(
         writeln!(out, "{msg}")?;
     }
     Ok(())
-}
-
-/// Write `bytes` to a temporary file next to `path`, then rename it over `path`, so that no
-/// partial file is ever left.
-fn write_atomic(path: &Path, bytes: &[u8]) -> anyhow::Result<()> {
-    let name = path.file_name().with_context(|| format!("{}: not a file path", path.display()))?;
-    let tmp = path.with_file_name(format!(".{}.tmp{}", name.to_string_lossy(), std::process::id()));
-    if let Err(e) = std::fs::write(&tmp, bytes) {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(anyhow::anyhow!("writing {}: {e}", tmp.display())).exit_code(ExitCode::Failure);
-    }
-    std::fs::rename(&tmp, path)
-        .map_err(|e| {
-            let _ = std::fs::remove_file(&tmp);
-            anyhow::anyhow!("renaming {} to {}: {e}", tmp.display(), path.display())
-        })
-        .exit_code(ExitCode::Failure)
 }
 
 /// Trials as a table: id, skill, sweep, condition, seed, law, metrics, recorded.
