@@ -594,14 +594,14 @@ fn energy_tank_keeps_an_adversarial_stiffness_schedule_passive() {
 
 /// A stiffness that rises on a held, deflected spring: `K_S` ramps from `from` to `to` over
 /// `ramp` ticks, whatever the state (no damping, no feedforward).
-struct Ramp {
+struct StiffnessRamp {
     from: f64,
     to: f64,
     ramp: u64,
     k: u64,
 }
 
-impl AdaptationLaw for Ramp {
+impl AdaptationLaw for StiffnessRamp {
     fn dofs(&self) -> usize {
         1
     }
@@ -630,8 +630,8 @@ impl AdaptationLaw for Ramp {
 /// Issue 14.3's phenomenon in its plainest form, tank off and on: a 1 kg point mass at rest,
 /// 1 cm from its reference, `K_S` rising from 10 to 40 N/m in 50 ms (the mass moves 0.1 mm in
 /// that time). Without the guard the stiffness change injects `1/2 dK x^2`: the energy
-/// `H = 1/2 m v^2 + 1/2 (Gamma alpha + K_S) x^2` becomes about four times `H(0)` and stays
-/// there (the undamped mass then oscillates with it). With the tank (`s(0) = 1e-4 J`) the
+/// `H = 1/2 m v^2 + 1/2 (Gamma alpha + K_S) x^2` becomes about four times `H(0)` (the mass
+/// then oscillates with it, only the controller's `Gamma = 0.1 N s/m` damping it). With the tank (`s(0) = 1e-4 J`) the
 /// increase is paid from the tank until it is empty and then scaled down: `H` never exceeds
 /// `H(0) + s(0)`, and the applied stiffness stops near `K(0) + 2 s(0) / x^2 = 12 N/m`.
 #[test]
@@ -647,7 +647,7 @@ fn energy_tank_stops_a_rising_stiffness_from_injecting_energy() {
     let tank = TankConfig { initial: 1e-4, max: 1e-3, min: 0.0 };
     let energies = |safety: &SafetyConfig| {
         let mut robot = MockRobot::point_mass(1, m, dt);
-        let law = Box::new(Ramp { from: 10.0, to: 40.0, ramp: 50, k: 0 });
+        let law = Box::new(StiffnessRamp { from: 10.0, to: 40.0, ramp: 50, k: 0 });
         let p = parts(1, 0.0, law, cfg.clone());
         let mut lp = ControlLoop::with_safety(p, robot.spec(), ticks, safety).unwrap();
         lp.begin_demonstrated().unwrap();
@@ -691,11 +691,13 @@ fn energy_tank_stops_a_rising_stiffness_from_injecting_energy() {
     // Off: the injected 1/2 dK x^2 (30 N/m over a 1 cm deflection, less the 0.1 mm the mass
     // moves during the ramp) shows up as energy, and stays.
     assert!(peak(&off) > 3.5 * h0, "the rising stiffness must inject energy: {}", peak(&off));
-    assert!(off_end.0 > 3.5 * h0, "and the energy stays: {}", off_end.0);
+    // Only the controller's own damping (Gamma = 0.1 N s/m) dissipates it afterwards.
+    assert!(off_end.0 > 2.0 * h0, "and the energy stays: {}", off_end.0);
     assert_eq!(off_end.1, 40.0);
     // On: bounded by H(0) + s(0) (1 % for the Euler step), the stiffness scaled down.
     let bound = (h0 + tank.initial) * 1.01;
     assert!(peak(&on) <= bound, "peak {} vs H(0) + s(0) = {bound}", peak(&on));
+    assert!(on_end.0 < h0, "and ends below H(0): {}", on_end.0);
     assert!(on_end.1 < 12.5, "the stiffness increase is scaled down: {}", on_end.1);
     assert!(on_end.2.unwrap() < 1e-9, "the tank is spent");
 }
