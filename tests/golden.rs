@@ -260,3 +260,30 @@ fn golden_quick_pointmass() {
 fn golden_pointmass_tick() {
     compare("pointmass_tick", &tick_lines());
 }
+
+/// The healthy point-mass rollouts of `tick_parts.rs` (the golden `pointmass_tick` case and the
+/// `control/tick` bench) run with the safety layer's defaults and must not stop: a stop would
+/// hide in the golden hashes and would end the bench's measured rollout.
+#[test]
+fn the_point_mass_tick_rollouts_do_not_safe_stop() {
+    let mut stops = Vec::new();
+    for space in [ControlSpace::Joint, ControlSpace::Task] {
+        for fixed in [false, true] {
+            let b = basis();
+            let parts = LoopParts {
+                encoder: encoder(&b),
+                force: Some(force(&b)),
+                law: law(fixed, space, &b),
+                controller: ControllerConfig { space, ..ControllerConfig::default() },
+            };
+            let mut robot = robot();
+            let mut lp = ControlLoop::new(parts, robot.spec(), TICKS).expect("loop");
+            lp.begin_demonstrated().expect("begin");
+            lp.run(robot.as_mut(), TICKS).expect("run");
+            if let Some(s) = lp.safe_stop() {
+                stops.push(format!("{space:?} fixed={fixed}: {s}"));
+            }
+        }
+    }
+    assert!(stops.is_empty(), "{stops:?}");
+}

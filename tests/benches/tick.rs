@@ -58,7 +58,7 @@ fn full_tick(c: &mut Criterion) {
         lp.begin_demonstrated().unwrap();
         let n = allocations_in(|| lp.run(robot.as_mut(), TICKS).unwrap());
         assert_eq!(n, 0, "{name}: {n} allocations in {TICKS} ticks");
-        assert!(lp.safe_stop().is_none(), "{name}: a safe stop in the measured rollout");
+        assert!(lp.safe_stop().is_none(), "{name}: {:?} in the measured rollout", lp.safe_stop());
         lp.begin_demonstrated().unwrap();
         robot.reset();
         g.bench_function(BenchmarkId::new(name, format!("M{M}_N{N}")), |bch| {
