@@ -657,8 +657,8 @@ fn energy_tank_stops_a_rising_stiffness_from_injecting_energy() {
             .record()
             .rows()
             .map(|r| {
-                let h = 0.5 * m * r.xd[0] * r.xd[0]
-                    + 0.5 * (spring_const + r.k_s[0]) * r.x[0] * r.x[0];
+                let h =
+                    0.5 * m * r.xd[0] * r.xd[0] + 0.5 * (spring_const + r.k_s[0]) * r.x[0] * r.x[0];
                 (h, r.k_s[0], r.tank)
             })
             .collect();
