@@ -1261,6 +1261,11 @@ impl Biomimetic {
         debug_assert_eq!(out.f.len(), self.m);
         let update = self.period == 1 || self.tick % self.period as u64 == 0;
         let h = input.dt * self.period as f64;
+        // The tick's scalars (the vectors are tested below, or by the parametric path itself):
+        // a NaN time, period or phase is an error, never a silent tick.
+        if !(input.t.is_finite() && input.dt.is_finite() && input.phase.is_finite()) {
+            return Err(LawError::NonFinite { dof: 0 });
+        }
         // The parametric path tests its inputs itself (folded into its own tests).
         match (self.form, self.update) {
             (Form::Trajectory, _) => {}
