@@ -1,6 +1,7 @@
 //! Integration tests of the biomimetic law (issue 3, "Tests that must exist and pass").
 
 mod alloc;
+mod bits;
 mod common;
 mod config;
 mod convergence;
