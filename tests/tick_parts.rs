@@ -8,7 +8,7 @@
 use std::sync::Arc;
 
 use compliant_adapt::{AdaptationLaw, LawContext};
-use compliant_adapt_biomimetic::BiomimeticConfig;
+use compliant_adapt_biomimetic::{BiomimeticConfig, Forget};
 use compliant_adapt_fixed::FixedImpedanceConfig;
 use compliant_basis::{Basis, BasisContext};
 use compliant_basis_gaussian::GaussianConfig;
@@ -74,7 +74,11 @@ pub fn law(fixed: bool, space: ControlSpace, basis: &Arc<dyn Basis>) -> Box<dyn 
         };
         Box::new(cfg.build_law(&ctx).unwrap())
     } else {
-        Box::new(BiomimeticConfig::drawing().build_law(&ctx).unwrap())
+        // The drawing gains with forgetting towards the initial values (issue 12): with the
+        // printed `- beta K` the profiles decay to their floor in this destabilizing field, the
+        // reference adaptation then grows without bound and the safety layer stops the loop.
+        let cfg = BiomimeticConfig { forget: Forget::Initial, ..BiomimeticConfig::drawing() };
+        Box::new(cfg.build_law(&ctx).unwrap())
     }
 }
 

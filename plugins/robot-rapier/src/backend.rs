@@ -347,7 +347,7 @@ impl RapierBackend {
         &self.arm.world
     }
 
-    /// Turn the gating of the joint limits' constraints ([`ArmWorld::gate_limits`], on by
+    /// Turn the gating of the joint limits' constraints (`ArmWorld::gate_limits`, on by
     /// default) on or off; off, every limited joint's constraint is built at every step as
     /// rapier does by itself. For the test that both give the same trajectory and for benches.
     pub fn set_limit_gating(&mut self, on: bool) {

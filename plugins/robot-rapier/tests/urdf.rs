@@ -186,19 +186,16 @@ fn ur5e_tutor_draws_a_line_with_contact() {
 fn rapier_urdf_errors_name_the_key() {
     let here = std::path::Path::new(".");
     let e = build(ArmConfig { tool_frame: Some("tool0".into()), ..ArmConfig::default() }, here)
-        .err()
-        .expect("an error");
+        .expect_err("an error");
     assert!(e.contains("urdf"), "{e}");
     let e = build(ArmConfig { urdf: Some("builtin:ur5e".into()), ..ArmConfig::default() }, here)
-        .err()
-        .expect("an error");
+        .expect_err("an error");
     assert!(e.contains("tool_frame"), "{e}");
     let e = build(
         ur5e_cfg(ArmConfig { tool_frame: Some("tool9".into()), ..ArmConfig::default() }),
         here,
     )
-    .err()
-    .expect("an error");
+    .expect_err("an error");
     assert!(e.contains("tool_frame") && e.contains("tool9"), "{e}");
     let e = build(
         ur5e_cfg(ArmConfig {
@@ -207,34 +204,29 @@ fn rapier_urdf_errors_name_the_key() {
         }),
         here,
     )
-    .err()
-    .expect("an error");
+    .expect_err("an error");
     assert!(e.contains("locked_joints.elbow"), "{e}");
     let e = build(
         ur5e_cfg(ArmConfig { urdf: Some("builtin:ur9".into()), ..ArmConfig::default() }),
         here,
     )
-    .err()
-    .expect("an error");
+    .expect_err("an error");
     assert!(e.contains("urdf") && e.contains("ur9") && e.contains("ur5e"), "{e}");
     let e = build(
         ur5e_cfg(ArmConfig { urdf: Some("no/such.urdf".into()), ..ArmConfig::default() }),
         here,
     )
-    .err()
-    .expect("an error");
+    .expect_err("an error");
     assert!(e.contains("urdf") && e.contains("no/such.urdf"), "{e}");
     let e = build(ur5e_cfg(ArmConfig { q0_deg: Some(vec![0.0; 7]), ..ArmConfig::default() }), here)
-        .err()
-        .expect("an error");
+        .expect_err("an error");
     assert!(e.contains("q0_deg"), "{e}");
     let e = compliant_robot_rapier::RapierPandaConfig(ArmConfig {
         urdf: Some("x.urdf".into()),
         ..ArmConfig::default()
     })
     .build(&BackendContext::default())
-    .err()
-    .expect("an error")
+    .expect_err("an error")
     .to_string();
     assert!(e.contains("urdf") && e.contains("rapier_urdf"), "{e}");
     // A locked joint removes a DOF.
