@@ -1,6 +1,6 @@
 //! The parts of one full control tick with the real plugins (Gaussian basis N = 15, DMP,
 //! `force_profile`, biomimetic or fixed-impedance law, 3-DOF `point_mass`), shared by the
-//! `control/tick` benchmark (`benches/tick.rs`) and the golden point-mass loop (`golden.rs`).
+//! `control/tick` benchmark (`bench/benches/tick.rs`, which includes this file) and the golden point-mass loop (`golden.rs`).
 
 // Each binary that includes this module uses a subset of it.
 #![allow(dead_code)]

@@ -18,7 +18,6 @@
 
 #![warn(missing_docs)]
 
-pub mod kernel;
 pub mod prelude;
 
 use std::fmt::Debug;

@@ -30,9 +30,11 @@
 
 use std::sync::Arc;
 
-use compliant_basis::kernel::{normalized_gaussians, overlap_widths, time_spaced_centers};
+pub mod kernel;
+
 use compliant_basis::{Basis, BasisConfig, BasisContext};
 use compliant_core::BuildError;
+use kernel::{normalized_gaussians, overlap_widths, time_spaced_centers};
 use serde::{Deserialize, Serialize};
 
 /// Configuration of the Gaussian basis (`[basis] type = "gaussian"`).
@@ -197,7 +199,7 @@ impl Basis for GaussianBasis {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use compliant_basis::kernel::exp_neg;
+    use crate::kernel::exp_neg;
     use compliant_core::CanonicalSystem;
 
     fn ctx() -> BasisContext {

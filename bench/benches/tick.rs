@@ -19,7 +19,7 @@ use compliant_core::ControlSpace;
 use compliant_testkit::alloc::{CountingAlloc, allocations_in};
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 
-#[path = "../tick_parts.rs"]
+#[path = "../../tests/tick_parts.rs"]
 mod tick_parts;
 use tick_parts::{M, N, TICKS, basis, encoder, force, law, robot};
 

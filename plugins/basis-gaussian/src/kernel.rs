@@ -1,7 +1,8 @@
-//! The normalized-Gaussian kernel (eqs 29, 32) shared by basis implementations and benches.
+//! The normalized-Gaussian kernel (eqs 29, 32) that [`GaussianBasis`](crate::GaussianBasis)
+//! evaluates: default centres and widths, a branch-free `exp(-a)` and the four-lane evaluation.
 //!
-//! Lives in the trait crate so that a plugin (the `gaussian` basis) and code that may not depend
-//! on that plugin (another plugin's benches) evaluate the same arithmetic.
+//! Public so that other code can evaluate the same arithmetic on its own centres and widths;
+//! benches that need a basis use the plugin itself (the workspace bench crate `bench/`).
 
 /// Centres evenly spaced in time for the phase `s = exp(-alpha_s t / tau)` (eq 26):
 /// `c_n = exp(-alpha_s n / (N - 1))`, `n = 0..N`; a single function sits at `c = 1`.
