@@ -79,7 +79,7 @@ impl Arm {
     /// Start pose \[rad\]: the Panda's ready pose, the Sawyer's neutral pose (the rapier presets').
     pub fn home(self) -> [f64; 7] {
         match self {
-            Arm::Panda => [0.0, -0.785_398, 0.0, -2.356_194, 0.0, 1.570_796, 0.785_398],
+            Arm::Panda => [0.0, -45.0, 0.0, -135.0, 0.0, 90.0, 45.0f64].map(f64::to_radians),
             Arm::Sawyer => [0.0, -1.18, 0.0, 2.18, 0.0, 0.57, 3.3161],
         }
     }
@@ -144,6 +144,9 @@ pub struct ArmPlant {
     wrench: Vector6<f64>,
     /// How the next state is found.
     pub plant: Plant,
+    /// The loop's torques of the recorded movement, tick after tick (`n` per tick; tests check
+    /// that the replay reproduces them).
+    pub recorded_tau: Vec<f64>,
 }
 
 impl ArmPlant {
@@ -176,6 +179,7 @@ impl ArmPlant {
             q0,
             wrench: Vector6::new(1.0, -2.0, -5.0, 0.1, 0.05, -0.02),
             plant: Plant::Integrate,
+            recorded_tau: Vec::new(),
             model,
         };
         p.reset();
@@ -222,11 +226,14 @@ impl ArmPlant {
         lp.begin_demonstrated().expect("begin");
         let n = self.q.len();
         let mut states = Vec::with_capacity(ticks * 2 * n);
+        let mut taus = Vec::with_capacity(ticks * n);
         for _ in 0..ticks {
             lp.tick(self).expect("tick while recording");
             states.extend_from_slice(&self.q);
             states.extend_from_slice(&self.qd);
+            taus.extend_from_slice(lp.torque().as_slice());
         }
+        self.recorded_tau = taus;
         assert!(lp.safe_stop().is_none(), "{}: safe stop while recording", self.spec.name);
         assert!(states.iter().all(|v| v.is_finite()));
         self.plant = Plant::Replay { states, next: 0 };

@@ -11,8 +11,8 @@ use compliant_robot_rapier::{ArmConfig, RapierPandaConfig};
 use criterion::{BatchSize, BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use nalgebra::DVector;
 
-/// The Panda's ready pose \[rad\].
-const READY: [f64; 7] = [0.0, -0.785_398, 0.0, -2.356_194, 0.0, 1.570_796, 0.785_398];
+/// The Panda's ready pose \[deg\].
+const READY_DEG: [f64; 7] = [0.0, -45.0, 0.0, -135.0, 0.0, 90.0, 45.0];
 
 fn dofs(c: &mut Criterion) {
     let mut g = c.benchmark_group("robot/step_dofs");
@@ -21,10 +21,10 @@ fn dofs(c: &mut Criterion) {
     g.throughput(Throughput::Elements(steps as u64));
     for n in 1..=7usize {
         let mut cfg = ArmConfig::default();
-        for (j, q) in READY.iter().enumerate().skip(n) {
-            cfg.locked_joints.insert(format!("fer_joint{}", j + 1), *q);
+        for (j, q) in READY_DEG.iter().enumerate().skip(n) {
+            cfg.locked_joints.insert(format!("fer_joint{}", j + 1), q.to_radians());
         }
-        cfg.q0_deg = Some(READY[..n].iter().map(|q| q.to_degrees()).collect());
+        cfg.q0_deg = Some(READY_DEG[..n].to_vec());
         let build = RapierPandaConfig(cfg);
         let probe = build.build_backend(&BackendContext::default()).unwrap();
         assert_eq!(probe.spec().dofs(), n, "{n} free joints");
