@@ -227,14 +227,16 @@ impl ArmPlant {
         let n = self.q.len();
         let mut states = Vec::with_capacity(ticks * 2 * n);
         let mut taus = Vec::with_capacity(ticks * n);
-        for _ in 0..ticks {
+        for k in 0..ticks {
             lp.tick(self).expect("tick while recording");
+            if let Some(stop) = lp.safe_stop() {
+                panic!("{}: safe stop while recording, tick {k}: {stop:?}", self.spec.name);
+            }
             states.extend_from_slice(&self.q);
             states.extend_from_slice(&self.qd);
             taus.extend_from_slice(lp.torque().as_slice());
         }
         self.recorded_tau = taus;
-        assert!(lp.safe_stop().is_none(), "{}: safe stop while recording", self.spec.name);
         assert!(states.iter().all(|v| v.is_finite()));
         self.plant = Plant::Replay { states, next: 0 };
         self.reset();
@@ -365,13 +367,13 @@ pub fn force(basis: &Arc<dyn Basis>, m: usize, first: f64) -> Box<dyn ProfileRol
     )
 }
 
-/// The biomimetic parametric law (projection): the ball-catching gains in joint space
-/// (`alpha = 50`), the drawing gains in task space (`alpha = 30`).
+/// The biomimetic parametric law (projection) with the drawing gains (`alpha = 30`) and
+/// reference adaptation off (`q_r = 0`): the fixture moves in free space, where a desired
+/// force with nothing to press on makes eq 18 move the reference without bound (the recorded
+/// movement then runs into a velocity limit).
 pub fn law(space: ControlSpace, basis: &Arc<dyn Basis>, start: &[f64]) -> Box<dyn AdaptationLaw> {
-    let cfg = match space {
-        ControlSpace::Joint => BiomimeticConfig::ball_catching(),
-        ControlSpace::Task => BiomimeticConfig::drawing(),
-    };
+    let _ = space;
+    let cfg = BiomimeticConfig { q_r: PerDof::Scalar(0.0), ..BiomimeticConfig::drawing() };
     let ctx = LawContext {
         dofs: (0..start.len()).map(|i| format!("d{i}")).collect(),
         space,
@@ -416,7 +418,7 @@ impl ArmTick {
                 let goal = q0.iter().zip(d).map(|(q, d)| q + d).collect();
                 let c = ControllerConfig {
                     space,
-                    alpha_track: 50.0,
+                    alpha_track: 30.0,
                     gamma: PerDof::Scalar(20.0),
                     ..ControllerConfig::default()
                 };
