@@ -47,6 +47,7 @@ NICE="nice -n 10"
 export CRITERION_HOME=$OUT/criterion
 if [ $QUICK = 1 ]; then CRIT="--warm-up-time 0.5 --measurement-time 1"; TICKS=100000
 else CRIT="--warm-up-time 1 --measurement-time 3"; TICKS=1000000; fi
+TICKS=${BENCH_TICKS:-$TICKS}
 FAILED=""
 skip() { case "$SKIP" in *",$1,"*) return 0 ;; esac; [ $REPORT_ONLY = 1 ] && [ "$1" != report ]; }
 step() { echo "== bench-all: $* ($(date -u +%H:%M:%S), load $(cut -d' ' -f1 /proc/loadavg))" >&2; }
@@ -74,8 +75,10 @@ if ! skip criterion; then
   done
   for p in "compliant-dynamics dynamics" "compliant-basis-gaussian basis" \
            "compliant-robot-pointmass pointmass" "compliant-robot-rapier robot" \
+           "compliant-robot-rapier growth" "compliant-robot-rapier sim_speed" \
            "compliant-skilldb skilldb"; do
     set -- $p
+    [ -f "$(cargo metadata -q --no-deps --format-version 1 2>/dev/null | python3 -c "import json,sys; d=json.load(sys.stdin); print(next((t['src_path'] for p in d['packages'] if p['name']=='$1' for t in p['targets'] if t['name']=='$2'), ''))")" ] || continue
     $NICE cargo bench -q -p $1 --bench $2 -- $CRIT || fail "criterion:$2"
   done
 fi

@@ -673,6 +673,10 @@ fn markdown(r: &Report, growth: &Growth) -> String {
         };
         let _ = writeln!(s, "- `{k}`: {status}");
     }
+    if let Ok(notes) = std::fs::read_to_string("bench/report_notes.md") {
+        let _ = writeln!(s, "\n## Reading the figures (hand-written, `bench/report_notes.md`)\n");
+        let _ = writeln!(s, "{}", notes.trim_end());
+    }
     let _ = writeln!(s, "\n## Appendix: history\n");
     let _ = writeln!(
         s,
