@@ -135,6 +135,19 @@ pub enum DemoConfig {
     Csv {
         /// The files.
         files: Vec<PathBuf>,
+        /// Column map: `t`, a DOF name (`x`, a joint name) or `f<dof>` -> the header name to
+        /// read it from (`{ t = "%time", x = "field.pose.position.x" }`). With a map only the
+        /// mapped columns are read, every other column is ignored. Default: none (the header
+        /// names are the DOF names). DOFs not mapped are read from columns of their own name.
+        #[serde(default, skip_serializing_if = "std::collections::BTreeMap::is_empty")]
+        columns: std::collections::BTreeMap<String, String>,
+        /// Field delimiter: one character, or `"tab"`. Default `","`.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        delimiter: Option<String>,
+        /// Unit of the time column: `s`, `ms`, `us`, `ns` (ROS stamps). Default `s`. Times are
+        /// taken relative to the first sample.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        time_unit: Option<String>,
     },
     /// A skill already in the database: no demonstration and no fitting; its own rollout is
     /// the reference the RMSE is measured against.
@@ -155,6 +168,33 @@ pub enum DemoConfig {
 
 fn one() -> usize {
     1
+}
+
+/// The CSV reading options of a `source = "csv"` demo: `columns`, `delimiter`, `time_unit`,
+/// with `dofs` (the control space's DOF names) to match the files' columns by name.
+///
+/// # Errors
+/// `(key, message)` for a bad delimiter, time unit or column map (`key` relative to `demo`).
+pub fn csv_options(
+    columns: &std::collections::BTreeMap<String, String>,
+    delimiter: Option<&str>,
+    time_unit: Option<&str>,
+    dofs: Option<Vec<String>>,
+) -> Result<compliant_data::CsvOptions, (String, String)> {
+    let mut o = compliant_data::CsvOptions {
+        columns: columns.iter().map(|(k, v)| (k.clone(), v.clone())).collect(),
+        dofs,
+        ..Default::default()
+    };
+    if let Some(d) = delimiter {
+        o.delimiter = compliant_data::CsvOptions::parse_delimiter(d)
+            .map_err(|m| ("delimiter".to_string(), m))?;
+    }
+    if let Some(u) = time_unit {
+        o.time_unit = u.parse().map_err(|m| ("time_unit".to_string(), m))?;
+    }
+    o.validate().map_err(|e| (e.field, e.reason))?;
+    Ok(o)
 }
 
 /// A tutor's path.
@@ -315,6 +355,33 @@ impl ExperimentFile {
     /// [`ConfigError`] for unreadable files, syntax errors, a malformed `conditions` or
     /// `sweep` list, or duplicate condition names.
     pub fn load(path: &Path) -> Result<Self, ConfigError> {
+        Self::load_with(path, &[])
+    }
+
+    /// Load a config file with command-line overrides `KEY=VALUE` (`--set law.q_s=50`): each is
+    /// merged over the base as if written at the top level of the file (later ones win;
+    /// conditions still override their own keys). `VALUE` is TOML (`50`, `[1, 2]`,
+    /// `{ kind = "error" }`, `"text"`); a bare word that is not TOML is a string. A wrong key
+    /// or value is reported like one in the file, naming the `--set` argument.
+    ///
+    /// # Errors
+    /// As [`ExperimentFile::load`], and a malformed override.
+    pub fn load_with(path: &Path, sets: &[String]) -> Result<Self, ConfigError> {
+        let mut file = Self::load_docs(path)?;
+        for s in sets {
+            let doc = Document::override_arg(s)?;
+            for k in FILE_KEYS {
+                if doc.table.contains_key(k) {
+                    return Err(err_at(&doc, &KeyPath::parse(k), "cannot be set on the command line"));
+                }
+            }
+            merge(&mut file.base, &doc.table);
+            file.docs.push(doc);
+        }
+        Ok(file)
+    }
+
+    fn load_docs(path: &Path) -> Result<Self, ConfigError> {
         let mut docs = vec![Document::load(path)?];
         while let Some(ext) = docs.last().and_then(|d| d.table.get("extends")).cloned() {
             let last = docs.last().expect("non-empty");
@@ -545,7 +612,9 @@ impl ExperimentFile {
         if !cond.origin.is_empty() {
             candidates.push((cond.doc, cond.origin.join(&path), cond.origin.0.len()));
         }
-        for d in 0..self.docs.len() {
+        // Command-line overrides (`--set`, last first) win over every file.
+        let files = self.docs.iter().take_while(|d| !d.is_override()).count();
+        for d in (files..self.docs.len()).rev().chain(0..files) {
             candidates.push((d, path.clone(), 0));
         }
         let mut best: Option<(usize, usize, usize)> = None; // (doc, line, matched depth of path)
@@ -569,7 +638,7 @@ impl ExperimentFile {
     fn error(&self, d: usize, line: Option<usize>, path: &KeyPath, message: &str) -> ConfigError {
         ConfigError {
             file: self.docs[d].path.clone(),
-            line,
+            line: line.filter(|_| !self.docs[d].is_override()),
             path: path.to_string(),
             message: message.to_string(),
         }

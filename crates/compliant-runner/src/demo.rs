@@ -77,11 +77,18 @@ pub fn demonstrate(
             }
             out
         }
-        DemoConfig::Csv { files } => {
+        DemoConfig::Csv { files, columns, delimiter, time_unit } => {
+            let opt = crate::config::csv_options(
+                columns,
+                delimiter.as_deref(),
+                time_unit.as_deref(),
+                Some(dofs.to_vec()),
+            )
+            .map_err(|(k, m)| anyhow!("demo.{k}: {m}"))?;
             let mut out = Vec::new();
             for f in files {
                 let p = base_dir.join(f);
-                let d = compliant_data::load_demo(&p).map_err(|e| anyhow!("{e}"))?;
+                let d = compliant_data::load_demo_with(&p, &opt).map_err(|e| anyhow!("{e}"))?;
                 let thr = c.metrics.contact_threshold;
                 pen.push(
                     (0..d.len())

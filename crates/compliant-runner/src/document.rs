@@ -146,6 +146,50 @@ impl Document {
         Self::parse(path, text)
     }
 
+    /// A command-line override `KEY=VALUE` (`--set law.q_s=50`) as a one-line document named
+    /// `--set KEY=VALUE`. `VALUE` is TOML; a value that does not parse as TOML is a string
+    /// (`--set name=trial3`).
+    ///
+    /// # Errors
+    /// [`ConfigError`] for a missing `=` or a key that is not a dotted key path.
+    pub fn override_arg(arg: &str) -> Result<Self, ConfigError> {
+        let path = PathBuf::from(format!("--set {arg}"));
+        let bad = |message: String| ConfigError {
+            file: path.clone(),
+            line: None,
+            path: String::new(),
+            message,
+        };
+        let Some((key, value)) = arg.split_once('=') else {
+            return Err(bad("expected KEY=VALUE (e.g. --set law.q_s=50)".into()));
+        };
+        let key = key.trim();
+        let ok_key = !key.is_empty()
+            && key.split('.').all(|p| {
+                !p.is_empty() && p.bytes().all(|b| b.is_ascii_alphanumeric() || b == b'_' || b == b'-')
+            });
+        if !ok_key {
+            return Err(bad(format!(
+                "`{key}` is not a key path (dotted keys such as `law.q_s` or `backend.scene.hover`)"
+            )));
+        }
+        let value = value.trim();
+        let text = format!("{key} = {value}\n");
+        match text.parse::<Table>() {
+            Ok(table) => Ok(Self { path, text, table }),
+            Err(_) => {
+                let text = format!("{key} = {}\n", Value::String(value.to_string()));
+                let table = text.parse::<Table>().map_err(|e| bad(e.message().trim().into()))?;
+                Ok(Self { path, text, table })
+            }
+        }
+    }
+
+    /// Whether this document is a command-line override (`--set`), not a file.
+    pub fn is_override(&self) -> bool {
+        self.path.to_string_lossy().starts_with("--set ")
+    }
+
     /// Parse TOML text that came from `path`.
     ///
     /// # Errors

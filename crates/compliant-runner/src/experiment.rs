@@ -60,7 +60,16 @@ impl Experiment {
     /// # Errors
     /// [`ConfigError`] with file, line and key path.
     pub fn load(path: &Path) -> Result<Self, ConfigError> {
-        let file = ExperimentFile::load(path)?;
+        Self::load_with(path, &[])
+    }
+
+    /// Load a config file with command-line overrides (`--set KEY=VALUE`, see
+    /// [`ExperimentFile::load_with`]) and resolve every condition.
+    ///
+    /// # Errors
+    /// [`ConfigError`] with file (or `--set` argument), line and key path.
+    pub fn load_with(path: &Path, sets: &[String]) -> Result<Self, ConfigError> {
+        let file = ExperimentFile::load_with(path, sets)?;
         let mut configs = Vec::new();
         let mut trials = Vec::new();
         for i in 0..file.conditions.len() {
@@ -130,8 +139,19 @@ fn validate_top(file: &ExperimentFile, i: usize, c: &ExperimentConfig) -> Result
         DemoConfig::Hold { duration } if !(duration.is_finite() && *duration > 0.0) => {
             return bad("demo.duration", &format!("must be positive, got {duration}"));
         }
-        DemoConfig::Csv { files } if files.is_empty() => {
+        DemoConfig::Csv { files, .. } if files.is_empty() => {
             return bad("demo.files", "needs at least one file");
+        }
+        DemoConfig::Csv { columns, delimiter, time_unit, .. } => {
+            // The DOF names are checked when the files are read (they need the backend).
+            if let Err((k, m)) = crate::config::csv_options(
+                columns,
+                delimiter.as_deref(),
+                time_unit.as_deref(),
+                None,
+            ) {
+                return bad(&format!("demo.{k}"), &m);
+            }
         }
         _ => {}
     }

@@ -35,6 +35,26 @@ pub struct Args {
     /// different skill of the same name is refused (choose another --name).
     #[arg(long, value_name = "PATH")]
     pub db: Option<PathBuf>,
+    /// Read the files through a column map: `KEY=HEADER`, repeatable, KEY one of `t`, a DOF
+    /// name (`x`, a joint name) or `f<dof>`; e.g. `--column t=%time --column
+    /// x=field.pose.position.x`. Only mapped columns are read (docs/data-formats.md).
+    #[arg(long = "column", value_name = "KEY=HEADER", value_parser = parse_column)]
+    pub columns: Vec<(String, String)>,
+    /// Field delimiter of the files: one character, or `tab`. Default `,`.
+    #[arg(long, value_name = "CHAR")]
+    pub delimiter: Option<String>,
+    /// Unit of the time column: s, ms, us, ns (ROS stamps). Default s.
+    #[arg(long, value_name = "UNIT")]
+    pub time_unit: Option<String>,
+}
+
+fn parse_column(s: &str) -> Result<(String, String), String> {
+    match s.split_once('=') {
+        Some((k, v)) if !k.trim().is_empty() && !v.is_empty() => {
+            Ok((k.trim().to_string(), v.to_string()))
+        }
+        _ => Err(format!("expected KEY=HEADER (e.g. x=field.pose.position.x), got `{s}`")),
+    }
 }
 
 /// Write `text` to `path` through a temporary file in the same directory and a rename, so a
@@ -69,9 +89,23 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if let Some(n) = &args.name {
         config.name = Some(n.clone());
     }
+    let columns: std::collections::BTreeMap<String, String> = args.columns.iter().cloned().collect();
+    if columns.len() != args.columns.len() {
+        bail!("--column: a key is given twice");
+    }
+    let opt = crate::config::csv_options(
+        &columns,
+        args.delimiter.as_deref(),
+        args.time_unit.as_deref(),
+        None,
+    )
+    .map_err(|(k, m)| match k.strip_prefix("columns.") {
+        Some(key) => anyhow!("--column {key}=...: {m}"),
+        None => anyhow!("--{}: {m}", k.replace('_', "-")),
+    })?;
     let mut demos = Vec::with_capacity(args.demos.len());
     for p in &args.demos {
-        demos.push(compliant_data::load_demo(p).map_err(|e| anyhow!("{e}"))?);
+        demos.push(compliant_data::load_demo_with(p, &opt).map_err(|e| anyhow!("{e}"))?);
     }
     let stem = args.demos[0]
         .file_stem()
