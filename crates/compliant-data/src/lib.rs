@@ -8,11 +8,15 @@
 //!   and written back losslessly;
 //! - [`strokes`]: the writing glyphs of the paper's Sec. V-C (and a straight line for Sec. V-B)
 //!   built from public stroke data embedded in the crate (`data/`, with licence and credit files),
-//!   timed by [`path`] with a human-like speed profile and pen-up transitions.
+//!   timed by [`path`] with a human-like speed profile and pen-up transitions;
+//! - [`glyphfile`]: your own glyphs, read from a stroke file (Make Me a Hanzi medians, Hershey
+//!   glyph lines) or laid out as a short text in an embedded Hershey font, then timed like the
+//!   embedded ones ([`strokes::strokes_demo`], [`strokes::board_demo`]).
 
 #![warn(missing_docs)]
 
 pub mod csv;
+pub mod glyphfile;
 pub mod path;
 pub mod strokes;
 
@@ -21,4 +25,8 @@ pub use csv::{
     parse_demo_with, write_demo,
 };
 pub use path::TimingOptions;
-pub use strokes::{GLYPHS, GlyphOptions, glyph_demo, glyph_strokes, line_demo};
+pub use glyphfile::{FONTS, Strokes, load_strokes, parse_strokes, text_strokes};
+pub use strokes::{
+    GLYPHS, GlyphOptions, board_demo, glyph_demo, glyph_strokes, line_demo, place_strokes,
+    strokes_demo,
+};

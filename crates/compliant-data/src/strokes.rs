@@ -2,9 +2,10 @@
 //! (Sec. V-C: 十 shi, 八 ba, b, w, 2, 8) and a straight line (Sec. V-B).
 //!
 //! # Data (embedded, so any binary works without files)
-//! - `shi`, `ba`: stroke medians of Make Me a Hanzi / `hanzi-writer-data` 2.0.1
-//!   (`data/hanzi/medians.csv`, Arphic Public License, `data/hanzi/ARPHICPL.TXT`), coordinates
-//!   `x_norm, y_norm` (y up).
+//! - `shi`, `ba`: stroke medians of Make Me a Hanzi / `hanzi-writer-data` 2.0.1, the
+//!   per-character files verbatim (`data/hanzi/shi_U+5341.json`, `data/hanzi/ba_U+516B.json`,
+//!   Arphic Public License, `data/hanzi/ARPHICPL.TXT`), read by the same reader as a user's
+//!   stroke file ([`crate::glyphfile`]); 1024-unit em box, y up.
 //! - `b`: Hershey *cursive* b (one stroke); `w`: Hershey *rowmans* w with its four strokes merged
 //!   into one zig-zag; `2`, `8`: Hershey *rowmans* digits (one stroke each)
 //!   (`data/glyphs/hershey_bw28.json`, Hershey font licence, `data/glyphs/NOTICE`: "The Hershey
@@ -43,7 +44,8 @@ use serde::Deserialize;
 
 use crate::path::{Point, TimingOptions, demonstration_from_segments, split_at_corners};
 
-const MEDIANS_CSV: &str = include_str!("../data/hanzi/medians.csv");
+const SHI_JSON: &str = include_str!("../data/hanzi/shi_U+5341.json");
+const BA_JSON: &str = include_str!("../data/hanzi/ba_U+516B.json");
 const HERSHEY_JSON: &str = include_str!("../data/glyphs/hershey_bw28.json");
 
 /// The glyph names of the paper's writing task, in its order.
@@ -95,28 +97,17 @@ fn glyph_error(name: &str, reason: String) -> DataError {
     DataError::Invalid { path: format!("glyph:{name}").into(), reason }
 }
 
-/// The raw strokes of a glyph in its source units with y up (hanzi: em box fractions; Hershey:
+/// The raw strokes of a glyph in its source units with y up (hanzi: em box units; Hershey:
 /// font units).
 fn raw_strokes(name: &str) -> Result<Vec<Vec<[f64; 2]>>, DataError> {
     match name {
         "shi" | "ba" => {
-            let mut strokes: Vec<Vec<[f64; 2]>> = Vec::new();
-            for line in MEDIANS_CSV.lines().skip(1) {
-                let c: Vec<&str> = line.split(',').collect();
-                if c.len() != 8 || c[0] != name {
-                    continue;
-                }
-                let parse = |s: &str| {
-                    s.parse::<f64>().map_err(|e| glyph_error(name, format!("medians.csv: {e}")))
-                };
-                let stroke = parse(c[2])? as usize;
-                let (x, y) = (parse(c[6])?, parse(c[7])?);
-                if strokes.len() <= stroke {
-                    strokes.resize(stroke + 1, Vec::new());
-                }
-                strokes[stroke].push([x, y]);
-            }
-            Ok(strokes)
+            let (file, text) = if name == "shi" {
+                ("data/hanzi/shi_U+5341.json", SHI_JSON)
+            } else {
+                ("data/hanzi/ba_U+516B.json", BA_JSON)
+            };
+            crate::glyphfile::parse_strokes(std::path::Path::new(file), text, None)
         }
         "b" | "w" | "2" | "8" => {
             let font = if name == "b" { "cursive" } else { "rowmans" };
@@ -141,13 +132,26 @@ fn raw_strokes(name: &str) -> Result<Vec<Vec<[f64; 2]>>, DataError> {
 /// # Errors
 /// [`DataError::Invalid`] for an unknown name or a non-positive size.
 pub fn glyph_strokes(name: &str, size_m: f64) -> Result<Vec<Vec<[f64; 2]>>, DataError> {
+    place_strokes(name, &raw_strokes(name)?, size_m)
+}
+
+/// Scale `raw` strokes (any units, y up) uniformly so that the larger side of their bounding box
+/// is `size_m` and move the box's lower-left corner to `u = v = 0` (module docs); `what` names
+/// them in errors.
+///
+/// # Errors
+/// [`DataError::Invalid`] for a non-positive size or strokes without extent.
+pub fn place_strokes(
+    what: &str,
+    raw: &[Vec<[f64; 2]>],
+    size_m: f64,
+) -> Result<Vec<Vec<[f64; 2]>>, DataError> {
     if !(size_m.is_finite() && size_m > 0.0) {
         return Err(glyph_error(
-            name,
+            what,
             format!("size must be a positive length in metres, got {size_m}"),
         ));
     }
-    let raw = raw_strokes(name)?;
     let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
     for p in raw.iter().flatten() {
         for i in 0..2 {
@@ -155,7 +159,11 @@ pub fn glyph_strokes(name: &str, size_m: f64) -> Result<Vec<Vec<[f64; 2]>>, Data
             hi[i] = hi[i].max(p[i]);
         }
     }
-    let scale = size_m / (hi[0] - lo[0]).max(hi[1] - lo[1]);
+    let side = (hi[0] - lo[0]).max(hi[1] - lo[1]);
+    if !(side.is_finite() && side > 0.0) {
+        return Err(glyph_error(what, "the strokes have no extent (a single point)".into()));
+    }
+    let scale = size_m / side;
     Ok(raw
         .iter()
         .map(|s| s.iter().map(|p| [(p[0] - lo[0]) * scale, (p[1] - lo[1]) * scale]).collect())
@@ -220,11 +228,50 @@ fn check_options(what: &str, opt: &GlyphOptions) -> Result<(), DataError> {
 pub fn glyph_demo(name: &str, opt: &GlyphOptions) -> Result<Demonstration, DataError> {
     check_options(name, opt)?;
     let strokes = glyph_strokes(name, opt.size_m)?;
+    Ok(placed_demo(&format!("glyph:{name}"), &strokes, opt))
+}
+
+/// A writing demonstration of your own strokes (a stroke file, see [`crate::glyphfile`]): `raw`
+/// in any units with y up, sized and timed exactly like [`glyph_demo`] (larger side of the box =
+/// `opt.size_m`, same speed profile, pen lifts and force). `source` names the demonstration.
+///
+/// # Errors
+/// [`DataError::Invalid`] for strokes without extent or invalid options.
+pub fn strokes_demo(
+    source: &str,
+    raw: &[Vec<[f64; 2]>],
+    opt: &GlyphOptions,
+) -> Result<Demonstration, DataError> {
+    check_options(source, opt)?;
+    let strokes = place_strokes(source, raw, opt.size_m)?;
+    Ok(placed_demo(source, &strokes, opt))
+}
+
+/// A writing demonstration of strokes already in metres on the board (a text laid out by
+/// [`crate::glyphfile::text_strokes`]): not rescaled (`opt.size_m` is not used); timed like
+/// [`glyph_demo`].
+///
+/// # Errors
+/// [`DataError::Invalid`] for invalid options or no strokes.
+pub fn board_demo(
+    source: &str,
+    strokes: &[Vec<[f64; 2]>],
+    opt: &GlyphOptions,
+) -> Result<Demonstration, DataError> {
+    check_options(source, &GlyphOptions { size_m: 1.0, ..opt.clone() })?;
+    if strokes.iter().map(Vec::len).sum::<usize>() < 2 {
+        return Err(glyph_error(source, "no pen strokes".into()));
+    }
+    Ok(placed_demo(source, strokes, opt))
+}
+
+fn placed_demo(source: &str, strokes: &[Vec<[f64; 2]>], opt: &GlyphOptions) -> Demonstration {
+    let strokes: Vec<Vec<[f64; 2]>> = strokes.iter().filter(|s| !s.is_empty()).cloned().collect();
     let segments = stroke_segments(&strokes, opt);
     let (force, lift) = (opt.pen_force, opt.lift_m);
     let f = move |n: f64| pen_force_at(force.unwrap_or(0.0), lift, n);
     let force_fn: Option<&dyn Fn(f64) -> f64> = if force.is_some() { Some(&f) } else { None };
-    Ok(demonstration_from_segments(&format!("glyph:{name}"), &segments, &opt.timing, force_fn))
+    demonstration_from_segments(source, &segments, &opt.timing, force_fn)
 }
 
 /// A straight-line demonstration (the draw-a-line task, Sec. V-B): from `u = 0` to

@@ -4,3 +4,4 @@
 mod csv;
 mod glyphs;
 mod import;
+mod strokefiles;
