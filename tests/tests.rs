@@ -2,10 +2,14 @@
 //! configs fail with their message, short versions of the paper's experiments, sharding,
 //! golden outputs.
 
+mod bad_input;
 mod common;
 mod configs;
 mod experiments;
+mod force_fields;
+mod fuzz_corpus;
 mod golden;
+mod safety_panda;
 mod sharding;
-mod shared_basis;
+mod soak;
 mod tick_parts;

@@ -1,25 +1,24 @@
 //! The control tick driver: encoder -> law -> controller -> backend, recorded.
 
-use std::sync::Arc;
-
 use compliant_adapt::{AdaptationLaw, Impedance, LawError, LawInput};
-use compliant_basis::Basis;
 use compliant_core::{BuildError, ControlSpace};
-use compliant_encoder::{EncoderError, ProfileEncoder, Reference, TrajectoryEncoder};
+use compliant_encoder::{EncoderError, ProfileRollout, Reference, TrajectoryRollout};
 use compliant_robot::{BackendError, RobotBackend, RobotSpec, RobotState};
 use nalgebra::DVector;
 
 use crate::controller::{ControlError, ControlInput, Controller, ControllerConfig};
 use crate::fixed::{fixed_len, len};
 use crate::record::{Record, RowParts};
+use crate::safety::{Guard, SafeStop, SafetyConfig, Signal, StopReason};
 
-/// What a [`ControlLoop`] is made of: the skill's encoders, a law and the controller config.
+/// What a [`ControlLoop`] is made of: the skill's rollouts, a law and the controller config.
+#[derive(Debug)]
 pub struct LoopParts {
-    /// The reference trajectory (eqs 24-30), already fitted or loaded, `M` DOFs.
-    pub encoder: Box<dyn TrajectoryEncoder>,
+    /// The reference trajectory (eqs 24-30), built from fitted parameters, `M` DOFs.
+    pub encoder: Box<dyn TrajectoryRollout>,
     /// The desired-force profile `F_d(s)` (eq 31), `M` DOFs; `None` for a free-space skill
     /// (`F_d = 0`).
-    pub force: Option<Box<dyn ProfileEncoder>>,
+    pub force: Option<Box<dyn ProfileRollout>>,
     /// The adaptation law (biomimetic, fixed impedance, yours), `M` DOFs.
     pub law: Box<dyn AdaptationLaw>,
     /// The controller of eqs 2-6.
@@ -59,17 +58,12 @@ pub enum TickError {
 ///    `x = tool_position`, `xd = tool_linear_velocity`, `f_ext = wrench\[0..3\]` (world axes,
 ///    no offset); joint space `x = q`, `xd = qd`, `f_ext = J^T wrench` (joint torques of the
 ///    sensed wrench);
-/// 2. advance the trajectory encoder (`dt`; `0` on the first tick so that tick 0 uses the
-///    reference at `t = 0`) to get `x_r, xd_r, xdd_r` and the phase `s`;
-/// 3. evaluate `F_d(s)` (zeros without a force profile);
-/// 4. run the law ([`AdaptationLaw::step`]) -> `K_S, K_D, F`, adapted `x_r`, `w` (eq 6);
-///
-/// The basis `g(s)` is evaluated once per tick when the components share it: if the encoder
-/// offers its values ([`TrajectoryEncoder::basis_values`]) and the force profile and/or the
-/// law report the *same basis object* ([`TrajectoryEncoder::shared_basis`], `Arc` identity,
-/// checked in [`ControlLoop::new`]), steps 3 and 4 use [`ProfileEncoder::eval_with`] and
-/// [`AdaptationLaw::step_with`] with those values (bit-identical to evaluating it again; the
-/// runner builds one basis per skill, so the shipped experiments always share).
+/// 2. advance the trajectory rollout (`dt`; `0` on the first tick so that tick 0 uses the
+///    reference at `t = 0`) to get `x_r, xd_r, xdd_r`, the phase `s` and the basis values
+///    `g(s)` ([`Reference::g`], the one evaluation of the basis in a tick);
+/// 3. evaluate `F_d(s)` from `g` ([`ProfileRollout::eval`]; zeros without a force profile);
+/// 4. run the law ([`AdaptationLaw::step`], `g` in [`LawInput::g`]) -> `K_S, K_D, F`, adapted
+///    `x_r`, `w` (eq 6);
 /// 5. run the controller (eqs 2-5) -> `tau`, saturated at the effort limits;
 /// 6. append the record row, then [`RobotBackend::step`] with `tau`.
 ///
@@ -91,8 +85,8 @@ pub struct ControlLoop {
     dt: f64,
     m: usize,
     n: usize,
-    encoder: Box<dyn TrajectoryEncoder>,
-    force: Option<Box<dyn ProfileEncoder>>,
+    encoder: Box<dyn TrajectoryRollout>,
+    force: Option<Box<dyn ProfileRollout>>,
     law: Box<dyn AdaptationLaw>,
     controller: Controller,
     reference: Reference,
@@ -104,21 +98,27 @@ pub struct ControlLoop {
     tau: DVector<f64>,
     record: Record,
     ticks: u64,
-    share_force: bool,
-    share_law: bool,
+    /// The safety layer (`crate::safety`): limits, safe stop, energy tank.
+    guard: Guard,
 }
 
-/// Whether two components use the same basis object (data pointer identity of the `Arc`).
-fn same_basis(a: Option<&Arc<dyn Basis>>, b: Option<&Arc<dyn Basis>>) -> bool {
-    match (a, b) {
-        (Some(a), Some(b)) => std::ptr::addr_eq(Arc::as_ptr(a), Arc::as_ptr(b)),
-        _ => false,
+impl std::fmt::Debug for ControlLoop {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("ControlLoop")
+            .field("space", &self.space)
+            .field("m", &self.m)
+            .field("encoder", &self.encoder)
+            .field("force", &self.force)
+            .field("law", &self.law)
+            .field("ticks", &self.ticks)
+            .finish_non_exhaustive()
     }
 }
 
 impl ControlLoop {
     /// Check sizes and preallocate everything, with room for `record_capacity` rows (one per
-    /// tick; pass the number of ticks you will run). `0` disables recording.
+    /// tick; pass the number of ticks you will run). `0` disables recording. The safety layer
+    /// runs with its defaults ([`SafetyConfig::default`]: on); see [`ControlLoop::with_safety`].
     ///
     /// # Errors
     /// [`BuildError`] if the encoder, force profile, law and controller disagree on `M`, or the
@@ -128,19 +128,31 @@ impl ControlLoop {
         spec: &RobotSpec,
         record_capacity: usize,
     ) -> Result<Self, BuildError> {
-        let controller = parts.controller.build(spec).map_err(|e| prefix("controller", e))?;
+        Self::with_safety(parts, spec, record_capacity, &SafetyConfig::default())
+    }
+
+    /// [`ControlLoop::new`] with the safety layer configured by `safety` (`[safety]`; see
+    /// `crate::safety`).
+    ///
+    /// # Errors
+    /// As [`ControlLoop::new`], plus a [`BuildError`] naming the `safety.*` key that is invalid
+    /// for this robot, and `safety.tank` when the law reports no regressor
+    /// ([`AdaptationLaw::regressor`]).
+    pub fn with_safety(
+        parts: LoopParts,
+        spec: &RobotSpec,
+        record_capacity: usize,
+        safety: &SafetyConfig,
+    ) -> Result<Self, BuildError> {
+        let (controller, guard) =
+            checked_controller(&parts.controller, spec, parts.law.as_ref(), safety)?;
         let m = controller.dofs();
         let n = spec.dofs();
         BuildError::check_len("encoder (DOFs)", m, parts.encoder.dofs())?;
-        BuildError::check_len("law (DOFs)", m, parts.law.dofs())?;
         if let Some(f) = &parts.force {
             BuildError::check_len("force profile (DOFs)", m, f.dofs())?;
         }
-        BuildError::check_positive("robot.dt", spec.dt)?;
-        let shared = parts.encoder.shared_basis();
-        let share_force =
-            parts.force.as_ref().is_some_and(|f| same_basis(shared, f.shared_basis()));
-        let share_law = same_basis(shared, parts.law.shared_basis());
+        let nb = parts.encoder.basis_len();
         Ok(Self {
             space: parts.controller.space,
             dt: spec.dt,
@@ -150,18 +162,33 @@ impl ControlLoop {
             force: parts.force,
             law: parts.law,
             controller,
-            reference: Reference::zeros(m),
+            reference: Reference::zeros(m, nb),
             x: DVector::zeros(m),
             xd: DVector::zeros(m),
             f_ext: DVector::zeros(m),
             f_d: DVector::zeros(m),
             imp: Impedance::zeros(m),
             tau: DVector::zeros(n),
-            record: Record::new(m, n, record_capacity),
+            record: Record::with_tank(m, n, record_capacity, guard.has_tank()),
             ticks: 0,
-            share_force,
-            share_law,
+            guard,
         })
+    }
+
+    /// The checks of [`ControlLoop::with_safety`] that need no rollout: the controller config
+    /// against `spec`, the law's DOFs against the controller's, the robot's step, the `safety`
+    /// config against the robot (and the law's regressor for the tank). `compliant check` uses
+    /// it, since the rollouts need fitted parameters.
+    ///
+    /// # Errors
+    /// As [`ControlLoop::with_safety`].
+    pub fn check(
+        controller: &ControllerConfig,
+        spec: &RobotSpec,
+        law: &dyn AdaptationLaw,
+        safety: &SafetyConfig,
+    ) -> Result<(), BuildError> {
+        checked_controller(controller, spec, law, safety).map(drop)
     }
 
     /// Start a rollout of the demonstrated movement and reset the law, controller, record and
@@ -169,7 +196,7 @@ impl ControlLoop {
     /// this to start from learned profiles.
     ///
     /// # Errors
-    /// [`EncoderError`] from the encoder.
+    /// [`EncoderError`] from the rollout.
     pub fn begin_demonstrated(&mut self) -> Result<(), EncoderError> {
         self.encoder.begin_demonstrated()?;
         self.restart();
@@ -180,7 +207,7 @@ impl ControlLoop {
     /// the DMP), and reset as [`ControlLoop::begin_demonstrated`] does.
     ///
     /// # Errors
-    /// [`EncoderError`] from the encoder.
+    /// [`EncoderError`] from the rollout.
     pub fn begin(
         &mut self,
         start: &[f64],
@@ -197,16 +224,25 @@ impl ControlLoop {
         self.controller.reset();
         self.record.clear();
         self.ticks = 0;
+        self.guard.reset();
     }
 
     /// One control tick (see the type docs). Does not allocate.
     ///
+    /// With the safety layer on (the default), a fault does not end the tick with an error: the
+    /// loop switches to the safe behaviour, [`ControlLoop::safe_stop`] says why, and every later
+    /// tick applies the safe behaviour's torque (see `crate::safety`).
+    ///
     /// # Errors
-    /// [`TickError`]; on `RecordFull`, `Law` or `Control` nothing was sent to the robot.
+    /// [`TickError`]; on `RecordFull`, `Law` or `Control` nothing was sent to the robot. With the
+    /// safety layer on, only `RecordFull` and a backend error during the safe behaviour.
     pub fn tick(&mut self, robot: &mut dyn RobotBackend) -> Result<(), TickError> {
         let recording = self.record.capacity() > 0;
         if recording && self.record.is_full() {
             return Err(TickError::RecordFull { capacity: self.record.capacity() });
+        }
+        if self.guard.stopped().is_some() {
+            return self.safe_tick(robot);
         }
         // The robot's state and model, read once (two virtual calls) until `robot.step`.
         let (state, model) = (robot.state(), robot.model());
@@ -219,21 +255,26 @@ impl ControlLoop {
             &mut self.f_ext,
         );
         debug_assert_eq!(state.q.len(), self.n);
+        // Safety hook 1: joint positions and velocities within their stop bounds, finite.
+        if self.guard.enabled
+            && let Err(reason) = self.guard.check_state(state)
+        {
+            return self.stop_and_tick(reason, robot);
+        }
         let step = if self.ticks == 0 { 0.0 } else { self.dt };
         self.encoder.step(step, &mut self.reference);
-        // g(s) of this tick's phase, evaluated once by the encoder (see the type docs).
-        let g = if self.share_force || self.share_law { self.encoder.basis_values() } else { None };
-        let s = self.reference.phase;
-        match (&mut self.force, g) {
-            (Some(f), Some(g)) if self.share_force => f.eval_with(s, g, self.f_d.as_mut_slice()),
-            (Some(f), _) => f.eval(s, self.f_d.as_mut_slice()),
-            (None, _) => self.f_d.fill(0.0),
+        // g(s) of this tick's phase, evaluated once by the rollout (see the type docs).
+        let (s, g) = (self.reference.phase, self.reference.g.as_slice());
+        match &mut self.force {
+            Some(f) => f.eval(s, g, self.f_d.as_mut_slice()),
+            None => self.f_d.fill(0.0),
         }
         let t = state.t;
         let input = LawInput {
             t,
             dt: self.dt,
-            phase: self.reference.phase,
+            phase: s,
+            g,
             x: &self.x,
             xd: &self.xd,
             x_r: &self.reference.x,
@@ -241,12 +282,28 @@ impl ControlLoop {
             f_d: &self.f_d,
             f_ext: &self.f_ext,
         };
-        match g {
-            Some(g) if self.share_law => self.law.step_with(&input, g, &mut self.imp)?,
-            _ => self.law.step(&input, &mut self.imp)?,
+        if let Err(e) = self.law.step(&input, &mut self.imp) {
+            return self.law_failed(e, robot);
+        }
+        // Safety hook 2: gains and tracking error within bounds; the energy tank.
+        let mut tank = 0.0;
+        if self.guard.enabled {
+            let reg = self.law.regressor().map(|r| (r, &input));
+            match self.guard.check_gains(&self.x, &mut self.imp, reg) {
+                Ok(level) => tank = level,
+                Err(reason) => return self.stop_and_tick(reason, robot),
+            }
         }
         let cin = ControlInput { x: &self.x, xd: &self.xd, xdd_r: &self.reference.xdd };
-        self.controller.compute(model, state, &cin, &self.imp, &mut self.tau)?;
+        if let Err(e) = self.controller.compute(model, state, &cin, &self.imp, &mut self.tau) {
+            return self.control_failed(e, robot);
+        }
+        // Safety hook 3: kinetic energy, torque rate.
+        if self.guard.enabled
+            && let Err(reason) = self.guard.limit_torque(state, model, &mut self.tau)
+        {
+            return self.stop_and_tick(reason, robot);
+        }
         if recording {
             let imp = &self.imp;
             self.record.push(
@@ -262,6 +319,117 @@ impl ControlLoop {
                     k_d: imp.k_d.as_slice(),
                     f: imp.f.as_slice(),
                     tau: self.tau.as_slice(),
+                    tank,
+                },
+            );
+        }
+        if let Err(e) = robot.step(&self.tau) {
+            if !self.guard.enabled {
+                return Err(e.into());
+            }
+            // The torque was not applied, or the simulation failed: the next tick is safe.
+            self.guard.trip(StopReason::Backend, self.ticks + 1, robot.model());
+            self.on_stop();
+        }
+        self.ticks += 1;
+        Ok(())
+    }
+
+    /// The law failed: an error without the safety layer, else a safe stop (the law reports
+    /// non-finite inputs; which input is found here).
+    #[cold]
+    #[inline(never)]
+    fn law_failed(
+        &mut self,
+        e: compliant_adapt::LawError,
+        robot: &mut dyn RobotBackend,
+    ) -> Result<(), TickError> {
+        if !self.guard.enabled {
+            return Err(e.into());
+        }
+        let finite = |v: &DVector<f64>| v.iter().all(|x| x.is_finite());
+        let signal = if finite(&self.x) && finite(&self.xd) && finite(&self.f_ext) {
+            if finite(&self.reference.x) && finite(&self.reference.xd) && finite(&self.f_d) {
+                Signal::Gain
+            } else {
+                Signal::Reference
+            }
+        } else {
+            Signal::State
+        };
+        self.stop_and_tick(StopReason::NonFinite { signal }, robot)
+    }
+
+    /// The controller failed: an error without the safety layer, else a safe stop.
+    #[cold]
+    #[inline(never)]
+    fn control_failed(
+        &mut self,
+        e: ControlError,
+        robot: &mut dyn RobotBackend,
+    ) -> Result<(), TickError> {
+        if !self.guard.enabled {
+            return Err(e.into());
+        }
+        let reason = match e {
+            ControlError::NonFinite { .. } => StopReason::NonFinite { signal: Signal::Torque },
+            _ => StopReason::Controller,
+        };
+        self.stop_and_tick(reason, robot)
+    }
+
+    /// Switch to the safe behaviour at this tick and do this tick with it.
+    #[cold]
+    #[inline(never)]
+    fn stop_and_tick(
+        &mut self,
+        reason: StopReason,
+        robot: &mut dyn RobotBackend,
+    ) -> Result<(), TickError> {
+        self.guard.trip(reason, self.ticks, robot.model());
+        self.on_stop();
+        self.safe_tick(robot)
+    }
+
+    /// Stiffness, damping and feedforward are off in the safe behaviour (the record shows 0).
+    fn on_stop(&mut self) {
+        self.imp.k_s.fill(0.0);
+        self.imp.k_d.fill(0.0);
+        self.imp.f.fill(0.0);
+        self.imp.w.fill(0.0);
+    }
+
+    /// A tick of the safe behaviour: the torque of `Guard::safe_torque`, recorded, applied.
+    #[cold]
+    #[inline(never)]
+    fn safe_tick(&mut self, robot: &mut dyn RobotBackend) -> Result<(), TickError> {
+        let (state, model) = (robot.state(), robot.model());
+        map_state(
+            self.space,
+            state,
+            model.tool_jacobian(),
+            &mut self.x,
+            &mut self.xd,
+            &mut self.f_ext,
+        );
+        self.guard.safe_torque(state, model, self.ticks, &mut self.tau);
+        let t = state.t;
+        if self.record.capacity() > 0 {
+            let imp = &self.imp;
+            self.record.push(
+                t,
+                self.reference.phase,
+                &RowParts {
+                    x: self.x.as_slice(),
+                    x_r: imp.x_r.as_slice(),
+                    xd: self.xd.as_slice(),
+                    f_ext: self.f_ext.as_slice(),
+                    f_d: self.f_d.as_slice(),
+                    k_s: imp.k_s.as_slice(),
+                    k_d: imp.k_d.as_slice(),
+                    f: imp.f.as_slice(),
+                    tau: self.tau.as_slice(),
+                    tank: self.guard.tank_level().unwrap_or(f64::NAN),
                 },
             );
         }
@@ -270,7 +438,24 @@ impl ControlLoop {
         Ok(())
     }
 
-    /// Run `ticks` ticks, stopping at the first error.
+    /// The safe stop of this rollout, if the loop has stopped (see `crate::safety`).
+    pub fn safe_stop(&self) -> Option<SafeStop> {
+        self.guard.stopped()
+    }
+
+    /// True once a safe stop's ramp is complete: the torque is the holding torque, and a runner
+    /// may end the rollout.
+    pub fn stop_settled(&self) -> bool {
+        self.guard.settled(self.ticks)
+    }
+
+    /// The energy tank's level \[J\] after the last tick, when the tank is on.
+    pub fn tank_level(&self) -> Option<f64> {
+        self.guard.tank_level()
+    }
+
+    /// Run `ticks` ticks, stopping at the first error (a safe stop is not an error: the ticks
+    /// after it apply the safe behaviour).
     ///
     /// # Errors
     /// The first [`TickError`], with the number of ticks done in [`ControlLoop::ticks`].
@@ -279,12 +464,6 @@ impl ControlLoop {
             self.tick(robot)?;
         }
         Ok(())
-    }
-
-    /// Whether the force profile and the law receive this tick's `g(s)` from the encoder
-    /// (`(force, law)`; see the type docs) instead of evaluating the basis themselves.
-    pub fn shares_basis(&self) -> (bool, bool) {
-        (self.share_force, self.share_law)
     }
 
     /// Ticks done since the last `begin`.
@@ -317,8 +496,8 @@ impl ControlLoop {
         self.law.as_mut()
     }
 
-    /// The trajectory encoder.
-    pub fn encoder(&self) -> &dyn TrajectoryEncoder {
+    /// The trajectory rollout.
+    pub fn encoder(&self) -> &dyn TrajectoryRollout {
         self.encoder.as_ref()
     }
 
@@ -342,7 +521,7 @@ impl ControlLoop {
         &self.tau
     }
 
-    /// Take the parts back (to reuse the encoders and law in another loop).
+    /// Take the parts back (to reuse the rollouts and law in another loop).
     pub fn into_parts(self) -> LoopParts {
         LoopParts {
             encoder: self.encoder,
@@ -398,6 +577,36 @@ fn map_joints<const N: usize>(
             + col[4] * w[4]
             + col[5] * w[5];
     }
+}
+
+/// The controller for `spec`, checked against the law's DOFs and the robot's step (the part of
+/// [`ControlLoop::new`] shared with [`ControlLoop::check`]).
+fn checked_controller(
+    config: &ControllerConfig,
+    spec: &RobotSpec,
+    law: &dyn AdaptationLaw,
+    safety: &SafetyConfig,
+) -> Result<(Controller, Guard), BuildError> {
+    let m0 = config.dofs_for(spec.dofs());
+    BuildError::check_len("robot.effort_limits", spec.dofs(), spec.effort_limits.len())?;
+    let (guard, effort) = Guard::new(safety, spec, m0)?;
+    if guard.has_tank() && law.regressor().is_none() {
+        return Err(BuildError::invalid(
+            "safety.tank",
+            format!("the law `{}` does not report its regressor, which the tank needs", law.name()),
+        ));
+    }
+    let limited;
+    let spec_c = if effort == spec.effort_limits {
+        spec
+    } else {
+        limited = RobotSpec { effort_limits: effort, ..spec.clone() };
+        &limited
+    };
+    let controller = config.build(spec_c).map_err(|e| prefix("controller", e))?;
+    BuildError::check_len("law (DOFs)", controller.dofs(), law.dofs())?;
+    BuildError::check_positive("robot.dt", spec.dt)?;
+    Ok((controller, guard))
 }
 
 fn prefix(p: &str, e: BuildError) -> BuildError {

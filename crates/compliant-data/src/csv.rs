@@ -268,8 +268,9 @@ pub fn load_demo_with(
     opt: &CsvOptions,
 ) -> Result<Demonstration, DataError> {
     let path = path.as_ref();
-    let bytes =
-        std::fs::read(path).map_err(|source| DataError::Io { path: path.to_path_buf(), source })?;
+    // At most 1 GiB (a 7-DOF demonstration of about ten hours at 1 kHz).
+    let bytes = compliant_core::read_bytes(path, 1 << 30)
+        .map_err(|source| DataError::Io { path: path.to_path_buf(), source })?;
     if bytes.starts_with(&[0xff, 0xfe]) || bytes.starts_with(&[0xfe, 0xff]) {
         return Err(DataError::Invalid {
             path: path.to_path_buf(),
@@ -386,7 +387,12 @@ pub fn parse_demo_with(
                 text: text.to_string(),
             })?;
             if !value.is_finite() {
-                return Err(DataError::NonFinite { path: path.clone(), line, column: c + 1, value });
+                return Err(DataError::NonFinite {
+                    path: path.clone(),
+                    line,
+                    column: c + 1,
+                    value,
+                });
             }
             Ok(value)
         };
@@ -518,7 +524,12 @@ fn plain_layout(
 }
 
 /// The DOFs in the caller's order; a missing one is an error.
-fn reorder(layout: Layout, wanted: &[String], path: &Path, line: usize) -> Result<Layout, DataError> {
+fn reorder(
+    layout: Layout,
+    wanted: &[String],
+    path: &Path,
+    line: usize,
+) -> Result<Layout, DataError> {
     let mut out = Layout { dofs: Vec::new(), time: layout.time, position: vec![], force: vec![] };
     for w in wanted {
         let Some(j) = layout.dofs.iter().position(|d| d == w) else {
@@ -658,8 +669,7 @@ impl Decimal {
             return None;
         }
         let digits = format!("{int}{frac}");
-        if !digits.bytes().all(|b| b.is_ascii_digit())
-            || digits.trim_start_matches('0').len() > 36
+        if !digits.bytes().all(|b| b.is_ascii_digit()) || digits.trim_start_matches('0').len() > 36
         {
             return None;
         }
@@ -715,8 +725,8 @@ pub fn format_demo(demo: &Demonstration) -> String {
     s
 }
 
-/// Write a demonstration as CSV to `path` (through a temporary file and a rename, so a failed
-/// write leaves no partial file).
+/// Write a demonstration as CSV to `path` atomically ([`crate::atomic`]: a failed write leaves
+/// no partial file and the old one as it was).
 ///
 /// # Errors
 /// [`DataError::Io`] when the file cannot be written, [`DataError::Invalid`] when a DOF name is
@@ -729,11 +739,8 @@ pub fn write_demo(path: impl AsRef<Path>, demo: &Demonstration) -> Result<(), Da
             reason: format!("DOF `{d}` is not a known column name ({})", KNOWN_DOFS.join(", ")),
         });
     }
-    let io = |source| DataError::Io { path: path.to_path_buf(), source };
-    let file_name = path.file_name().map(|f| f.to_string_lossy().into_owned()).unwrap_or_default();
-    let tmp = path.with_file_name(format!(".{file_name}.tmp"));
-    std::fs::write(&tmp, format_demo(demo)).map_err(io)?;
-    std::fs::rename(&tmp, path).map_err(io)
+    crate::atomic::write_atomic(path, format_demo(demo).as_bytes())
+        .map_err(|source| DataError::Io { path: path.to_path_buf(), source })
 }
 
 #[cfg(test)]

@@ -109,9 +109,10 @@ fn hanzi(path: &Path, text: &str, ch: Option<char>) -> Result<Strokes, DataError
         }
         let v: serde_json::Value = serde_json::from_str(line)
             .map_err(|e| invalid(path, format!("line {}: not JSON: {e}", i + 1)))?;
-        let c = v.get("character").and_then(|c| c.as_str()).ok_or_else(|| {
-            invalid(path, format!("line {}: no string field `character`", i + 1))
-        })?;
+        let c = v
+            .get("character")
+            .and_then(|c| c.as_str())
+            .ok_or_else(|| invalid(path, format!("line {}: no string field `character`", i + 1)))?;
         if c.chars().next() == Some(want) && c.chars().count() == 1 {
             return medians(path, i + 1, &v);
         }
@@ -155,7 +156,11 @@ fn is_hershey_line(line: &str) -> bool {
 }
 
 /// One Hershey glyph line: `(left, right, strokes)` in font units, y up.
-fn hershey_glyph(path: &Path, line_no: usize, line: &str) -> Result<(f64, f64, Strokes), DataError> {
+fn hershey_glyph(
+    path: &Path,
+    line_no: usize,
+    line: &str,
+) -> Result<(f64, f64, Strokes), DataError> {
     let bad = |what: String| invalid(path, format!("line {line_no}: {what}"));
     let b = line.trim_end_matches(['\r', '\n']).as_bytes();
     if !is_hershey_line(line) {
@@ -266,7 +271,11 @@ pub fn text_strokes(
             let (left, right, strokes) = hershey_glyph(font_path, no + 1, line)?;
             for s in strokes {
                 // Font y is up after the flip; the baseline is at font y = -9 (flipped +9).
-                out.push(s.iter().map(|p| [cursor + (p[0] - left) * unit, (p[1] + 9.0) * unit]).collect());
+                out.push(
+                    s.iter()
+                        .map(|p| [cursor + (p[0] - left) * unit, (p[1] + 9.0) * unit])
+                        .collect(),
+                );
             }
             cursor += (right - left) * unit;
         } else {
@@ -283,7 +292,9 @@ pub fn text_strokes(
             let em = 1.4 * size / 1024.0;
             for s in strokes {
                 out.push(
-                    s.iter().map(|p| [cursor + p[0] * em, (p[1] + 124.0) * em - 0.2 * size]).collect(),
+                    s.iter()
+                        .map(|p| [cursor + p[0] * em, (p[1] + 124.0) * em - 0.2 * size])
+                        .collect(),
                 );
             }
             cursor += 1024.0 * em;
@@ -306,7 +317,8 @@ mod tests {
         assert_eq!(s.len(), 2);
         assert_eq!(s[0], vec![[0.0, 12.0], [0.0, -2.0]]);
         assert_eq!(s[1][0], [0.0, -7.0]);
-        let e = parse_strokes(Path::new("x.jhf"), "  714  8MWRFRT RRYQZR[SZRY\n", None).unwrap_err();
+        let e =
+            parse_strokes(Path::new("x.jhf"), "  714  8MWRFRT RRYQZR[SZRY\n", None).unwrap_err();
         assert!(e.to_string().contains("x.jhf: line 1: the count says 8"), "{e}");
     }
 
@@ -319,9 +331,10 @@ mod tests {
         }
         // 'H' in rowmans: capital height 21 units = size, baseline at 0.
         let h = text_strokes("H", "rowmans", 0.021, None).unwrap();
-        let (lo, hi) = h.iter().flatten().fold((f64::INFINITY, f64::NEG_INFINITY), |(l, u), p| {
-            (l.min(p[1]), u.max(p[1]))
-        });
+        let (lo, hi) = h
+            .iter()
+            .flatten()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, u), p| (l.min(p[1]), u.max(p[1])));
         assert!(lo.abs() < 1e-15 && (hi - 0.021).abs() < 1e-15, "{lo} {hi}");
     }
 

@@ -509,6 +509,19 @@ pub trait RobotBackend: Send {
 
     /// Short name of the implementation.
     fn name(&self) -> &'static str;
+
+    /// Names of the backend's own per-tick signals (for example `ball_x` of a ball in flight,
+    /// `field_y` of an applied force field), fixed when the backend is built. The runner calls
+    /// this once and records [`RobotBackend::signals`] beside the controller's columns.
+    fn signal_names(&self) -> Vec<String> {
+        Vec::new()
+    }
+
+    /// Current values of the signals named by [`RobotBackend::signal_names`], in that order,
+    /// for the state after the last step (or reset). On the control path: no allocation.
+    fn signals(&self) -> &[f64] {
+        &[]
+    }
 }
 
 /// What a backend needs to be built.
@@ -518,6 +531,11 @@ pub struct BackendContext {
     pub seed: u64,
     /// Directory against which relative file paths in the config are resolved.
     pub base_dir: std::path::PathBuf,
+    /// Where the demonstrated path starts \[m, world\], when the demonstration is a tutor path
+    /// (the runner fills it for a trial's backend; `None` otherwise). A scene that places the
+    /// tool at a start point (the whiteboard) uses it when its own `start` is not given, so a
+    /// reproduction starts where the demonstration did.
+    pub path_start: Option<[f64; 3]>,
 }
 
 /// Configuration of a backend and its scene, selected by `type = "..."` in TOML.

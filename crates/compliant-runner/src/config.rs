@@ -69,6 +69,10 @@ pub struct ExperimentConfig {
     /// The controller of eqs 2-6.
     #[serde(default)]
     pub controller: compliant_control::ControllerConfig,
+    /// The safety layer of the control tick: limits, safe stop, energy tank (on by default;
+    /// see `compliant_control::SafetyConfig` and docs/safety.md).
+    #[serde(default)]
+    pub safety: compliant_control::SafetyConfig,
     /// What is measured.
     #[serde(default)]
     pub metrics: MetricsConfig,
@@ -233,6 +237,71 @@ pub enum TutorPath {
         #[serde(default = "speed")]
         speed: f64,
     },
+    /// Your own glyph from a stroke file (relative to the config file): a Make Me a Hanzi
+    /// per-character JSON or `graphics.txt` (the stroke medians), or Hershey glyph lines
+    /// (`compliant_data::glyphfile`). Sized, timed and lifted exactly like `glyph`.
+    Strokes {
+        /// The stroke file.
+        file: PathBuf,
+        /// The character to take from a file of several (`graphics.txt`, a Hershey font).
+        #[serde(default, rename = "char", skip_serializing_if = "Option::is_none")]
+        character: Option<String>,
+        /// Larger side of the glyph's box on the board \[m\]. Default 0.1.
+        #[serde(default = "glyph_size")]
+        size: f64,
+        /// Board point where the glyph's box is centred \[m, world\].
+        origin: [f64; 3],
+        /// Board axis of the glyph's horizontal direction \[world, unit\].
+        #[serde(default = "axis_x")]
+        u: [f64; 3],
+        /// Board axis of the glyph's vertical direction \[world, unit\].
+        #[serde(default = "axis_z")]
+        v: [f64; 3],
+        /// Pen-up lift away from the board between strokes \[m\], along `u x v`. Default 0.01.
+        #[serde(default = "lift")]
+        lift: f64,
+        /// Writing speed \[m/s\] on the board. Default 0.05.
+        #[serde(default = "speed")]
+        speed: f64,
+    },
+    /// A short text laid out on the board in an embedded Hershey font, the characters side by
+    /// side (`compliant_data::glyphfile::text_strokes`); characters outside printable ASCII come
+    /// from a Make Me a Hanzi `file`.
+    Text {
+        /// The text.
+        chars: String,
+        /// `rowmans` (Roman Simplex) or `cursive`. Default `rowmans`.
+        #[serde(default = "font")]
+        font: String,
+        /// Make Me a Hanzi file (`graphics.txt`, or a per-character file for a one-character
+        /// text) for the characters outside printable ASCII, relative to the config file.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        file: Option<PathBuf>,
+        /// Height of a capital letter or digit \[m\]. Default 0.05.
+        #[serde(default = "text_size")]
+        size: f64,
+        /// Board point where the text's box is centred \[m, world\].
+        origin: [f64; 3],
+        /// Board axis of the writing direction \[world, unit\].
+        #[serde(default = "axis_x")]
+        u: [f64; 3],
+        /// Board axis pointing up \[world, unit\].
+        #[serde(default = "axis_z")]
+        v: [f64; 3],
+        /// Pen-up lift away from the board between strokes \[m\], along `u x v`. Default 0.01.
+        #[serde(default = "lift")]
+        lift: f64,
+        /// Writing speed \[m/s\] on the board. Default 0.05.
+        #[serde(default = "speed")]
+        speed: f64,
+    },
+}
+
+fn font() -> String {
+    "rowmans".into()
+}
+fn text_size() -> f64 {
+    0.05
 }
 
 fn glyph_size() -> f64 {
@@ -372,7 +441,11 @@ impl ExperimentFile {
             let doc = Document::override_arg(s)?;
             for k in FILE_KEYS {
                 if doc.table.contains_key(k) {
-                    return Err(err_at(&doc, &KeyPath::parse(k), "cannot be set on the command line"));
+                    return Err(err_at(
+                        &doc,
+                        &KeyPath::parse(k),
+                        "cannot be set on the command line",
+                    ));
                 }
             }
             merge(&mut file.base, &doc.table);
@@ -575,22 +648,9 @@ impl ExperimentFile {
     /// An error about the value at `path` in condition `i`'s merged config: finds the file and
     /// line where that value was written (the condition's override first, then the base).
     pub fn locate(&self, i: usize, path: &KeyPath, message: &str) -> ConfigError {
-        // An unknown key inside a typetag table is reported on the table; point at the key.
-        let mut path = path.clone();
-        if let Some(rest) = message.strip_prefix("unknown field `")
-            && let Some(end) = rest.find('`')
-            && path.0.last() != Some(&Seg::Key(rest[..end].to_string()))
-        {
-            path = path.key(&rest[..end]);
-        }
-        // An unknown enum value inside a typetag table (`reference_force = "sensd"`) is also
-        // reported on the table: point at the key that holds that string.
-        if let Some(rest) = message.strip_prefix("unknown variant `")
-            && let Some(end) = rest.find('`')
-            && let Some(key) = key_holding(&self.table(i), &path, &rest[..end])
-        {
-            path = path.key(&key);
-        }
+        // Inside a plugin table or an untagged value the error is reported on the table:
+        // point at the key the message names (an unknown field, a bad value).
+        let path = crate::document::refine_path(&self.table(i), path, message);
         let cond = &self.conditions[i];
         let message = &if self.conditions.len() > 1 || !cond.overrides.is_empty() {
             format!("{message} (condition `{}`)", cond.name)
@@ -648,19 +708,6 @@ impl ExperimentFile {
     pub fn base_dir(&self) -> PathBuf {
         self.docs[0].path.parent().map(Path::to_path_buf).unwrap_or_default()
     }
-}
-
-/// The key of the table at `path` in `table` whose value is the string `value` (the first in
-/// key order), if `path` leads to a table and one key holds it.
-fn key_holding(table: &Table, path: &KeyPath, value: &str) -> Option<String> {
-    let mut cur = table;
-    for seg in &path.0 {
-        cur = match seg {
-            Seg::Key(k) => cur.get(k)?.as_table()?,
-            Seg::Index(_) => return None,
-        };
-    }
-    cur.iter().find(|(_, v)| v.as_str() == Some(value)).map(|(k, _)| k.clone())
 }
 
 fn err_at(d: &Document, path: &KeyPath, message: &str) -> ConfigError {

@@ -73,6 +73,7 @@ impl Experiment {
         let mut configs = Vec::new();
         let mut trials = Vec::new();
         for i in 0..file.conditions.len() {
+            alpha_written_once(&file, i)?;
             let c = file.resolve(i)?;
             validate_top(&file, i, &c)?;
             for &seed in &c.seeds {
@@ -95,6 +96,88 @@ impl Experiment {
     }
 }
 
+/// The most ticks of a trial, and samples of a generated demonstration: 4 million (about an
+/// hour at 1 kHz; the per-tick record of a 7-joint arm is then about 1 GB).
+pub const MAX_TICKS: f64 = 4.0e6;
+
+impl Experiment {
+    /// Read every demonstration file the conditions name (`demo.source = "csv"`) and check it
+    /// against the condition's control space, as the demonstration phase will: a missing or
+    /// malformed CSV, or one whose DOFs are not the controller's, fails here and not in `run`.
+    ///
+    /// # Errors
+    /// The first unusable file (exit code 3), naming the file, line and column, and the
+    /// condition and key that names the file.
+    pub fn check_inputs(&self) -> anyhow::Result<()> {
+        use crate::exit::{ExitCode, ResultExt, with_code};
+        let mut seen: Vec<(PathBuf, Vec<String>)> = Vec::new();
+        for (i, c) in self.configs.iter().enumerate() {
+            if let DemoConfig::Tutor { .. } = &c.demo {
+                // A stroke file is read (and the path sampled) here, as the run will.
+                crate::demo::path_start(c, &self.file.base_dir()).map_err(|e| {
+                    e.context(format!("`demo.path` of condition `{}`", self.condition(i).name))
+                })?;
+                continue;
+            }
+            let DemoConfig::Csv { files, columns, delimiter, time_unit } = &c.demo else {
+                continue;
+            };
+            let dofs = match c.controller.space {
+                ControlSpace::Task => dof_names(ControlSpace::Task, &[]),
+                ControlSpace::Joint => {
+                    let ctx = compliant_robot::BackendContext {
+                        seed: 0,
+                        base_dir: self.file.base_dir(),
+                        ..Default::default()
+                    };
+                    let b = c
+                        .backend
+                        .build(&ctx)
+                        .map_err(|e| anyhow!(self.file.build_error(i, "backend", &e)))?;
+                    dof_names(ControlSpace::Joint, &b.spec().joints)
+                }
+            };
+            for (k, f) in files.iter().enumerate() {
+                let p = self.file.base_dir().join(f);
+                if seen.iter().any(|(q, d)| *q == p && *d == dofs) {
+                    continue;
+                }
+                let at = |e: anyhow::Error| {
+                    e.context(format!(
+                        "`demo.files[{k}]` of condition `{}`",
+                        self.condition(i).name
+                    ))
+                };
+                let opt = crate::config::csv_options(
+                    columns,
+                    delimiter.as_deref(),
+                    time_unit.as_deref(),
+                    Some(dofs.clone()),
+                )
+                .map_err(|(k, m)| anyhow!("demo.{k}: {m}"))?;
+                let d = compliant_data::load_demo_with(&p, &opt)
+                    .exit_code(ExitCode::Data)
+                    .map_err(at)?;
+                if d.dofs != dofs {
+                    return Err(at(with_code(
+                        ExitCode::Data,
+                        anyhow!(
+                            "{}: DOFs {:?} (the header's columns), but the controller's {:?} \
+                             space has {:?}",
+                            p.display(),
+                            d.dofs,
+                            c.controller.space,
+                            dofs
+                        ),
+                    )));
+                }
+                seen.push((p, dofs.clone()));
+            }
+        }
+        Ok(())
+    }
+}
+
 fn validate_top(file: &ExperimentFile, i: usize, c: &ExperimentConfig) -> Result<(), ConfigError> {
     use crate::document::KeyPath;
     let bad = |k: &str, m: &str| Err(file.locate(i, &KeyPath::parse(k), m));
@@ -107,8 +190,17 @@ fn validate_top(file: &ExperimentFile, i: usize, c: &ExperimentConfig) -> Result
             &format!("must be a positive number of seconds, got {}", c.duration),
         );
     }
-    if c.duration / c.dt > 5.0e7 {
-        return bad("duration", "more than 5e7 ticks");
+    // Sizes are checked before anything is allocated (the per-tick record holds every tick).
+    let ticks = c.duration / c.dt;
+    if ticks > MAX_TICKS {
+        return bad(
+            "duration",
+            &format!(
+                "{} s at dt = {} s is {ticks:.3e} ticks; at most {MAX_TICKS:.0e} per trial \
+                 (about an hour at 1 kHz)",
+                c.duration, c.dt
+            ),
+        );
     }
     if c.seeds.is_empty() {
         return bad("seeds", "needs at least one seed");
@@ -123,9 +215,62 @@ fn validate_top(file: &ExperimentFile, i: usize, c: &ExperimentConfig) -> Result
         return bad("metrics.force_window", "must be at least 1");
     }
     match &c.demo {
-        DemoConfig::Tutor { count, press_force, path, .. } => {
-            if *count == 0 {
-                return bad("demo.count", "must be at least 1");
+        DemoConfig::Tutor { count, press_force, path, dt, .. } => {
+            if *count == 0 || *count > 1000 {
+                return bad("demo.count", &format!("must be in 1..=1000, got {count}"));
+            }
+            let demo_dt = dt.unwrap_or(c.dt);
+            if !(demo_dt.is_finite() && demo_dt > 0.0) {
+                return bad(
+                    "demo.dt",
+                    &format!("must be a positive number of seconds, got {demo_dt}"),
+                );
+            }
+            match path {
+                TutorPath::Line { duration, .. } if duration / demo_dt > MAX_TICKS => {
+                    return bad(
+                        "demo.path.duration",
+                        &format!("{duration} s is more than {MAX_TICKS:.0e} samples"),
+                    );
+                }
+                TutorPath::Glyph { size, speed, .. }
+                | TutorPath::Strokes { size, speed, .. }
+                | TutorPath::Text { size, speed, .. } => {
+                    let glyphs = match path {
+                        TutorPath::Text { chars, .. } => chars.chars().count(),
+                        _ => 1,
+                    };
+                    if let TutorPath::Text { chars, .. } = path
+                        && (chars.trim().is_empty() || glyphs > 40)
+                    {
+                        return bad(
+                            "demo.path.chars",
+                            &format!("must hold 1 to 40 characters, got {glyphs}"),
+                        );
+                    }
+                    if let TutorPath::Strokes { character: Some(ch), .. } = path
+                        && ch.chars().count() != 1
+                    {
+                        return bad(
+                            "demo.path.char",
+                            &format!("must be one character, got `{ch}`"),
+                        );
+                    }
+                    if !(size.is_finite() && *size > 0.0) {
+                        return bad("demo.path.size", &format!("must be positive, got {size}"));
+                    }
+                    if !(speed.is_finite() && *speed > 0.0) {
+                        return bad("demo.path.speed", &format!("must be positive, got {speed}"));
+                    }
+                    // A glyph's pen path is at most ~50 heights long.
+                    if 50.0 * glyphs as f64 * size / speed / demo_dt > MAX_TICKS {
+                        return bad(
+                            "demo.path.speed",
+                            &format!("{speed} m/s is too slow: more than {MAX_TICKS:.0e} samples"),
+                        );
+                    }
+                }
+                _ => {}
             }
             if !(press_force.is_finite() && *press_force >= 0.0) {
                 return bad("demo.press_force", &format!("must be >= 0, got {press_force}"));
@@ -138,6 +283,12 @@ fn validate_top(file: &ExperimentFile, i: usize, c: &ExperimentConfig) -> Result
         }
         DemoConfig::Hold { duration } if !(duration.is_finite() && *duration > 0.0) => {
             return bad("demo.duration", &format!("must be positive, got {duration}"));
+        }
+        DemoConfig::Hold { duration } if duration / c.dt > MAX_TICKS => {
+            return bad(
+                "demo.duration",
+                &format!("{duration} s is more than {MAX_TICKS:.0e} samples at dt = {} s", c.dt),
+            );
         }
         DemoConfig::Csv { files, .. } if files.is_empty() => {
             return bad("demo.files", "needs at least one file");
@@ -156,6 +307,45 @@ fn validate_top(file: &ExperimentFile, i: usize, c: &ExperimentConfig) -> Result
         _ => {}
     }
     Ok(())
+}
+
+/// The paper's single `alpha` (eqs 4-5 and 11) is the controller's `controller.alpha_track`;
+/// the law gets it from there (`LawContext`). A `law.alpha_track` left from the configs that
+/// wrote it twice is accepted only when it equals the controller's (its default, 30, when
+/// `[controller]` does not set it): with another value the controller and the law would use two
+/// alphas without a word. Checked on the merged table, before the typed config, so the message
+/// names both keys whatever the law's own fields are.
+fn alpha_written_once(file: &ExperimentFile, i: usize) -> Result<(), ConfigError> {
+    use crate::document::KeyPath;
+    let table = file.table(i);
+    let number = |t: &str| {
+        let v = table.get(t)?.as_table()?.get("alpha_track")?;
+        v.as_float().or_else(|| v.as_integer().map(|n| n as f64))
+    };
+    let Some(law) = number("law") else { return Ok(()) };
+    let (controller, written) = match number("controller") {
+        Some(a) => (a, true),
+        None => (compliant_control::ControllerConfig::default().alpha_track, false),
+    };
+    if law == controller {
+        return Ok(());
+    }
+    let ctl = KeyPath::parse("controller.alpha_track");
+    let at = if written {
+        let e = file.locate(i, &ctl, "");
+        let line = e.line.map(|l| format!(":{l}")).unwrap_or_default();
+        format!("{}{line}", e.file.display())
+    } else {
+        "its default".to_string()
+    };
+    Err(file.locate(
+        i,
+        &KeyPath::parse("law.alpha_track"),
+        &format!(
+            "is {law} but `controller.alpha_track` is {controller} ({at}): alpha is written once, \
+             in [controller], and the law uses the controller's; remove `law.alpha_track`"
+        ),
+    ))
 }
 
 /// DOF names of a control space: `x, y, z` in task space, the joint names in joint space.
@@ -183,5 +373,6 @@ pub fn trial_context(exp: &Experiment, t: &TrialSpec) -> String {
 pub fn load_checked(path: &Path) -> anyhow::Result<Experiment> {
     let exp = Experiment::load(path).map_err(|e| anyhow!(e))?;
     exp.check().map_err(|e| anyhow!(e))?;
+    exp.check_inputs()?;
     Ok(exp)
 }

@@ -71,7 +71,7 @@ pub fn learn_skill(exp: &Experiment, i: usize) -> anyhow::Result<LearnedSkill> {
     let base_dir = exp.file.base_dir();
     let mut backend = exp
         .base_backend
-        .build(&BackendContext { seed: 0, base_dir: base_dir.clone() })
+        .build(&BackendContext { seed: 0, base_dir: base_dir.clone(), ..Default::default() })
         .map_err(|e| anyhow!(exp.file.build_error(i, "backend", &e)))?;
     let joints = backend.spec().joints.clone();
     let dofs = dof_names(c.controller.space, &joints);

@@ -1,16 +1,13 @@
 //! The runtime biomimetic law.
 
-use std::sync::Arc;
-
 use compliant_adapt::{
     AdaptationLaw, Impedance, LawContext, LawError, LawInput, LearnedProfiles, ResolvedRegressor,
     check_finite,
 };
-use compliant_basis::Basis;
 use compliant_core::BuildError;
 use nalgebra::{DMatrix, DVector};
 
-use crate::config::{BiomimeticConfig, Coupling, Form, Matrix, ReferenceForce, Update};
+use crate::config::{BiomimeticConfig, Coupling, Forget, Form, Matrix, ReferenceForce, Update};
 use crate::lanes::{
     self, Q3, Rule, V4, all_finite, bound, first_non_finite, lanes, q3, select, splat,
 };
@@ -19,7 +16,14 @@ use crate::lanes::{
 /// `k + h q (drive - beta k)`, with `h` the step \[s\] and `q` the rate \[1/s\].
 #[inline]
 pub fn trajectory_step(k: f64, drive: f64, q: f64, beta: f64, h: f64) -> f64 {
-    k + h * q * (drive - beta * k)
+    trajectory_step_to(k, 0.0, drive, q, beta, h)
+}
+
+/// [`trajectory_step`] with forgetting towards `rest` instead of zero ([`crate::Forget`]):
+/// `k + h q (drive - beta (k - rest))` (`rest = 0` gives the same bits as eqs 11-13).
+#[inline]
+pub fn trajectory_step_to(k: f64, rest: f64, drive: f64, q: f64, beta: f64, h: f64) -> f64 {
+    k + h * q * (drive - beta * (k - rest))
 }
 
 /// The parametric update of one profile row `theta` towards the target `omega` at the basis
@@ -190,6 +194,12 @@ struct BlockParams {
     q_d: V4,
     q_f: V4,
     q_r: V4,
+    /// `beta` per DOF.
+    beta: V4,
+    /// What the forgetting pulls `K_S`, `K_D`, `F` towards (zero, or the initial values).
+    rest_s: V4,
+    rest_d: V4,
+    rest_f: V4,
     /// Bounds of `K_S` and `K_D`.
     ks_lo: V4,
     ks_hi: V4,
@@ -307,8 +317,12 @@ pub struct Biomimetic {
     q_d: Vec<f64>,
     q_f: Vec<f64>,
     q_r: Vec<f64>,
-    beta: f64,
+    beta: Vec<f64>,
     alpha: f64,
+    // Forgetting targets of K_S, K_D, F per DOF (zeros, or the initial values).
+    rest_s: Vec<f64>,
+    rest_d: Vec<f64>,
+    rest_f: Vec<f64>,
     k_s_min: Vec<f64>,
     k_s_max: Vec<f64>,
     k_d_min: Vec<f64>,
@@ -325,7 +339,6 @@ pub struct Biomimetic {
     // `reference_force = "sensed"`: eq 15 on f_ext, eq 18 with the passive slope -K_S.
     sensed: bool,
     coupling: Coupling,
-    basis: Arc<dyn Basis>,
     k_s0: DVector<f64>,
     k_d0: DVector<f64>,
     f0: DVector<f64>,
@@ -337,7 +350,8 @@ pub struct Biomimetic {
     // basis n for the four DOFs 4b..4b+4 of block b (module `lanes`), so one pass over g serves
     // the three profiles of four DOFs. Padding lanes hold [1, 0, 0].
     theta: Vec<Q3>,
-    g: Vec<f64>,
+    // N, the number of basis functions of the parametric profiles (0 for the trajectory form).
+    n: usize,
     // paper_exact: 1 / (1 - sum_{j!=n} g_j) per basis where that denominator >= exact_guard,
     // else 0 (the weight is not updated).
     rden: Vec<f64>,
@@ -381,25 +395,25 @@ impl Biomimetic {
         }
         BuildError::check_len("start", m, ctx.start.len())?;
         BuildError::check_positive("dt", ctx.dt)?;
-        let q_s = c.q_s.expand_non_negative("q_s", m)?;
-        let q_d = c.q_d.expand_non_negative("q_d", m)?;
-        let q_f = c.q_f.expand_non_negative("q_f", m)?;
-        let q_r = c.q_r.expand_non_negative("q_r", m)?;
-        BuildError::check_non_negative("beta_forget", c.beta_forget)?;
-        BuildError::check_positive("alpha_track", c.alpha_track)?;
+        let gains = c.gains(m)?;
+        let (q_s, q_d, q_f, q_r, beta) = (gains.q_s, gains.q_d, gains.q_f, gains.q_r, gains.beta);
         if c.update_period == 0 {
             return Err(BuildError::invalid("update_period", "must be >= 1"));
         }
         let h = ctx.dt * c.update_period as f64;
         for (name, q) in [("q_s", &q_s), ("q_d", &q_d), ("q_f", &q_f), ("q_r", &q_r)] {
-            if let Some(v) = q.iter().find(|v| h * **v * c.beta_forget >= 1.0) {
+            if let Some((v, b)) = q.iter().zip(&beta).find(|(v, b)| h * **v * **b >= 1.0) {
                 return Err(BuildError::invalid(
-                    name,
+                    if c.design.is_some() && name != "q_f" && name != "q_r" {
+                        "design"
+                    } else {
+                        name
+                    },
                     format!(
                         "dt * update_period * {name} * beta_forget = {} >= 1: the forgetting \
                          step is not a contraction (gains are rates [1/s]: did you give a \
-                         per-tick gain or dt in ms?)",
-                        h * v * c.beta_forget
+                         per-tick gain or dt in ms? with `design`: a time constant below dt?)",
+                        h * v * b
                     ),
                 ));
             }
@@ -412,6 +426,11 @@ impl Biomimetic {
         let k_d_min = c.k_d_min.expand("k_d_min", m)?;
         let k_d_max = c.k_d_max.expand("k_d_max", m)?;
         let reference_on = q_r.iter().any(|v| *v > 0.0);
+        let initial = c.forget == Forget::Initial;
+        let rest = |v: &DVector<f64>| -> Vec<f64> {
+            if initial { v.as_slice().to_vec() } else { vec![0.0; m] }
+        };
+        let (rest_s, rest_d, rest_f) = (rest(&k_s0), rest(&k_d0), rest(&f0));
         for i in 0..m {
             if k_s_min[i] > k_s_max[i] {
                 return Err(BuildError::invalid(
@@ -477,10 +496,14 @@ impl Biomimetic {
                 let at = |v: &[f64], pad: f64| lanes(|l| lane(v, 4 * b + l, pad));
                 let inf = vec![f64::INFINITY; m];
                 BlockParams {
-                    q_s: at(q_s.as_slice(), 0.0),
-                    q_d: at(q_d.as_slice(), 0.0),
-                    q_f: at(q_f.as_slice(), 0.0),
-                    q_r: at(q_r.as_slice(), 0.0),
+                    q_s: at(&q_s, 0.0),
+                    q_d: at(&q_d, 0.0),
+                    q_f: at(&q_f, 0.0),
+                    q_r: at(&q_r, 0.0),
+                    beta: at(&beta, 0.0),
+                    rest_s: at(&rest_s, 0.0),
+                    rest_d: at(&rest_d, 0.0),
+                    rest_f: at(&rest_f, 0.0),
                     ks_lo: at(k_s_min.as_slice(), 1.0),
                     ks_hi: at(k_s_max.as_slice(), 1.0),
                     kd_lo: at(k_d_min.as_slice(), 0.0),
@@ -496,12 +519,15 @@ impl Biomimetic {
             form: c.form,
             update: c.update,
             full: c.form == Form::Trajectory && c.matrix == Matrix::Full,
-            q_s: q_s.as_slice().to_vec(),
-            q_d: q_d.as_slice().to_vec(),
-            q_f: q_f.as_slice().to_vec(),
-            q_r: q_r.as_slice().to_vec(),
-            beta: c.beta_forget,
+            q_s,
+            q_d,
+            q_f,
+            q_r,
+            beta,
             alpha: c.alpha_track,
+            rest_s,
+            rest_d,
+            rest_f,
             k_s_min: k_s_min.as_slice().to_vec(),
             k_s_max: k_s_max.as_slice().to_vec(),
             k_d_min: k_d_min.as_slice().to_vec(),
@@ -517,13 +543,12 @@ impl Biomimetic {
             reference_on,
             sensed: c.reference_force == ReferenceForce::Sensed,
             coupling: c.coupling,
-            basis: ctx.basis.clone(),
             k_s0,
             k_d0,
             f0,
             theta: vec![[[1.0; 4], [0.0; 4], [0.0; 4]]; nb * m.div_ceil(4)],
             blocks,
-            g: vec![0.0; nb],
+            n: nb,
             rden: vec![0.0; nb],
             k_s: DMatrix::zeros(m, m),
             k_d: DMatrix::zeros(m, m),
@@ -549,7 +574,7 @@ impl Biomimetic {
 
     /// Number of basis functions `N` (0 for the trajectory form).
     pub fn basis_len(&self) -> usize {
-        self.g.len()
+        self.n
     }
 
     /// The accumulated reference correction `Delta x_r` (eq 18) per DOF.
@@ -586,7 +611,7 @@ impl Biomimetic {
     /// Profile `q` (0: K_S, 1: K_D, 2: F) of DOF `dof`.
     fn weights(&self, dof: usize, q: usize) -> impl ExactSizeIterator<Item = f64> + '_ {
         assert!(dof < self.m, "DOF {dof} of {}", self.m);
-        let n = self.g.len();
+        let n = self.n;
         let (b, l) = (dof / 4, dof % 4);
         self.theta[b * n..(b + 1) * n].iter().map(move |w| w[q][l])
     }
@@ -631,9 +656,10 @@ impl Biomimetic {
         } else {
             (s.x[i] - xr, s.xd[i] - xdr)
         };
-        let om1 = trajectory_step(ks, eps * xs, self.q_s[i], self.beta, h)
+        let beta = self.beta[i];
+        let om1 = trajectory_step_to(ks, self.rest_s[i], eps * xs, self.q_s[i], beta, h)
             .clamp(self.k_s_min[i], self.k_s_max[i]);
-        let om2 = trajectory_step(kd, eps * xds, self.q_d[i], self.beta, h)
+        let om2 = trajectory_step_to(kd, self.rest_d[i], eps * xds, self.q_d[i], beta, h)
             .clamp(self.k_d_min[i], self.k_d_max[i]);
         let xro = xr - self.origin[i];
         let mut xidot = 0.0;
@@ -647,7 +673,14 @@ impl Biomimetic {
             xidot = self.q_r[i] * (s.f_d[i] - force);
         }
         // eq 19 (coupling term per `coupling`).
-        let om3 = trajectory_step(f, eps + self.coupled(i, xidot, h), self.q_f[i], self.beta, h);
+        let om3 = trajectory_step_to(
+            f,
+            self.rest_f[i],
+            eps + self.coupled(i, xidot, h),
+            self.q_f[i],
+            beta,
+            h,
+        );
         let finite = om1.is_finite() && om2.is_finite() && om3.is_finite() && xidot.is_finite();
         DofStep { ks, kd, omega: [om1, om2, om3, 0.0], xidot, xro, xdr, finite }
     }
@@ -716,17 +749,15 @@ impl Biomimetic {
     fn step_parametric<const V: u8>(
         &mut self,
         input: &LawInput<'_>,
-        shared_g: Option<&[f64]>,
         out: &mut Impedance,
         update: bool,
         h: f64,
     ) -> Result<(), LawError> {
-        let (n, m) = (self.g.len(), self.m);
+        let (n, m) = (self.n, self.m);
         let (active, guard) = (self.active, self.guard);
         let tk = TickConsts {
             h,
             alpha: self.alpha,
-            beta: self.beta,
             update,
             // With an update every tick no later tick reads the updated theta^T g back without
             // recomputing it, so the new value is the old one plus the change of the changing
@@ -739,17 +770,9 @@ impl Biomimetic {
             coupling: self.coupling,
             limited: self.rate_limit.is_some() || self.offset_limit.is_some(),
         };
-        let Self { theta, g: own_g, rden, blocks, xi, dx_r, ks_d, kd_d, f, basis, .. } = self;
-        let g: &[f64] = match shared_g {
-            // g(input.phase) of this law's own basis object, evaluated once by the control
-            // tick (`AdaptationLaw::step_with`): the same values, bit for bit, read in place
-            // (`self.g` is only this tick's scratch).
-            Some(g) => &g[..n],
-            None => {
-                basis.eval(input.phase, own_g);
-                own_g
-            }
-        };
+        let Self { theta, rden, blocks, xi, dx_r, ks_d, kd_d, f, .. } = self;
+        // g(input.phase), evaluated once per tick by the trajectory rollout.
+        let g: &[f64] = &input.g[..n];
         let lo = g.iter().position(|v| *v != 0.0).unwrap_or(n);
         let hi = g[lo..].iter().rposition(|v| *v != 0.0).map_or(lo, |i| lo + i + 1);
         let g_sq = match V {
@@ -822,10 +845,13 @@ impl Biomimetic {
             for j in 0..m {
                 let ks = self.k_s[(i, j)];
                 let kd = self.k_d[(i, j)];
+                // Forgetting towards the initial diagonal (`Forget::Initial`) or zero.
+                let (rs, rd) = if i == j { (self.rest_s[i], self.rest_d[i]) } else { (0.0, 0.0) };
+                let beta = self.beta[i];
                 let mut a =
-                    trajectory_step(ks, self.eps[i] * self.xs[j], self.q_s[i], self.beta, h);
+                    trajectory_step_to(ks, rs, self.eps[i] * self.xs[j], self.q_s[i], beta, h);
                 let mut b =
-                    trajectory_step(kd, self.eps[i] * self.xds[j], self.q_d[i], self.beta, h);
+                    trajectory_step_to(kd, rd, self.eps[i] * self.xds[j], self.q_d[i], beta, h);
                 if i == j {
                     a = a.clamp(self.k_s_min[i], self.k_s_max[i]);
                     b = b.clamp(self.k_d_min[i], self.k_d_max[i]);
@@ -852,11 +878,12 @@ impl Biomimetic {
                 xidot = self.q_r[i] * (input.f_d[i] - force);
             }
             let f = self.f[i];
-            let fnew = trajectory_step(
+            let fnew = trajectory_step_to(
                 f,
+                self.rest_f[i],
                 self.eps[i] + self.coupled(i, xidot, h),
                 self.q_f[i],
-                self.beta,
+                self.beta[i],
                 h,
             );
             if !(fnew.is_finite() && xidot.is_finite()) {
@@ -914,7 +941,6 @@ struct TickConsts {
     /// Step `dt * update_period` \[s\].
     h: f64,
     alpha: f64,
-    beta: f64,
     /// This tick updates the weights.
     update: bool,
     /// `update_period = 1`.
@@ -998,7 +1024,7 @@ fn parametric_block<const V: u8, const L: usize>(
     let s = &Slices::of(input);
     use lanes::{load_n as ld, store_n as sto};
     let (g, lo, hi, n) = (bs.g, bs.lo, bs.hi, bs.g.len());
-    let (h, alpha, beta) = (tk.h, tk.alpha, tk.beta);
+    let (h, alpha) = (tk.h, tk.alpha);
     let th = &mut st.theta[b * n..(b + 1) * n];
     // Step 1: current values (eq 34), bounded (F is not bounded).
     let y = lanes::dot(&th[lo..hi], &g[lo..hi]);
@@ -1044,16 +1070,22 @@ fn parametric_block<const V: u8, const L: usize>(
         // = trajectory_step per lane: Omega_1..3 (eqs 36, 38, 40), bounded.
         let om: Q3 = [
             bound(
-                lanes(|l| ks[l] + h * p.q_s[l] * (eps[l] * xs[l] - beta * ks[l])),
+                lanes(|l| {
+                    ks[l] + h * p.q_s[l] * (eps[l] * xs[l] - p.beta[l] * (ks[l] - p.rest_s[l]))
+                }),
                 p.ks_lo,
                 p.ks_hi,
             ),
             bound(
-                lanes(|l| kd[l] + h * p.q_d[l] * (eps[l] * xds[l] - beta * kd[l])),
+                lanes(|l| {
+                    kd[l] + h * p.q_d[l] * (eps[l] * xds[l] - p.beta[l] * (kd[l] - p.rest_d[l]))
+                }),
                 p.kd_lo,
                 p.kd_hi,
             ),
-            lanes(|l| f[l] + h * p.q_f[l] * ((eps[l] + coupled[l]) - beta * f[l])),
+            lanes(|l| {
+                f[l] + h * p.q_f[l] * ((eps[l] + coupled[l]) - p.beta[l] * (f[l] - p.rest_f[l]))
+            }),
         ];
         let targets = [om[0], om[1], lanes(|l| om[2][l] + unseen[l]), xidot];
         if !all_finite(targets) {
@@ -1223,13 +1255,8 @@ fn solve_in_place(a: &mut DMatrix<f64>, b: &mut DVector<f64>) -> bool {
 }
 
 impl Biomimetic {
-    /// [`AdaptationLaw::step`], with `g(input.phase)` given (`step_with`) or evaluated here.
-    fn step_impl(
-        &mut self,
-        input: &LawInput<'_>,
-        shared_g: Option<&[f64]>,
-        out: &mut Impedance,
-    ) -> Result<(), LawError> {
+    /// [`AdaptationLaw::step`].
+    fn step_impl(&mut self, input: &LawInput<'_>, out: &mut Impedance) -> Result<(), LawError> {
         debug_assert_eq!(input.x.len(), self.m);
         debug_assert_eq!(out.f.len(), self.m);
         let update = self.period == 1 || self.tick % self.period as u64 == 0;
@@ -1238,13 +1265,13 @@ impl Biomimetic {
         match (self.form, self.update) {
             (Form::Trajectory, _) => {}
             (Form::Parametric, Update::Projection) => {
-                return self.step_parametric::<V_PROJECTION>(input, shared_g, out, update, h);
+                return self.step_parametric::<V_PROJECTION>(input, out, update, h);
             }
             (Form::Parametric, Update::PaperPractical) => {
-                return self.step_parametric::<V_PRACTICAL>(input, shared_g, out, update, h);
+                return self.step_parametric::<V_PRACTICAL>(input, out, update, h);
             }
             (Form::Parametric, Update::PaperExact) => {
-                return self.step_parametric::<V_EXACT>(input, shared_g, out, update, h);
+                return self.step_parametric::<V_EXACT>(input, out, update, h);
             }
         }
         if !inputs_finite(&Slices::of(input)) {
@@ -1308,22 +1335,7 @@ impl AdaptationLaw for Biomimetic {
     }
 
     fn step(&mut self, input: &LawInput<'_>, out: &mut Impedance) -> Result<(), LawError> {
-        self.step_impl(input, None, out)
-    }
-
-    fn shared_basis(&self) -> Option<&Arc<dyn Basis>> {
-        // Only the parametric form evaluates g(s).
-        (self.form == Form::Parametric).then_some(&self.basis)
-    }
-
-    fn step_with(
-        &mut self,
-        input: &LawInput<'_>,
-        g: &[f64],
-        out: &mut Impedance,
-    ) -> Result<(), LawError> {
-        debug_assert_eq!(g.len(), self.g.len());
-        self.step_impl(input, Some(g), out)
+        self.step_impl(input, out)
     }
 
     fn reset(&mut self) {
@@ -1335,7 +1347,7 @@ impl AdaptationLaw for Biomimetic {
             self.ks_d[i] = self.k_s0[i];
             self.kd_d[i] = self.k_d0[i];
             self.f[i] = self.f0[i];
-            let (n, b, l) = (self.g.len(), i / 4, i % 4);
+            let (n, b, l) = (self.n, i / 4, i % 4);
             for w in &mut self.theta[b * n..(b + 1) * n] {
                 (w[0][l], w[1][l], w[2][l]) = (self.k_s0[i], self.k_d0[i], self.f0[i]);
             }
@@ -1347,7 +1359,7 @@ impl AdaptationLaw for Biomimetic {
     }
 
     fn learned(&self) -> Option<LearnedProfiles> {
-        let n = self.g.len();
+        let n = self.n;
         let lane =
             |q: usize| DMatrix::from_fn(self.m, n, |i, j| self.theta[(i / 4) * n + j][q][i % 4]);
         (self.form == Form::Parametric).then(|| LearnedProfiles {
@@ -1361,7 +1373,7 @@ impl AdaptationLaw for Biomimetic {
         if self.form != Form::Parametric {
             return Err(LawError::Unsupported);
         }
-        let (er, ec) = (self.m, self.g.len());
+        let (er, ec) = (self.m, self.n);
         for t in [&p.theta_ks, &p.theta_kd, &p.theta_f] {
             if t.nrows() != er || t.ncols() != ec {
                 return Err(LawError::Shape {
@@ -1388,5 +1400,9 @@ impl AdaptationLaw for Biomimetic {
 
     fn name(&self) -> &'static str {
         "biomimetic"
+    }
+
+    fn regressor(&self) -> Option<&ResolvedRegressor> {
+        Some(&self.regressor)
     }
 }

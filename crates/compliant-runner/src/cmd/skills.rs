@@ -18,6 +18,8 @@ use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, bail};
+
+use crate::exit::{ExitCode, ResultExt};
 use compliant_skilldb::{
     SkillBundle, SkillDbError, SkillQuery, SkillStore, SqliteStore, TrialOrder, TrialPolicy,
     TrialQuery, TrialRecord, resolve_db_path,
@@ -228,7 +230,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             if file == Path::new("-") {
                 out.write_all(text.as_bytes())?;
             } else {
-                write_atomic(&file, text.as_bytes())?;
+                compliant_data::write_atomic(&file, text.as_bytes())
+                    .with_context(|| format!("cannot write {}", file.display()))
+                    .exit_code(ExitCode::Failure)?;
                 let msg = format!(
                     "exported skill `{name}` ({} trials, {} tags) to {}",
                     bundle.trials.len(),
@@ -250,11 +254,19 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 std::io::read_to_string(std::io::stdin())
                     .context("reading the bundle from stdin")?
             } else {
-                std::fs::read_to_string(&file)
-                    .with_context(|| format!("reading {}", file.display()))?
+                compliant_core::read_text(&file, 1 << 30)
+                    .with_context(|| format!("reading {}", file.display()))
+                    .exit_code(ExitCode::Data)?
             };
-            let bundle =
-                SkillBundle::from_json(&text).with_context(|| format!("{}", file.display()))?;
+            let bundle = SkillBundle::from_json(&text)
+                .with_context(|| format!("{}", file.display()))
+                .exit_code(ExitCode::Data)?;
+            // Every component config the bundle carries is built and checked against its
+            // arrays before anything is stored (a basis that disagrees with the weights, an
+            // unknown plugin type, a learned profile of the wrong size).
+            crate::skill::check_bundle(&bundle)
+                .with_context(|| format!("{}: skill `{}`", file.display(), bundle.skill.name))
+                .exit_code(ExitCode::Data)?;
             let mut db = open(&path)?;
             let rep = db
                 .import(&bundle, rename.as_deref())
@@ -355,18 +367,6 @@ fn report(
         writeln!(out, "{msg}")?;
     }
     Ok(())
-}
-
-/// Write `bytes` to a temporary file next to `path`, then rename it over `path`, so that no
-/// partial file is ever left.
-fn write_atomic(path: &Path, bytes: &[u8]) -> anyhow::Result<()> {
-    let name = path.file_name().with_context(|| format!("{}: not a file path", path.display()))?;
-    let tmp = path.with_file_name(format!(".{}.tmp{}", name.to_string_lossy(), std::process::id()));
-    std::fs::write(&tmp, bytes).with_context(|| format!("writing {}", tmp.display()))?;
-    std::fs::rename(&tmp, path).map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        anyhow::anyhow!("renaming {} to {}: {e}", tmp.display(), path.display())
-    })
 }
 
 /// Trials as a table: id, skill, sweep, condition, seed, law, metrics, recorded.
