@@ -10,8 +10,9 @@
 //! `extends`.
 //!
 //! Merge rule ([`merge`]): tables merge key by key, recursively; any other value (numbers,
-//! strings, arrays) is replaced. A table whose `type` differs from the base table's `type`
-//! replaces it whole, because the fields of one plugin mean nothing to another.
+//! strings, arrays) is replaced. A table whose tag (`type` of a plugin, `kind` of a tutor path
+//! or scene, `source` of `[demo]`) differs from the base table's replaces it whole, because
+//! the fields of one variant mean nothing to another.
 
 use std::ops::Range;
 use std::path::{Path, PathBuf};
@@ -343,10 +344,9 @@ pub fn merge(base: &mut Table, over: &Table) {
     for (k, v) in over {
         match (base.get_mut(k), v) {
             (Some(Value::Table(b)), Value::Table(o)) => {
-                let retyped = match (b.get("type"), o.get("type")) {
-                    (Some(bt), Some(ot)) => bt != ot,
-                    _ => false,
-                };
+                let retyped = ["type", "kind", "source"].iter().any(|tag| {
+                    matches!((b.get(*tag), o.get(*tag)), (Some(bt), Some(ot)) if bt != ot)
+                });
                 if retyped {
                     base.insert(k.clone(), v.clone());
                 } else {

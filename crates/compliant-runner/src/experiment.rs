@@ -176,6 +176,58 @@ impl Experiment {
         }
         Ok(())
     }
+
+    /// Fit sanity for `compliant check` (issue 15.4): phase 1 of every condition whose
+    /// demonstrations are CSV files (read as [`Experiment::check_inputs`] reads them), and the
+    /// warnings of [`crate::skill::fit_warnings`], each prefixed with the condition. Tutor
+    /// demonstrations need the simulation and are fitted by `run` (which warns the same way).
+    ///
+    /// # Errors
+    /// A file or fit that fails (as `run` would fail).
+    pub fn fit_warnings(&self) -> anyhow::Result<Vec<String>> {
+        use crate::exit::{ExitCode, ResultExt};
+        let mut out = Vec::new();
+        for (i, c) in self.configs.iter().enumerate() {
+            let DemoConfig::Csv { files, columns, delimiter, time_unit } = &c.demo else {
+                continue;
+            };
+            let dofs = match c.controller.space {
+                ControlSpace::Task => dof_names(ControlSpace::Task, &[]),
+                ControlSpace::Joint => {
+                    let ctx = compliant_robot::BackendContext {
+                        seed: 0,
+                        base_dir: self.file.base_dir(),
+                        ..Default::default()
+                    };
+                    let b = c
+                        .backend
+                        .build(&ctx)
+                        .map_err(|e| anyhow!(self.file.build_error(i, "backend", &e)))?;
+                    dof_names(ControlSpace::Joint, &b.spec().joints)
+                }
+            };
+            let opt = crate::config::csv_options(
+                columns,
+                delimiter.as_deref(),
+                time_unit.as_deref(),
+                Some(dofs),
+            )
+            .map_err(|(k, m)| anyhow!("demo.{k}: {m}"))?;
+            let mut demos = Vec::new();
+            for f in files {
+                let p = self.file.base_dir().join(f);
+                demos.push(compliant_data::load_demo_with(&p, &opt).exit_code(ExitCode::Data)?);
+            }
+            let fitted = crate::skill::fit(c.skill.components(), &demos)?;
+            let name = &self.condition(i).name;
+            out.extend(
+                crate::skill::fit_warnings(&demos, &fitted.fit)
+                    .into_iter()
+                    .map(|w| format!("condition {name}: {w}")),
+            );
+        }
+        Ok(out)
+    }
 }
 
 fn validate_top(file: &ExperimentFile, i: usize, c: &ExperimentConfig) -> Result<(), ConfigError> {

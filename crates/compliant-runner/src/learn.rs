@@ -82,6 +82,9 @@ pub fn learn_skill(exp: &Experiment, i: usize) -> anyhow::Result<LearnedSkill> {
         Some(s) => (s.motion, Some(s.force), s.fit),
         None => {
             let f = crate::skill::fit(c.skill.components(), &demos.demos)?;
+            for w in crate::skill::fit_warnings(&demos.demos, &f.fit) {
+                tracing::warn!("condition {}: {w}", exp.condition(i).name);
+            }
             (f.motion, f.force, f.fit)
         }
     };

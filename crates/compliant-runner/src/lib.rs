@@ -53,6 +53,13 @@ use clap::{Parser, Subcommand};
 #[derive(Debug, Parser)]
 #[command(name = "compliant", version, about, long_about = None)]
 struct Cli {
+    /// More log output on stderr: -v info (phases, conditions, files), -vv debug, -vvv trace.
+    /// `RUST_LOG` (e.g. `RUST_LOG=compliant_runner=debug`) overrides both flags.
+    #[arg(short, long, action = clap::ArgAction::Count, global = true)]
+    verbose: u8,
+    /// Errors only: no warnings, no progress bar, no result table (`run`).
+    #[arg(short, long, global = true, conflicts_with = "verbose")]
+    quiet: bool,
     #[command(subcommand)]
     command: Command,
 }
@@ -73,17 +80,54 @@ enum Command {
     Sweep(cmd::sweep::Args),
     /// Manage the parametric skill database.
     Skills(cmd::skills::Args),
+    /// Print a shell completion script (bash, zsh, fish, elvish, powershell) on stdout, e.g.
+    /// `compliant completions bash > ~/.local/share/bash-completion/completions/compliant`.
+    Completions {
+        /// The shell.
+        shell: clap_complete::Shell,
+    },
+}
+
+/// Install the stderr logger: level `warn` by default, `error` with `-q`, `info`/`debug`/`trace`
+/// with `-v`/`-vv`/`-vvv`; a set `RUST_LOG` wins (its filter syntax: `info`,
+/// `compliant_runner=debug`, ...).
+fn init_logging(verbose: u8, quiet: bool) {
+    let level = match (quiet, verbose) {
+        (true, _) => "error",
+        (false, 0) => "warn",
+        (false, 1) => "info",
+        (false, 2) => "debug",
+        _ => "trace",
+    };
+    let filter = std::env::var("RUST_LOG")
+        .ok()
+        .filter(|v| !v.trim().is_empty())
+        .and_then(|v| tracing_subscriber::EnvFilter::try_new(v).ok())
+        .unwrap_or_else(|| tracing_subscriber::EnvFilter::new(level));
+    let _ = tracing_subscriber::fmt()
+        .with_env_filter(filter)
+        .with_writer(std::io::stderr)
+        .with_target(false)
+        .without_time()
+        .try_init();
 }
 
 /// Parse the command line, run the subcommand, and on an error print it as one paragraph on
 /// stderr and exit with its code ([`exit::code_of`]).
 pub fn main() {
     let cli = Cli::parse();
+    init_logging(cli.verbose, cli.quiet);
     let result = match cli.command {
         Command::Fit(a) => cmd::fit::run(a),
         Command::Model(a) => cmd::model::run(a),
-        Command::Run(a) => cmd::run::run(a),
+        Command::Run(a) => cmd::run::run(a, cli.quiet),
         Command::Check(a) => cmd::check::run(a),
+        Command::Completions { shell } => {
+            use clap::CommandFactory;
+            let mut cmd = Cli::command();
+            clap_complete::generate(shell, &mut cmd, "compliant", &mut std::io::stdout());
+            Ok(())
+        }
         Command::Merge(a) => cmd::merge::run(a),
         Command::Sweep(a) => cmd::sweep::run(a),
         Command::Skills(a) => cmd::skills::run(a),

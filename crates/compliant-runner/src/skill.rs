@@ -571,6 +571,37 @@ pub fn fit_skill(
     Ok(FittedSkill { skill, force_rmse: fitted.force_rmse })
 }
 
+/// The fraction of a DOF's motion amplitude above which a fit's reproduction RMSE is reported
+/// as a warning ([`fit_warnings`]): 5 %.
+pub const RMSE_WARN_FRACTION: f64 = 0.05;
+
+/// Warnings about a fit (issue 15.4), one sentence each: a DOF whose reproduction RMSE exceeds
+/// [`RMSE_WARN_FRACTION`] of its motion amplitude (the largest range of that DOF over the
+/// demonstrations; DOFs that move less than 1 mm are compared with 1 mm).
+pub fn fit_warnings(demos: &[Demonstration], fit: &FitReport) -> Vec<String> {
+    let mut out = Vec::new();
+    for (j, dof) in fit.dofs.iter().enumerate() {
+        let amp = demos
+            .iter()
+            .map(|d| {
+                let c = d.position.column(j);
+                c.max() - c.min()
+            })
+            .fold(0.0, f64::max);
+        let rmse = fit.rmse[j];
+        if !(rmse <= RMSE_WARN_FRACTION * amp.max(1e-3)) {
+            out.push(format!(
+                "DOF `{dof}`: the fitted rollout's RMSE {:.3} mm is {:.0} % of the motion's                  amplitude {:.3} mm (warning above {:.0} %): more basis functions                  (`basis.n`), `encoder.fit = \"least_squares\"` or a denser recording",
+                rmse * 1e3,
+                100.0 * rmse / amp.max(1e-3),
+                amp * 1e3,
+                100.0 * RMSE_WARN_FRACTION
+            ));
+        }
+    }
+    out
+}
+
 /// Rebuild a stored skill's basis, trajectory rollout (of its motion parameters, ready for the
 /// demonstrated rollout) and force profile (of `theta_Fd`).
 ///

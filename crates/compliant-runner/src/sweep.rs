@@ -59,6 +59,9 @@ pub struct RunOptions {
     /// Keep the finished trials of an existing run directory (same config and shard) and run
     /// only the others (see [`crate::resume`]).
     pub resume: bool,
+    /// Command-line overrides `KEY=VALUE` (`--set`), applied over the config file in order
+    /// ([`crate::config::ExperimentFile::load_with`]).
+    pub sets: Vec<String>,
 }
 
 /// Parse `I/N`.
@@ -116,9 +119,16 @@ pub fn trial_stem(t: &TrialSummary) -> String {
 /// [`ExitCode::Interrupted`](exit::ExitCode::Interrupted) saying how to resume.
 pub fn run(config: &Path, opts: &RunOptions) -> anyhow::Result<RunResult> {
     let start = Instant::now();
-    let exp = Experiment::load(config).map_err(|e| anyhow!(e))?;
+    let exp = Experiment::load_with(config, &opts.sets).map_err(|e| anyhow!(e))?;
     exp.check().map_err(|e| anyhow!(e))?;
     exp.check_inputs()?;
+    tracing::info!(
+        "{}: experiment `{}`, {} conditions, {} trials",
+        config.display(),
+        exp.name(),
+        exp.file.conditions.len(),
+        exp.trials.len()
+    );
     if let Some(only) = &opts.only {
         for o in only {
             if !exp.file.conditions.iter().any(|c| &c.name == o) {
@@ -451,11 +461,23 @@ fn run_into(
         interrupted,
     };
     write_summary(dir, &summary)?;
+    let mut sets = String::new();
     for (i, d) in exp.file.docs.iter().enumerate() {
+        if d.is_override() {
+            sets.push_str(&d.text);
+            continue;
+        }
         let name = d.path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
         let rel =
             if i == 0 { "config.toml".to_string() } else { format!("config-extends-{i}-{name}") };
         dir.write(&rel, d.text.as_bytes())?;
+    }
+    if !sets.is_empty() {
+        let text = format!(
+            "# The command line's --set overrides, applied in this order over config.toml (as if \
+             written at its top level).\n{sets}"
+        );
+        dir.write("config-set.toml", text.as_bytes())?;
     }
     if !opts.no_figures && opts.shard.is_none() && !interrupted {
         draw_figures(dir, &summary, |rel| {

@@ -10,6 +10,16 @@ use crate::config::{DmpConfig, FitMethod};
 /// Cap on the number of rest samples per demonstration grid.
 const MAX_REST_SAMPLES: usize = 100;
 
+/// Longest sample interval the fit works on, as a fraction of the duration `tau`: a sparser
+/// recording is first interpolated (natural cubic spline through its samples) onto a grid this
+/// fine (see [`densify`]). `tau / 100` is 6.6 times inside the stability limit of the
+/// semi-implicit Euler step (`0.066 tau`), and a recording at 1 kHz of a movement longer than
+/// 0.1 s is used as it is (results unchanged).
+pub const MAX_STEP_FRACTION: f64 = 0.01;
+
+/// Cap on the points inserted into one sample interval.
+const MAX_INSERTED: usize = 1000;
+
 /// Fit the weights of eq 30 to `demos` (the config is already checked) and report the
 /// reproduction RMSE per DOF (see the crate docs).
 pub(crate) fn fit(
@@ -20,6 +30,12 @@ pub(crate) fn fit(
     let m = ctx.dofs.len();
     let n = ctx.basis.len();
     check_demos(demos, &ctx.dofs)?;
+    // Sparse recordings (an interval above MAX_STEP_FRACTION tau): fit and roll out on the
+    // spline-interpolated grid, report the RMSE at the recorded samples only.
+    let dense: Vec<(Demonstration, Vec<bool>)> = demos.iter().map(densify).collect();
+    let recorded: Vec<&[bool]> = dense.iter().map(|(_, r)| r.as_slice()).collect();
+    let dense_demos: Vec<Demonstration> = dense.iter().map(|(d, _)| d.clone()).collect();
+    let demos = dense_demos.as_slice();
     let (az, bz, als) = (cfg.alpha_z, cfg.beta_z(), cfg.alpha_s);
     let d = demos.len() as f64;
 
@@ -175,7 +191,7 @@ pub(crate) fn fit(
     let mut count = 0usize;
     for (group, (phases, gmat)) in groups.iter().zip(&grids) {
         let len = demos[group[0]].len();
-        count += len * group.len();
+        count += group.iter().map(|&i| recorded[i].iter().filter(|r| **r).count()).sum::<usize>();
         let mut dots = vec![0.0; len];
         for j in 0..m {
             let w = &weights[j * n..(j + 1) * n];
@@ -195,8 +211,10 @@ pub(crate) fn fit(
                     let zd = (az * (bz * (xg - x) - z) + f) / tau;
                     z += dt * zd;
                     x += dt * z / tau;
-                    let e = x - demo.position[(k, j)];
-                    sq[j] += e * e;
+                    if recorded[i][k] {
+                        let e = x - demo.position[(k, j)];
+                        sq[j] += e * e;
+                    }
                 }
             }
         }
@@ -259,6 +277,89 @@ fn group_by_grid(demos: &[Demonstration]) -> Vec<Vec<usize>> {
 /// First and second derivatives of `x(t)` by finite differences on a non-uniform grid:
 /// second-order central differences inside, the end parabolas' derivatives at the ends (exact
 /// for quadratics everywhere).
+/// `demo` on a grid with no interval above `MAX_STEP_FRACTION` of its duration: each longer
+/// interval gets equally spaced points in between, every DOF through the natural cubic spline
+/// of its samples (zero second derivative at the ends: a movement from and to rest). Returns the
+/// grid's demonstration (positions only; the DMP does not read forces) and which of its samples
+/// are recorded ones. A grid fine enough already is returned unchanged (all recorded).
+fn densify(demo: &Demonstration) -> (Demonstration, Vec<bool>) {
+    let len = demo.len();
+    let h_max = MAX_STEP_FRACTION * demo.duration();
+    let inserts: Vec<usize> = (1..len)
+        .map(|k| {
+            let r = (demo.t[k] - demo.t[k - 1]) / h_max;
+            (r.ceil() as usize).clamp(1, MAX_INSERTED + 1) - 1
+        })
+        .collect();
+    if inserts.iter().all(|i| *i == 0) {
+        return (demo.clone(), vec![true; len]);
+    }
+    let total = len + inserts.iter().sum::<usize>();
+    let mut t = Vec::with_capacity(total);
+    let mut recorded = Vec::with_capacity(total);
+    // (interval, fraction) of each new sample; fraction 0 = the recorded sample itself.
+    let mut at: Vec<(usize, f64)> = Vec::with_capacity(total);
+    for k in 0..len {
+        if k > 0 {
+            let ins = inserts[k - 1];
+            for q in 1..=ins {
+                let r = q as f64 / (ins + 1) as f64;
+                t.push(demo.t[k - 1] + r * (demo.t[k] - demo.t[k - 1]));
+                recorded.push(false);
+                at.push((k - 1, r));
+            }
+        }
+        t.push(demo.t[k]);
+        recorded.push(true);
+        at.push((k, 0.0));
+    }
+    let m = demo.position.ncols();
+    let mut position = DMatrix::zeros(total, m);
+    for j in 0..m {
+        let y: Vec<f64> = demo.position.column(j).iter().copied().collect();
+        let ypp = natural_spline(&demo.t, &y);
+        for (row, &(k, r)) in at.iter().enumerate() {
+            position[(row, j)] = if r == 0.0 {
+                y[k]
+            } else {
+                let h = demo.t[k + 1] - demo.t[k];
+                let (a, b) = (1.0 - r, r);
+                a * y[k]
+                    + b * y[k + 1]
+                    + ((a * a * a - a) * ypp[k] + (b * b * b - b) * ypp[k + 1]) * h * h / 6.0
+            };
+        }
+    }
+    let d = Demonstration {
+        source: demo.source.clone(),
+        dofs: demo.dofs.clone(),
+        t,
+        position,
+        force: None,
+    };
+    (d, recorded)
+}
+
+/// Second derivatives at the knots of the natural cubic spline through `(t, y)` (tridiagonal
+/// solve; `t` strictly increasing, at least 3 knots).
+fn natural_spline(t: &[f64], y: &[f64]) -> Vec<f64> {
+    let n = t.len();
+    let mut ypp = vec![0.0; n];
+    let mut u = vec![0.0; n];
+    for i in 1..n - 1 {
+        let sig = (t[i] - t[i - 1]) / (t[i + 1] - t[i - 1]);
+        let p = sig * ypp[i - 1] + 2.0;
+        ypp[i] = (sig - 1.0) / p;
+        let d = (y[i + 1] - y[i]) / (t[i + 1] - t[i]) - (y[i] - y[i - 1]) / (t[i] - t[i - 1]);
+        u[i] = (6.0 * d / (t[i + 1] - t[i - 1]) - sig * u[i - 1]) / p;
+    }
+    ypp[n - 1] = 0.0;
+    for k in (0..n - 1).rev() {
+        ypp[k] = ypp[k] * ypp[k + 1] + u[k];
+    }
+    ypp
+}
+
 fn derivatives(t: &[f64], x: &[f64], xd: &mut [f64], xdd: &mut [f64]) {
     let len = t.len();
     debug_assert!(len >= 3);
@@ -281,6 +382,33 @@ fn derivatives(t: &[f64], x: &[f64], xd: &mut [f64], xdd: &mut [f64]) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_natural_spline_is_exact_for_straight_lines_and_interpolates_its_knots() {
+        let t = [0.0, 0.1, 0.25, 0.3, 0.6];
+        let y: Vec<f64> = t.iter().map(|t| 2.0 * t - 1.0).collect();
+        assert!(natural_spline(&t, &y).iter().all(|v| v.abs() < 1e-12));
+        let demo = Demonstration {
+            source: "s".into(),
+            dofs: vec!["x".into()],
+            t: t.to_vec(),
+            position: DMatrix::from_fn(5, 1, |k, _| (10.0 * t[k]).sin()),
+            force: None,
+        };
+        let (d, rec) = densify(&demo);
+        assert_eq!(rec.iter().filter(|r| **r).count(), 5);
+        assert!(d.len() > 50, "{} samples", d.len());
+        let mut k = 0;
+        for (row, r) in rec.iter().enumerate() {
+            if *r {
+                assert_eq!(d.t[row], t[k]);
+                assert_eq!(d.position[(row, 0)], demo.position[(k, 0)]);
+                k += 1;
+            }
+        }
+        let h = d.t.windows(2).map(|w| w[1] - w[0]).fold(0.0, f64::max);
+        assert!(h <= MAX_STEP_FRACTION * 0.6 + 1e-12, "largest interval {h}");
+    }
 
     #[test]
     fn derivatives_are_exact_for_quadratics_on_a_nonuniform_grid() {

@@ -48,6 +48,10 @@ pub struct Args {
     /// Unit of the time column: s, ms, us, ns (ROS stamps). Default s.
     #[arg(long, value_name = "UNIT")]
     pub time_unit: Option<String>,
+    /// Print the result as one JSON object on stdout (skill, samples, per-DOF RMSE, warnings,
+    /// files) instead of the table; errors stay on stderr with their exit codes.
+    #[arg(long)]
+    pub json: bool,
 }
 
 fn parse_column(s: &str) -> Result<(String, String), String> {
@@ -111,6 +115,27 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .exit_code(ExitCode::Failure)?;
 
     let total: usize = demos.iter().map(|d| d.len()).sum();
+    let warnings = crate::skill::fit_warnings(&demos, &skill.fit);
+    if args.json {
+        let doc = serde_json::json!({
+            "skill": skill.name,
+            "demonstrations": demos.len(),
+            "samples": total,
+            "dofs": skill.dofs,
+            "basis_functions": skill.motion.weights.ncols(),
+            "duration_s": skill.motion.duration,
+            "position_rmse_m": skill.fit.rmse,
+            "force_rmse": fitted.force_rmse,
+            "warnings": warnings,
+            "out": args.out,
+            "db": stored.as_ref().map(|(db, new)| serde_json::json!({ "path": db, "stored": new })),
+        });
+        println!("{doc}");
+        return Ok(());
+    }
+    for w in &warnings {
+        tracing::warn!("{w}");
+    }
     println!(
         "skill `{}`: {} demonstration(s), {total} samples, {} DOF(s), N = {} basis functions, duration {:.3} s",
         skill.name,

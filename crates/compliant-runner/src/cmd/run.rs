@@ -41,9 +41,13 @@ pub struct Args {
     /// Do not store the skill and trials in a database.
     #[arg(long)]
     pub no_db: bool,
-    /// Never show the progress bar (it is shown only on a terminal anyway).
-    #[arg(long)]
-    pub quiet: bool,
+    /// Override a config value: `KEY=VALUE` with a TOML value (`--set law.q_s=50`, `--set
+    /// 'seeds=[0, 1]'`, `--set backend.scene.hover=0.0`), repeatable, applied in order over the
+    /// file (and what it extends) as if written at its top level; conditions still override
+    /// their own keys. Checked like the file: a wrong key or value names itself. Recorded in the
+    /// run directory as `config-set.toml`.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub sets: Vec<String>,
 }
 
 /// Run `compliant run`.
@@ -52,7 +56,7 @@ pub struct Args {
 /// Config errors (file, line, key path), setup and I/O errors; SIGINT/SIGTERM (exit code 130,
 /// the finished trials kept, see [`crate::interrupt`]); after a complete run whose outputs are
 /// written, an error with exit code 4 when a trial failed or safe-stopped.
-pub fn run(args: Args) -> anyhow::Result<()> {
+pub fn run(args: Args, quiet: bool) -> anyhow::Result<()> {
     crate::interrupt::install()
         .map_err(|e| anyhow::anyhow!("cannot install the SIGINT/SIGTERM handlers: {e}"))?;
     let opts = RunOptions {
@@ -62,7 +66,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         shard: args.shard,
         only: args.only,
         no_figures: args.no_figures,
-        progress: if args.quiet { Some(false) } else { None },
+        progress: if quiet { Some(false) } else { None },
+        sets: args.sets,
         db: args.db,
         no_db: args.no_db,
         resume: args.resume,
@@ -76,7 +81,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         );
         return Ok(());
     }
-    if !args.quiet {
+    if !quiet {
         print!("{}", r.summary.markdown());
         let kept =
             if r.kept > 0 { format!(" ({} kept from before)", r.kept) } else { String::new() };
