@@ -591,7 +591,9 @@ pub fn fit_warnings(demos: &[Demonstration], fit: &FitReport) -> Vec<String> {
         let rmse = fit.rmse[j];
         if !(rmse <= RMSE_WARN_FRACTION * amp.max(1e-3)) {
             out.push(format!(
-                "DOF `{dof}`: the fitted rollout's RMSE {:.3} mm is {:.0} % of the motion's                  amplitude {:.3} mm (warning above {:.0} %): more basis functions                  (`basis.n`), `encoder.fit = \"least_squares\"` or a denser recording",
+                "DOF `{dof}`: the fitted rollout's RMSE {:.3} mm is {:.0} % of the motion's \
+                 amplitude {:.3} mm (warning above {:.0} %): more basis functions \
+                 (`basis.n`), `encoder.fit = \"least_squares\"` or a denser recording",
                 rmse * 1e3,
                 100.0 * rmse / amp.max(1e-3),
                 amp * 1e3,
