@@ -195,3 +195,18 @@ fn catch_ball_trial_csv_records_the_ball_position() {
     let last = rows.last().unwrap()[z];
     assert!(last < 0.75 && last > 0.5, "ball at {last} m at the end (cup at ~0.6 m)");
 }
+
+#[test]
+fn write_your_own_glyph_and_text_under_1_cm_rmse_with_contact_kept_over_95_percent() {
+    // Issue 15.3: 永 from its Make Me a Hanzi file and the text "hi" in the embedded Hershey font,
+    // with no hand-computed `backend.scene.start` (the reproduction starts where the path does).
+    // Measured: yong RMSE 0.21/0.28/0.17 cm, contact kept 95.9 %; text 0.05/0.18/0.15 cm, 96.1 %.
+    let s = run_config("write_your_own.toml");
+    assert_eq!(s.trials.len(), 2);
+    for t in &s.trials {
+        assert!(t.error.is_none(), "{}: {:?}", t.condition, t.error);
+        let kept = t.contact_kept.expect("a pen task");
+        assert!(kept > 0.95, "{}: contact kept over {:.1} %", t.condition, kept * 100.0);
+        assert!(t.tool_rmse.iter().all(|e| *e < 0.01), "{}: {:?}", t.condition, t.tool_rmse);
+    }
+}

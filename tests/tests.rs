@@ -7,6 +7,7 @@ mod common;
 mod configs;
 mod experiments;
 mod force_fields;
+mod overrides;
 mod fuzz_corpus;
 mod golden;
 mod safety_panda;

@@ -82,6 +82,12 @@ pub fn learn_skill(exp: &Experiment, i: usize) -> anyhow::Result<LearnedSkill> {
         Some(s) => (s.motion, Some(s.force), s.fit),
         None => {
             let f = crate::skill::fit(c.skill.components(), &demos.demos)?;
+            tracing::info!(
+                "condition {}: {} demonstration(s) fitted, position RMSE {:?} mm",
+                exp.condition(i).name,
+                demos.demos.len(),
+                f.fit.rmse.iter().map(|e| (e * 1e6).round() / 1e3).collect::<Vec<_>>()
+            );
             for w in crate::skill::fit_warnings(&demos.demos, &f.fit) {
                 tracing::warn!("condition {}: {w}", exp.condition(i).name);
             }

@@ -287,6 +287,11 @@ fn law_name(exp: &Experiment, cond: usize) -> anyhow::Result<String> {
 fn write_trial(exp: &Experiment, dir: &RunDir, o: &TrialOutcome) -> anyhow::Result<TrialSummary> {
     let mut s = o.summary.clone();
     let stem = trial_stem(&s);
+    tracing::info!(
+        "trial {stem}: tool RMSE {:?} mm{}",
+        s.tool_rmse.iter().map(|e| (e * 1e4).round() / 10.0).collect::<Vec<_>>(),
+        s.error.as_deref().map(|e| format!(", stopped: {e}")).unwrap_or_default()
+    );
     if exp.configs[exp.trials[s.index].condition].outputs.csv {
         let rel = format!("trials/{stem}.csv");
         dir.write(&rel, o.series.to_csv().as_bytes())?;
