@@ -36,8 +36,9 @@ fn a_set_override_equals_the_same_value_written_in_the_file() {
     let rec = std::fs::read_to_string(b.join("config-set.toml")).expect("recorded overrides");
     assert!(rec.contains("law.q_s = 55.0") && rec.contains("duration = 0.2"), "{rec}");
     // A wrong key names itself and the argument.
-    let bad = run(&base, &RunOptions { sets: vec!["law.q_z=1".into()], ..opts(&dir.path().join("x")) })
-        .expect_err("unknown key");
+    let bad =
+        run(&base, &RunOptions { sets: vec!["law.q_z=1".into()], ..opts(&dir.path().join("x")) })
+            .expect_err("unknown key");
     let m = format!("{bad:#}");
     assert!(m.contains("--set law.q_z=1") && m.contains("unknown field `q_z`"), "{m}");
 }

@@ -344,9 +344,9 @@ pub fn merge(base: &mut Table, over: &Table) {
     for (k, v) in over {
         match (base.get_mut(k), v) {
             (Some(Value::Table(b)), Value::Table(o)) => {
-                let retyped = ["type", "kind", "source"].iter().any(|tag| {
-                    matches!((b.get(*tag), o.get(*tag)), (Some(bt), Some(ot)) if bt != ot)
-                });
+                let retyped = ["type", "kind", "source"].iter().any(
+                    |tag| matches!((b.get(*tag), o.get(*tag)), (Some(bt), Some(ot)) if bt != ot),
+                );
                 if retyped {
                     base.insert(k.clone(), v.clone());
                 } else {

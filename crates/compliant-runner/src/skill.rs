@@ -589,7 +589,7 @@ pub fn fit_warnings(demos: &[Demonstration], fit: &FitReport) -> Vec<String> {
             })
             .fold(0.0, f64::max);
         let rmse = fit.rmse[j];
-        if !(rmse <= RMSE_WARN_FRACTION * amp.max(1e-3)) {
+        if rmse.is_nan() || rmse > RMSE_WARN_FRACTION * amp.max(1e-3) {
             out.push(format!(
                 "DOF `{dof}`: the fitted rollout's RMSE {:.3} mm is {:.0} % of the motion's \
                  amplitude {:.3} mm (warning above {:.0} %): more basis functions \

@@ -15,7 +15,10 @@ fn root() -> PathBuf {
 }
 
 fn text(o: &Output) -> (String, String) {
-    (String::from_utf8_lossy(&o.stdout).into_owned(), String::from_utf8_lossy(&o.stderr).into_owned())
+    (
+        String::from_utf8_lossy(&o.stdout).into_owned(),
+        String::from_utf8_lossy(&o.stderr).into_owned(),
+    )
 }
 
 /// A 10 cm x 5 cm minimum-jerk reach over `dur` s, `n` samples: (t, x, y).
@@ -139,7 +142,12 @@ fn ten_samples_over_0_3_s_fit_with_an_rmse_close_to_the_dense_recordings() {
         std::fs::write(&f, plain(rows)).unwrap();
         let j = fit_json(&["--demo", p(&f), "--out", p(&out)]);
         assert_eq!(j["warnings"], serde_json::json!([]), "{j}");
-        j["position_rmse_m"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).fold(0.0, f64::max)
+        j["position_rmse_m"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_f64().unwrap())
+            .fold(0.0, f64::max)
     };
     // 10 cm reach: sparse 1.8 mm, the same movement at 1 kHz 1.1 mm (the DMP with N = 15).
     let sparse = rmse(&reach(10, 0.3, 0.1), "ten.csv");
@@ -164,7 +172,12 @@ fn a_fit_far_from_the_demonstration_warns_with_the_dof_and_the_fraction() {
         .unwrap();
     let (out, err) = text(&o);
     assert!(o.status.success(), "{out}\n{err}");
-    assert!(err.contains("WARN") && err.contains("DOF `u`") && err.contains("% of the motion's amplitude"), "{err}");
+    assert!(
+        err.contains("WARN")
+            && err.contains("DOF `u`")
+            && err.contains("% of the motion's amplitude"),
+        "{err}"
+    );
     // -q silences warnings.
     let o = bin()
         .args(["-q", "fit", "--demo", p(&demo), "--config", p(&cfg), "--out"])
@@ -177,8 +190,10 @@ fn a_fit_far_from_the_demonstration_warns_with_the_dof_and_the_fraction() {
 /// An experiment whose demonstration is a rostopic-style file read through `[demo] columns`.
 fn csv_experiment(dir: &Path, columns: &str) -> PathBuf {
     std::fs::write(dir.join("rec.csv"), rostopic(&reach(300, 0.3, 0.1))).unwrap();
-    let base = std::fs::read_to_string(root().join("examples/experiments/quick_pointmass.toml")).unwrap();
-    let base = base.replace("\"../demos/", &format!("\"{}/", root().join("examples/demos").display()));
+    let base =
+        std::fs::read_to_string(root().join("examples/experiments/quick_pointmass.toml")).unwrap();
+    let base =
+        base.replace("\"../demos/", &format!("\"{}/", root().join("examples/demos").display()));
     std::fs::write(dir.join("base.toml"), base).unwrap();
     let cfg = dir.join("exp.toml");
     std::fs::write(
@@ -208,8 +223,14 @@ fn check_reads_a_demo_through_the_configs_column_map_and_names_a_wrong_one() {
     let o = bin().arg("check").arg(&bad).output().unwrap();
     let (_, err) = text(&o);
     assert_eq!(o.status.code(), Some(3), "{err}");
-    assert!(err.contains("rec.csv") && err.contains("field.pose.position.xx") && err.contains("demo.files[0]"), "{err}");
-    let o = bin().arg("check").arg(&good).args(["--set", "demo.time_unit=\"weeks\""]).output().unwrap();
+    assert!(
+        err.contains("rec.csv")
+            && err.contains("field.pose.position.xx")
+            && err.contains("demo.files[0]"),
+        "{err}"
+    );
+    let o =
+        bin().arg("check").arg(&good).args(["--set", "demo.time_unit=\"weeks\""]).output().unwrap();
     let (_, err) = text(&o);
     assert_eq!(o.status.code(), Some(2), "{err}");
     assert!(err.contains("--set demo.time_unit") && err.contains("demo.time_unit"), "{err}");
@@ -220,5 +241,9 @@ fn completions_are_printed_for_bash() {
     let o = bin().args(["completions", "bash"]).output().unwrap();
     assert!(o.status.success());
     let s = String::from_utf8_lossy(&o.stdout);
-    assert!(s.contains("_compliant()") && s.contains("fit") && s.contains("--set"), "{}", &s[..200.min(s.len())]);
+    assert!(
+        s.contains("_compliant()") && s.contains("fit") && s.contains("--set"),
+        "{}",
+        &s[..200.min(s.len())]
+    );
 }
