@@ -9,13 +9,21 @@ use crate::common::{opts, root};
 #[test]
 fn a_set_override_equals_the_same_value_written_in_the_file() {
     let dir = tempfile::tempdir().expect("tempdir");
-    let base = root().join("examples/experiments/quick_pointmass.toml");
+    // A copy of the shipped experiment and its demonstration, so that a file next to it that
+    // extends it resolves the same relative paths.
+    std::fs::create_dir_all(dir.path().join("experiments")).expect("dir");
+    std::fs::create_dir_all(dir.path().join("demos")).expect("dir");
+    let shipped = root().join("examples");
+    for f in ["experiments/quick_pointmass.toml", "demos/line_xyz.csv"] {
+        std::fs::copy(shipped.join(f), dir.path().join(f)).expect("copy");
+    }
+    let base = dir.path().join("experiments/quick_pointmass.toml");
     // The same experiment with q_s = 55 and duration = 0.2 written into a file (that extends
     // the shipped one, so everything else is the same).
-    let in_file = dir.path().join("edited.toml");
+    let in_file = dir.path().join("experiments/edited.toml");
     std::fs::write(
         &in_file,
-        format!("extends = {:?}\nduration = 0.2\n[law]\nq_s = 55.0\n", base.display().to_string()),
+        "extends = \"quick_pointmass.toml\"\nduration = 0.2\n[law]\nq_s = 55.0\n",
     )
     .expect("write");
     let a = dir.path().join("file");
