@@ -60,7 +60,16 @@ impl Experiment {
     /// # Errors
     /// [`ConfigError`] with file, line and key path.
     pub fn load(path: &Path) -> Result<Self, ConfigError> {
-        let file = ExperimentFile::load(path)?;
+        Self::load_with(path, &[])
+    }
+
+    /// Load a config file with command-line overrides (`--set KEY=VALUE`, see
+    /// [`ExperimentFile::load_with`]) and resolve every condition.
+    ///
+    /// # Errors
+    /// [`ConfigError`] with file (or `--set` argument), line and key path.
+    pub fn load_with(path: &Path, sets: &[String]) -> Result<Self, ConfigError> {
+        let file = ExperimentFile::load_with(path, sets)?;
         let mut configs = Vec::new();
         let mut trials = Vec::new();
         for i in 0..file.conditions.len() {
@@ -103,12 +112,24 @@ impl Experiment {
         use crate::exit::{ExitCode, ResultExt, with_code};
         let mut seen: Vec<(PathBuf, Vec<String>)> = Vec::new();
         for (i, c) in self.configs.iter().enumerate() {
-            let DemoConfig::Csv { files } = &c.demo else { continue };
+            if let DemoConfig::Tutor { .. } = &c.demo {
+                // A stroke file is read (and the path sampled) here, as the run will.
+                crate::demo::path_start(c, &self.file.base_dir()).map_err(|e| {
+                    e.context(format!("`demo.path` of condition `{}`", self.condition(i).name))
+                })?;
+                continue;
+            }
+            let DemoConfig::Csv { files, columns, delimiter, time_unit } = &c.demo else {
+                continue;
+            };
             let dofs = match c.controller.space {
                 ControlSpace::Task => dof_names(ControlSpace::Task, &[]),
                 ControlSpace::Joint => {
-                    let ctx =
-                        compliant_robot::BackendContext { seed: 0, base_dir: self.file.base_dir() };
+                    let ctx = compliant_robot::BackendContext {
+                        seed: 0,
+                        base_dir: self.file.base_dir(),
+                        ..Default::default()
+                    };
                     let b = c
                         .backend
                         .build(&ctx)
@@ -127,7 +148,16 @@ impl Experiment {
                         self.condition(i).name
                     ))
                 };
-                let d = compliant_data::load_demo(&p).exit_code(ExitCode::Data).map_err(at)?;
+                let opt = crate::config::csv_options(
+                    columns,
+                    delimiter.as_deref(),
+                    time_unit.as_deref(),
+                    Some(dofs.clone()),
+                )
+                .map_err(|(k, m)| anyhow!("demo.{k}: {m}"))?;
+                let d = compliant_data::load_demo_with(&p, &opt)
+                    .exit_code(ExitCode::Data)
+                    .map_err(at)?;
                 if d.dofs != dofs {
                     return Err(at(with_code(
                         ExitCode::Data,
@@ -145,6 +175,58 @@ impl Experiment {
             }
         }
         Ok(())
+    }
+
+    /// Fit sanity for `compliant check` (issue 15.4): phase 1 of every condition whose
+    /// demonstrations are CSV files (read as [`Experiment::check_inputs`] reads them), and the
+    /// warnings of [`crate::skill::fit_warnings`], each prefixed with the condition. Tutor
+    /// demonstrations need the simulation and are fitted by `run` (which warns the same way).
+    ///
+    /// # Errors
+    /// A file or fit that fails (as `run` would fail).
+    pub fn fit_warnings(&self) -> anyhow::Result<Vec<String>> {
+        use crate::exit::{ExitCode, ResultExt};
+        let mut out = Vec::new();
+        for (i, c) in self.configs.iter().enumerate() {
+            let DemoConfig::Csv { files, columns, delimiter, time_unit } = &c.demo else {
+                continue;
+            };
+            let dofs = match c.controller.space {
+                ControlSpace::Task => dof_names(ControlSpace::Task, &[]),
+                ControlSpace::Joint => {
+                    let ctx = compliant_robot::BackendContext {
+                        seed: 0,
+                        base_dir: self.file.base_dir(),
+                        ..Default::default()
+                    };
+                    let b = c
+                        .backend
+                        .build(&ctx)
+                        .map_err(|e| anyhow!(self.file.build_error(i, "backend", &e)))?;
+                    dof_names(ControlSpace::Joint, &b.spec().joints)
+                }
+            };
+            let opt = crate::config::csv_options(
+                columns,
+                delimiter.as_deref(),
+                time_unit.as_deref(),
+                Some(dofs),
+            )
+            .map_err(|(k, m)| anyhow!("demo.{k}: {m}"))?;
+            let mut demos = Vec::new();
+            for f in files {
+                let p = self.file.base_dir().join(f);
+                demos.push(compliant_data::load_demo_with(&p, &opt).exit_code(ExitCode::Data)?);
+            }
+            let fitted = crate::skill::fit(c.skill.components(), &demos)?;
+            let name = &self.condition(i).name;
+            out.extend(
+                crate::skill::fit_warnings(&demos, &fitted.fit)
+                    .into_iter()
+                    .map(|w| format!("condition {name}: {w}")),
+            );
+        }
+        Ok(out)
     }
 }
 
@@ -203,7 +285,29 @@ fn validate_top(file: &ExperimentFile, i: usize, c: &ExperimentConfig) -> Result
                         &format!("{duration} s is more than {MAX_TICKS:.0e} samples"),
                     );
                 }
-                TutorPath::Glyph { size, speed, .. } => {
+                TutorPath::Glyph { size, speed, .. }
+                | TutorPath::Strokes { size, speed, .. }
+                | TutorPath::Text { size, speed, .. } => {
+                    let glyphs = match path {
+                        TutorPath::Text { chars, .. } => chars.chars().count(),
+                        _ => 1,
+                    };
+                    if let TutorPath::Text { chars, .. } = path
+                        && (chars.trim().is_empty() || glyphs > 40)
+                    {
+                        return bad(
+                            "demo.path.chars",
+                            &format!("must hold 1 to 40 characters, got {glyphs}"),
+                        );
+                    }
+                    if let TutorPath::Strokes { character: Some(ch), .. } = path
+                        && ch.chars().count() != 1
+                    {
+                        return bad(
+                            "demo.path.char",
+                            &format!("must be one character, got `{ch}`"),
+                        );
+                    }
                     if !(size.is_finite() && *size > 0.0) {
                         return bad("demo.path.size", &format!("must be positive, got {size}"));
                     }
@@ -211,7 +315,7 @@ fn validate_top(file: &ExperimentFile, i: usize, c: &ExperimentConfig) -> Result
                         return bad("demo.path.speed", &format!("must be positive, got {speed}"));
                     }
                     // A glyph's pen path is at most ~50 heights long.
-                    if 50.0 * size / speed / demo_dt > MAX_TICKS {
+                    if 50.0 * glyphs as f64 * size / speed / demo_dt > MAX_TICKS {
                         return bad(
                             "demo.path.speed",
                             &format!("{speed} m/s is too slow: more than {MAX_TICKS:.0e} samples"),
@@ -238,8 +342,19 @@ fn validate_top(file: &ExperimentFile, i: usize, c: &ExperimentConfig) -> Result
                 &format!("{duration} s is more than {MAX_TICKS:.0e} samples at dt = {} s", c.dt),
             );
         }
-        DemoConfig::Csv { files } if files.is_empty() => {
+        DemoConfig::Csv { files, .. } if files.is_empty() => {
             return bad("demo.files", "needs at least one file");
+        }
+        DemoConfig::Csv { columns, delimiter, time_unit, .. } => {
+            // The DOF names are checked when the files are read (they need the backend).
+            if let Err((k, m)) = crate::config::csv_options(
+                columns,
+                delimiter.as_deref(),
+                time_unit.as_deref(),
+                None,
+            ) {
+                return bad(&format!("demo.{k}"), &m);
+            }
         }
         _ => {}
     }
