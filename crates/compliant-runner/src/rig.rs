@@ -91,7 +91,11 @@ fn assemble(
 ) -> Result<Assembled, RigError> {
     let c = &exp.configs[i];
     let loc = |comp: &str, e: &BuildError| exp.file.build_error(i, comp, e);
-    let ctx = BackendContext { seed, base_dir: exp.file.base_dir() };
+    // The reproduction starts where the demonstrated path starts (a tutor path; a scene's own
+    // start wins). A path that cannot be sampled failed earlier, with its message, in
+    // `demonstrate` or `check_inputs`.
+    let path_start = crate::demo::path_start(c, &exp.file.base_dir()).ok().flatten();
+    let ctx = BackendContext { seed, base_dir: exp.file.base_dir(), path_start };
     let backend = c.backend.build(&ctx).map_err(|e| loc("backend", &e))?;
     let spec = backend.spec().clone();
     let dofs = dof_names(c.controller.space, &spec.joints);

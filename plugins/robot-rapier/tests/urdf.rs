@@ -11,7 +11,7 @@ use crate::common::{joint_pd, sawyer, ur5e, ur5e_cfg};
 
 fn build(cfg: ArmConfig, base_dir: &std::path::Path) -> Result<Box<dyn RobotBackend>, String> {
     RapierUrdfConfig(cfg)
-        .build(&BackendContext { seed: 0, base_dir: base_dir.to_path_buf() })
+        .build(&BackendContext { seed: 0, base_dir: base_dir.to_path_buf(), ..Default::default() })
         .map_err(|e| e.to_string())
 }
 
