@@ -1,6 +1,6 @@
 //! The parts of one full control tick with the real plugins (Gaussian basis N = 15, DMP,
 //! `force_profile`, biomimetic or fixed-impedance law, 3-DOF `point_mass`), shared by the
-//! `control/tick` benchmark (`benches/tick.rs`) and the golden point-mass loop (`golden.rs`).
+//! `control/tick` benchmark (`bench/benches/tick.rs`, which includes this file) and the golden point-mass loop (`golden.rs`).
 
 // Each binary that includes this module uses a subset of it.
 #![allow(dead_code)]
@@ -8,7 +8,7 @@
 use std::sync::Arc;
 
 use compliant_adapt::{AdaptationLaw, LawContext};
-use compliant_adapt_biomimetic::BiomimeticConfig;
+use compliant_adapt_biomimetic::{BiomimeticConfig, Forget};
 use compliant_adapt_fixed::FixedImpedanceConfig;
 use compliant_basis::{Basis, BasisContext};
 use compliant_basis_gaussian::GaussianConfig;
@@ -74,7 +74,11 @@ pub fn law(fixed: bool, space: ControlSpace, basis: &Arc<dyn Basis>) -> Box<dyn 
         };
         Box::new(cfg.build_law(&ctx).unwrap())
     } else {
-        Box::new(BiomimeticConfig::drawing().build_law(&ctx).unwrap())
+        // The drawing gains with forgetting towards the initial values (issue 12): with the
+        // printed `- beta K` the profiles decay to their floor in this destabilizing field, the
+        // reference adaptation then grows without bound and the safety layer stops the loop.
+        let cfg = BiomimeticConfig { forget: Forget::Initial, ..BiomimeticConfig::drawing() };
+        Box::new(cfg.build_law(&ctx).unwrap())
     }
 }
 

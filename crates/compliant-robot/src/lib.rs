@@ -543,6 +543,11 @@ pub struct BackendContext {
     pub seed: u64,
     /// Directory against which relative file paths in the config are resolved.
     pub base_dir: std::path::PathBuf,
+    /// Where the demonstrated path starts \[m, world\], when the demonstration is a tutor path
+    /// (the runner fills it for a trial's backend; `None` otherwise). A scene that places the
+    /// tool at a start point (the whiteboard) uses it when its own `start` is not given, so a
+    /// reproduction starts where the demonstration did.
+    pub path_start: Option<[f64; 3]>,
 }
 
 /// Configuration of a backend and its scene, selected by `type = "..."` in TOML.

@@ -181,7 +181,7 @@ impl RapierPandaConfig {
     /// # Errors
     /// [`BuildError`] naming the offending field.
     pub fn build_backend(&self, ctx: &BackendContext) -> Result<RapierBackend, BuildError> {
-        RapierBackend::new(Robot::Panda, &self.0, ctx.seed)
+        RapierBackend::new(Robot::Panda, &with_path_start(&self.0, ctx), ctx.seed)
     }
 }
 
@@ -191,7 +191,7 @@ impl RapierSawyerConfig {
     /// # Errors
     /// [`BuildError`] naming the offending field.
     pub fn build_backend(&self, ctx: &BackendContext) -> Result<RapierBackend, BuildError> {
-        RapierBackend::new(Robot::Sawyer, &self.0, ctx.seed)
+        RapierBackend::new(Robot::Sawyer, &with_path_start(&self.0, ctx), ctx.seed)
     }
 }
 
@@ -209,8 +209,27 @@ impl RapierUrdfConfig {
     /// [`BuildError`] naming the offending field.
     pub fn build_backend(&self, ctx: &BackendContext) -> Result<RapierBackend, BuildError> {
         self.0.validate()?;
-        let desc = ArmDescription::from_config(&self.0, &ctx.base_dir)?;
-        RapierBackend::from_description(desc, &self.0, ctx.seed)
+        let cfg = with_path_start(&self.0, ctx);
+        let desc = ArmDescription::from_config(&cfg, &ctx.base_dir)?;
+        RapierBackend::from_description(desc, &cfg, ctx.seed)
+    }
+}
+
+/// `cfg` with the whiteboard's `start` taken from `ctx.path_start` (where the demonstrated path
+/// starts) when the config does not give one: a reproduction starts where the demonstration did.
+fn with_path_start<'a>(
+    cfg: &'a ArmConfig,
+    ctx: &BackendContext,
+) -> std::borrow::Cow<'a, ArmConfig> {
+    match (&cfg.scene, ctx.path_start) {
+        (SceneConfig::Whiteboard(w), Some(p)) if w.start.is_none() => {
+            let mut c = cfg.clone();
+            if let SceneConfig::Whiteboard(w) = &mut c.scene {
+                w.start = Some(p);
+            }
+            std::borrow::Cow::Owned(c)
+        }
+        _ => std::borrow::Cow::Borrowed(cfg),
     }
 }
 
