@@ -545,7 +545,14 @@ fn csv_cases() -> Vec<Case> {
             "run with a malformed demonstration writes nothing",
             vec![
                 text("bad.toml", exp_with("files = [\"demo.csv\"]", "files = [\"bad.csv\"]")),
-                text("bad.csv", rows("0.002,oops\n")),
+                // The experiment's three DOFs, so that the bad row (line 4) is what fails.
+                text(
+                    "bad.csv",
+                    rows("0.002,oops\n")
+                        .lines()
+                        .map(|l| if l == "t,x" { "t,x,y,z\n".into() } else { format!("{l},0,0\n") })
+                        .collect::<String>(),
+                ),
             ],
             &["run", "bad.toml", "--out", "out", "--db", "s.db"],
             3,

@@ -90,7 +90,7 @@ fn hanzi(path: &Path, text: &str, ch: Option<char>) -> Result<Strokes, DataError
     if let Ok(v) = serde_json::from_str::<serde_json::Value>(text) {
         if let Some(want) = ch
             && let Some(c) = v.get("character").and_then(|c| c.as_str())
-            && c.chars().next() != Some(want)
+            && !c.starts_with(want)
         {
             return Err(invalid(path, format!("the file holds `{c}`, not `{want}`")));
         }
@@ -113,7 +113,7 @@ fn hanzi(path: &Path, text: &str, ch: Option<char>) -> Result<Strokes, DataError
             .get("character")
             .and_then(|c| c.as_str())
             .ok_or_else(|| invalid(path, format!("line {}: no string field `character`", i + 1)))?;
-        if c.chars().next() == Some(want) && c.chars().count() == 1 {
+        if c.starts_with(want) && c.chars().count() == 1 {
             return medians(path, i + 1, &v);
         }
     }
