@@ -1,12 +1,8 @@
 //! Configuration of the biomimetic law (`type = "biomimetic"`).
 
-use compliant_adapt::{
-    AdaptationLaw, AdaptationLawConfig, DofScale, LawContext, PerDof, Regressor, SteadyError,
-};
+use compliant_adapt::{DofScale, LawContext, PerDof, Regressor, SteadyError};
 use compliant_core::BuildError;
 use serde::{Deserialize, Serialize};
-
-use crate::law::Biomimetic;
 
 /// Where the law adapts: the trajectory level (eqs 11-13) or the parametric space (eqs 34-40).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
@@ -307,15 +303,6 @@ impl BiomimeticConfig {
         }
     }
 
-    /// Validate against the context and build the runtime law.
-    ///
-    /// # Errors
-    /// [`BuildError`] naming the field (negative gains, lists of the wrong length, bounds in
-    /// the wrong order, `k_s_min <= 0` with reference adaptation, an unstable discretization).
-    pub fn build_law(&self, ctx: &LawContext) -> Result<Biomimetic, BuildError> {
-        Biomimetic::new(self, ctx)
-    }
-
     /// The rates and forgetting factors of `m` DOFs: the raw `q_*`, `beta_forget`, or those
     /// [`Design`] maps to (`beta = alpha e_ref^2 / stiffness`, `q_s = 1 / (tau beta)`,
     /// `q_d = 1 / (tau_d beta)`).
@@ -373,27 +360,20 @@ impl BiomimeticConfig {
         }
         Ok(Gains { q_s, q_d, q_f, q_r, beta })
     }
-}
 
-#[typetag::serde(name = "biomimetic")]
-impl AdaptationLawConfig for BiomimeticConfig {
-    fn build(&self, ctx: &LawContext) -> Result<Box<dyn AdaptationLaw>, BuildError> {
-        Ok(Box::new(self.build_law(ctx)?))
-    }
-
-    /// Eqs 11-13 at a steady error `e` with `ed = 0` (docs/adaptation.md, "Scale analysis"):
+    /// [`compliant_adapt::AdaptationLawConfig::scales`] of the law: eqs 11-13 at a steady error `e` with `ed = 0` (docs/adaptation.md, "Scale analysis"):
     /// `eps = alpha e`, the drives are `eps x~ = alpha e^2` (the error regressor; for the
     /// state regressor `x~ = e`, the hold case), `eps xd~ = 0` and `eps = alpha e`; each
     /// profile relaxes with `1 / (q beta)` to `rest + drive / beta`, within the bounds. In the
     /// parametric form the `projection` update moves the profile at the current phase exactly
     /// so; `paper_exact` moves it `N_active` times faster and `paper_practical` collapses it
     /// (docs/adaptation.md, section 6). Eq 19's reference coupling is not included.
-    fn scales(
+    pub(crate) fn steady_scales(
         &self,
         ctx: &LawContext,
         errors: &[f64],
         horizon: f64,
-    ) -> Result<Option<Vec<DofScale>>, BuildError> {
+    ) -> Result<Vec<DofScale>, BuildError> {
         let m = ctx.dofs.len();
         let g = self.gains(m)?;
         let k_s0 = self.k_s_init.expand("k_s_init", m)?;
@@ -462,6 +442,6 @@ impl AdaptationLawConfig for BiomimeticConfig {
                 }
             })
             .collect();
-        Ok(Some(out))
+        Ok(out)
     }
 }

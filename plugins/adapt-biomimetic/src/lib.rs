@@ -21,13 +21,30 @@
 //! `K_S^-1` is always defined. Derivations, the forgetting bias and the variants compared:
 //! `docs/adaptation.md`.
 //!
-//! Implementation of the parametric tick (docs/benchmarks.md, "Adaptation and controller"): DOFs
-//! are computed in blocks of four lanes (`[f64; 4]` arithmetic that compiles to SSE2 vector
-//! instructions, no `unsafe`), the weights stored per basis function as `[K_S, K_D, F]` x four
-//! DOF lanes, so one pass over the basis gives the twelve `theta^T g` of a block and one fused
-//! pass updates, clamps and re-sums them; only basis functions with `g != 0` are visited. Every
-//! lane operation is the scalar formula's, in the same order, so results are those of the
-//! per-DOF formulas up to the order of the sums over the basis.
+//! # Code layout
+//! Imports go one way, `config` <- `model` <- `law`, `full` (`lanes` stands alone):
+//! - `config`: the TOML table ([`BiomimeticConfig`] and its enums), the rates it resolves to
+//!   ([`Gains`], raw or [`Design`]ed) and the steady-state analysis `compliant check` prints;
+//! - `model`: the immutable model, built and validated once from the config and the
+//!   [`compliant_adapt::LawContext`]: every per-DOF constant (rates, `beta`, bounds, initial and
+//!   rest values, origin, limits) stored once, in blocks of four DOF lanes, and the options;
+//! - `law`: [`Biomimetic`] = model + data (the weights `theta`, `xi_r`, the accumulated
+//!   `Delta x_r`, scratch; allocated at build), and the one statement of eqs 11-19, 34-40 of
+//!   the diagonal forms. The diagonal trajectory form *is* the parametric form on the constant
+//!   basis `N = 1`, `g = [1]` (eq 34 then reads `K = theta`), with the `paper_practical` rule,
+//!   which at `N = 1` is `theta <- Omega` bit for bit; [`trajectory_step_to`] is eqs 11-13,
+//!   applied per DOF lane;
+//! - `full`: the full-matrix trajectory form, whose eqs 11-12 (`eps x~^T`) and eq 18 (a solve
+//!   with the full `K_S`) are a different statement;
+//! - `lanes`: four-lane arithmetic.
+//!
+//! The tick (docs/benchmarks.md, "Adaptation and controller"): DOFs are computed in blocks of
+//! four lanes (`[f64; 4]` arithmetic that compiles to SSE2 vector instructions, no `unsafe`),
+//! the weights stored per basis function as `[K_S, K_D, F]` x four DOF lanes, so one pass over
+//! the basis gives the twelve `theta^T g` of a block and one fused pass updates, clamps and
+//! re-sums them; only basis functions with `g != 0` are visited. Every lane operation is the
+//! scalar formula's, in the same order, so results are those of the per-DOF formulas up to the
+//! order of the sums over the basis.
 //!
 //! # Example
 //! ```toml
@@ -46,8 +63,10 @@
 #![warn(missing_docs)]
 
 mod config;
+mod full;
 mod lanes;
 mod law;
+mod model;
 
 pub use config::{
     BiomimeticConfig, Coupling, Design, Forget, Form, Gains, Matrix, ReferenceForce, Update,
