@@ -824,7 +824,8 @@ impl AdaptationLawConfig for BiomimeticConfig {
         Ok(Box::new(self.build_law(ctx)?))
     }
 
-    /// Eqs 11-13 at a steady error (see [`BiomimeticConfig::steady_scales`]).
+    /// Eqs 11-13 at a steady error `e` with `ed = 0` (docs/adaptation.md, "Scale analysis"):
+    /// per DOF the time constants `1 / (q beta)` and the equilibria of `K_S`, `K_D`, `F`.
     fn scales(
         &self,
         ctx: &LawContext,

@@ -221,7 +221,7 @@ impl Model {
         };
         let (tick, n) = match (c.form, c.matrix) {
             (Form::Parametric, _) => {
-                if ctx.basis.len() == 0 {
+                if ctx.basis.is_empty() {
                     return Err(BuildError::invalid("basis", "the parametric form needs N >= 1"));
                 }
                 (Tick::Parametric(c.update), ctx.basis.len())
