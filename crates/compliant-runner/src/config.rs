@@ -55,6 +55,13 @@ pub struct ExperimentConfig {
     /// every reproduction's tool RMSE.
     #[serde(default = "one")]
     pub iterations: usize,
+    /// Start this condition's law from the profiles another condition's trial ends with
+    /// (`theta_KS`, `theta_KD`, `theta_F` after its last reproduction, same seed), instead of
+    /// the law's initial values: e.g. a catch trial with a force field removed after the
+    /// reproductions that learned it (the after-effect). That trial is run again for it (trials
+    /// stay independent: shards need nothing from each other). Default: none.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub start_from: Option<String>,
     /// Seeds; every condition runs once per seed. Default `[0]`.
     #[serde(default = "default_seeds")]
     pub seeds: Vec<u64>,
@@ -257,7 +264,8 @@ pub struct OutputsConfig {
     #[serde(default)]
     pub db: Option<PathBuf>,
     /// Which figures to draw (see `docs/experiments.md`): `position`, `impedance`, `force`,
-    /// `glyph`, `profiles`. Default: `position`, `impedance`, `force`.
+    /// `glyph`, `profiles`, `learning` (per trial with `iterations > 1`: the profiles and the
+    /// error of each reproduction). Default: `position`, `impedance`, `force`, `learning`.
     #[serde(default)]
     pub plots: Option<Vec<String>>,
 }

@@ -473,6 +473,81 @@ pub fn standard_figures(
     Ok(written)
 }
 
+/// The learning figure of one trial with several reproductions (`iterations > 1`; issue 12
+/// item 4): per DOF, the stiffness `K_S` and the feedforward `F` each reproduction applied, and
+/// the tool's error against the demonstration, against time on the skill's clock (the phase is
+/// a function of it), one line per reproduction (at most eight, evenly spaced, with the first
+/// and the last). Drawn from `trials/<stem>.iterations.csv`
+/// ([`crate::trial::TrialOutcome::iterations`]) as `learning-<condition>.{png,svg}`.
+///
+/// # Errors
+/// Missing columns and drawing errors.
+pub fn learning_figure(
+    dir: &Path,
+    experiment: &str,
+    condition: &str,
+    dofs: &[String],
+    it: &Series,
+) -> anyhow::Result<String> {
+    let k = it.index("iteration").ok_or_else(|| anyhow!("no `iteration` column"))?;
+    let n = it.rows.iter().map(|r| r[k]).fold(0.0, f64::max) as usize;
+    let shown: Vec<usize> = if n <= 8 {
+        (1..=n).collect()
+    } else {
+        let mut v: Vec<usize> = (0..8).map(|i| 1 + (i * (n - 1) + 3) / 7).collect();
+        v.dedup();
+        v
+    };
+    let task = dofs.iter().all(|d| ["x", "y", "z"].contains(&d.as_str()));
+    let units = if task { ["N/m", "N"] } else { ["N m/rad", "N m"] };
+    let errors: Vec<String> = ["x", "y", "z"].iter().map(|a| format!("e_{a}")).collect();
+    let mut panels = Vec::new();
+    let rows: [(Vec<String>, &str, &str); 3] = [
+        (dofs.iter().map(|d| format!("k_s_{d}")).collect(), "stiffness K_S", units[0]),
+        (dofs.iter().map(|d| format!("f_{d}")).collect(), "feedforward F", units[1]),
+        (errors, "tool error", "m"),
+    ];
+    for (cols, what, unit) in &rows {
+        for col in cols {
+            let c = it.index(col).ok_or_else(|| anyhow!("no `{col}` column"))?;
+            let lines = shown
+                .iter()
+                .map(|&i| {
+                    let pick: Vec<&Vec<f64>> =
+                        it.rows.iter().filter(|r| r[k] as usize == i).collect();
+                    Line {
+                        label: format!("trial {i}"),
+                        xs: pick.iter().map(|r| r[1]).collect(),
+                        ys: pick.iter().map(|r| r[c]).collect(),
+                        reference: false,
+                    }
+                })
+                .collect();
+            let axis = col.rsplit('_').next().unwrap_or(col);
+            panels.push(Panel {
+                title: format!("{what} {axis}"),
+                labels: ("t [s]".into(), (*unit).into()),
+                lines,
+                equal: false,
+            });
+        }
+    }
+    let name = format!(
+        "learning-{}",
+        condition
+            .chars()
+            .map(|c| if c.is_ascii_alphanumeric() || c == '-' { c } else { '_' })
+            .collect::<String>()
+    );
+    let fig = Figure {
+        title: format!("{experiment}, {condition}: profiles and error per reproduction"),
+        cols: dofs.len().max(3),
+        panels,
+    };
+    save(&fig, &dir.join(&name))?;
+    Ok(name)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -16,7 +16,7 @@ use nalgebra::DVector;
 use crate::config::DemoConfig;
 use crate::document::{ConfigError, KeyPath};
 use crate::experiment::{Experiment, dof_names};
-use crate::learn::LearnedSkill;
+use crate::learn::{LearnedSkill, skill_key};
 
 /// A trial's components, built and wired.
 pub struct Rig {
@@ -168,6 +168,9 @@ impl Experiment {
     /// # Errors
     /// The first [`ConfigError`] (a `BuildError` located in the file).
     pub fn check(&self) -> Result<(), ConfigError> {
+        for i in 0..self.configs.len() {
+            self.check_start_from(i)?;
+        }
         for (i, c) in self.configs.iter().enumerate() {
             let seed = c.seeds.first().copied().unwrap_or(0);
             match assemble(self, i, seed, None) {
@@ -179,6 +182,57 @@ impl Experiment {
                     return Err(ConfigError { file, line: None, path: String::new(), message });
                 }
             }
+        }
+        Ok(())
+    }
+
+    /// `start_from` of condition `i`: it names another condition, the chain it starts has no
+    /// cycle, and every condition on it learns the same skill (the same demonstration phase,
+    /// [`skill_key`]: the profiles are functions of that skill's phase) and has condition `i`'s
+    /// seeds.
+    fn check_start_from(&self, i: usize) -> Result<(), ConfigError> {
+        let key = KeyPath::parse("start_from");
+        let mut seen = vec![i];
+        let mut at = i;
+        while let Some(name) = &self.configs[at].start_from {
+            let names = || {
+                let v: Vec<&str> = self.file.conditions.iter().map(|c| c.name.as_str()).collect();
+                v.join(", ")
+            };
+            let Some(j) = self.file.conditions.iter().position(|c| &c.name == name) else {
+                return Err(self.file.locate(
+                    at,
+                    &key,
+                    &format!("names no condition `{name}` (conditions: {})", names()),
+                ));
+            };
+            if seen.contains(&j) {
+                return Err(self.file.locate(
+                    at,
+                    &key,
+                    &format!("`{name}` starts, through `start_from`, from this condition again"),
+                ));
+            }
+            if skill_key(self, j) != skill_key(self, i) {
+                return Err(self.file.locate(
+                    at,
+                    &key,
+                    &format!(
+                        "condition `{name}` learns another skill (its demonstration, skill, \
+                         control space or step differ), so its profiles do not fit this one's"
+                    ),
+                ));
+            }
+            if let Some(s) = self.configs[i].seeds.iter().find(|s| !self.configs[j].seeds.contains(s))
+            {
+                return Err(self.file.locate(
+                    i,
+                    &KeyPath::parse("seeds"),
+                    &format!("has seed {s}, which condition `{name}` (`start_from`) does not run"),
+                ));
+            }
+            seen.push(j);
+            at = j;
         }
         Ok(())
     }

@@ -192,6 +192,10 @@ pub fn merge(shards: &[PathBuf], opts: &MergeOptions) -> anyhow::Result<Summary>
             if p.join(&learned).exists() {
                 dir.copy_from(p, &learned)?;
             }
+            let iterations = crate::sweep::iterations_csv(t);
+            if p.join(&iterations).exists() {
+                dir.copy_from(p, &iterations)?;
+            }
         }
         for entry in std::fs::read_dir(p0)? {
             let name = entry?.file_name().to_string_lossy().into_owned();

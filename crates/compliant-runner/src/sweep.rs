@@ -285,7 +285,16 @@ fn write_trial(exp: &Experiment, dir: &RunDir, o: &TrialOutcome) -> anyhow::Resu
     if let Some(l) = &o.learned {
         dir.write(&format!("trials/{stem}.learned.json"), serde_json::to_string(l)?.as_bytes())?;
     }
+    if let Some(it) = &o.iterations {
+        dir.write(&iterations_csv(&s), it.to_csv().as_bytes())?;
+    }
     Ok(s)
+}
+
+/// The per-reproduction profiles of a trial with `iterations > 1`
+/// ([`TrialOutcome::iterations`]), relative to the run directory.
+pub fn iterations_csv(t: &TrialSummary) -> String {
+    format!("trials/{}.iterations.csv", trial_stem(t))
 }
 
 /// Copy a kept trial's files from the run being resumed; returns its learned profiles.
@@ -296,6 +305,9 @@ fn copy_kept(
 ) -> anyhow::Result<Option<compliant_adapt::LearnedProfiles>> {
     if let Some(rel) = &t.csv {
         dir.copy_from(from, rel)?;
+    }
+    if from.join(iterations_csv(t)).exists() {
+        dir.copy_from(from, &iterations_csv(t))?;
     }
     let rel = format!("trials/{}.learned.json", trial_stem(t));
     if !from.join(&rel).exists() {
@@ -620,6 +632,23 @@ pub(crate) fn draw_figures(
             summary.figures.force_window,
             summary.figures.plots.as_deref(),
         )?;
+    }
+    // The learning figure of every such trial with several reproductions.
+    let which = summary.figures.plots.as_deref();
+    if which.is_none_or(|w| w.iter().any(|x| x == "learning")) {
+        for t in summary.trials.iter().filter(|t| {
+            t.seed == seed && !summary.figures.swept.contains(&t.condition) && t.iterations.len() > 1
+        }) {
+            let rel = iterations_csv(t);
+            if !dir.file(&rel).exists() {
+                continue;
+            }
+            let it = Series::from_csv(&std::fs::read_to_string(dir.file(&rel))?)
+                .map_err(|e| anyhow!("{rel}: {e}"))?;
+            let fig_dir = dir.file("figures");
+            std::fs::create_dir_all(&fig_dir)?;
+            crate::plots::learning_figure(&fig_dir, &summary.experiment, &t.condition, &t.dofs, &it)?;
+        }
     }
     Ok(())
 }

@@ -378,8 +378,37 @@ fn iterations_repeat_the_reproduction_and_report_each() {
             t.tool_rmse
         );
     }
+    // Every reproduction's profiles and error, for the learning figure.
+    for t in &r.summary.trials {
+        let text = std::fs::read_to_string(r.dir.join(crate::sweep::iterations_csv(t))).unwrap();
+        let it = crate::outputs::Series::from_csv(&text).unwrap();
+        let k = it.col("iteration");
+        assert_eq!((k[0], *k.last().unwrap()), (1.0, 3.0), "{}", t.condition);
+        assert_eq!(k.iter().filter(|v| **v == 1.0).count(), k.iter().filter(|v| **v == 3.0).count());
+        assert!(it.index("k_s_y").is_some() && it.index("f_z").is_some() && it.index("e_x").is_some());
+    }
     let e = check_err(&CONFIG.replace("seeds = [1, 2]", "seeds = [1]\niterations = 0"));
     assert!(e.starts_with("exp.toml:5: `iterations`: must be in 1..=1000"), "{e}");
+}
+
+/// `start_from` names a condition of the same skill, without a cycle, with the seeds; a law that
+/// learns no profiles cannot be started from.
+#[test]
+fn start_from_is_checked_and_needs_profiles() {
+    let with = |extra: &str| CONFIG.replace("[[conditions]]\nname = \"stiff\"", extra);
+    let e = check_err(&with("[[conditions]]\nname = \"stiff\"\nstart_from = \"nope\""));
+    assert!(e.contains("`start_from`: names no condition `nope` (conditions: soft, stiff"), "{e}");
+    let e = check_err(&with("[[conditions]]\nname = \"stiff\"\nstart_from = \"stiff\""));
+    assert!(e.contains("`start_from`: `stiff` starts, through `start_from`, from this"), "{e}");
+    let e = check_err(&with(
+        "[[conditions]]\nname = \"stiff\"\nstart_from = \"soft\"\nskill = { basis = { n = 10 } }",
+    ));
+    assert!(e.contains("condition `soft` learns another skill"), "{e}");
+    let e = check_err(&with("[[conditions]]\nname = \"stiff\"\nstart_from = \"soft\"\nseeds = [9]"));
+    assert!(e.contains("`seeds`: has seed 9, which condition `soft` (`start_from`) does not run"), "{e}");
+    let (d, p) = setup(&with("[[conditions]]\nname = \"stiff\"\nstart_from = \"soft\""));
+    let e = format!("{:#}", run(&p, &opts(&d.path().join("run"))).unwrap_err());
+    assert!(e.contains("starts from condition `soft`, whose law (`test_fixed`) learns no profiles"), "{e}");
 }
 
 /// Phase 1 is one function for `compliant fit` and `compliant run`: demonstrations of which only

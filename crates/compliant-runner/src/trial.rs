@@ -22,6 +22,11 @@ pub struct TrialOutcome {
     pub learned: Option<LearnedProfiles>,
     /// The adaptation law's name (`AdaptationLaw::name`, its config's `type`).
     pub law: String,
+    /// With `iterations > 1`: every reproduction's profiles as the loop applied them, every
+    /// `csv_every`-th tick: `iteration` (from 1), `t`, `phase`, `k_s_<dof>`, `f_<dof>`, and the
+    /// tool's error against the demonstration `e_x, e_y, e_z` \[m\] (`trials/<stem>.iterations.csv`,
+    /// the learning figure).
+    pub iterations: Option<Series>,
 }
 
 /// Run one trial.
@@ -49,8 +54,14 @@ pub fn run_trial(
     let nsig = signal_names.len();
     let mut signals: Vec<f64> = Vec::with_capacity(ticks * nsig);
     let mut error = None;
-    let mut learned = None;
+    // `start_from`: the profiles the named condition's trial (same seed) ends with.
+    let mut learned = match &c.start_from {
+        Some(name) => start_profiles(exp, i, name, trial.seed, skill)?,
+        None => None,
+    };
     let mut per_iteration = Vec::new();
+    let m = dofs.len();
+    let mut iteration_rows: Vec<Vec<f64>> = Vec::new();
     let ds = &skill.demo_series;
     let demo_t = skill.demo_times();
     let demo_tool = [ds.col("tool_x"), ds.col("tool_y"), ds.col("tool_z")];
@@ -60,9 +71,12 @@ pub fn run_trial(
         }
         lp.begin_demonstrated().map_err(|e| anyhow!("starting the rollout: {e}"))?;
         if let Some(prev) = &learned {
-            lp.law_mut()
-                .load(prev)
-                .map_err(|e| anyhow!("iteration {it}: loading the learned profiles: {e}"))?;
+            lp.law_mut().load(prev).map_err(|e| match &c.start_from {
+                Some(name) if it == 0 => {
+                    anyhow!("loading the profiles of condition `{name}` (`start_from`): {e}")
+                }
+                _ => anyhow!("iteration {it}: loading the learned profiles: {e}"),
+            })?;
         }
         tool.clear();
         signals.clear();
@@ -95,6 +109,21 @@ pub fn run_trial(
                 *ea = (sq / tool.len().max(1) as f64).sqrt();
             }
             per_iteration.push(e);
+            // The profiles this reproduction applied (record: t, phase, then blocks of `m`:
+            // x, x_r, xd, f_ext, f_d, k_s, k_d, f).
+            let rec = lp.record();
+            for (k, row) in rec.as_slice().chunks(rec.width()).enumerate().step_by(c.outputs.csv_every)
+            {
+                let Some(p) = tool.get(k) else { break };
+                let mut r = Vec::with_capacity(3 + 2 * m + 3);
+                r.extend([(it + 1) as f64, row[0], row[1]]);
+                r.extend_from_slice(&row[2 + 5 * m..2 + 6 * m]);
+                r.extend_from_slice(&row[2 + 7 * m..2 + 8 * m]);
+                for a in 0..3 {
+                    r.push(p[a] - interp(&demo_t, &demo_tool[a], row[0]));
+                }
+                iteration_rows.push(r);
+            }
         }
         if error.is_some() || lp.safe_stop().is_some() {
             break;
@@ -132,5 +161,54 @@ pub fn run_trial(
     summary.iterations = per_iteration;
     summary.safe_stop = safe_stop;
     let law = lp.law().name().to_string();
-    Ok(TrialOutcome { summary, series: Series { columns, rows }, learned, law })
+    let iterations = (c.iterations > 1).then(|| {
+        let mut columns: Vec<String> = ["iteration", "t", "phase"].map(String::from).to_vec();
+        columns.extend(dofs.iter().map(|d| format!("k_s_{d}")));
+        columns.extend(dofs.iter().map(|d| format!("f_{d}")));
+        columns.extend(["e_x", "e_y", "e_z"].map(String::from));
+        Series { columns, rows: iteration_rows }
+    });
+    Ok(TrialOutcome { summary, series: Series { columns, rows }, learned, law, iterations })
+}
+
+/// The profiles condition `name`'s trial with `seed` ends with, for condition `i`'s
+/// `start_from = "name"`: that trial is run again here (with its own `start_from`, if any), so
+/// a trial never needs another trial's outputs. [`Experiment::check`](crate::experiment::Experiment)
+/// has already refused an unknown name, a cycle and a different skill.
+fn start_profiles(
+    exp: &Experiment,
+    i: usize,
+    name: &str,
+    seed: u64,
+    skill: &LearnedSkill,
+) -> anyhow::Result<Option<LearnedProfiles>> {
+    let j = exp.file.conditions.iter().position(|c| c.name == name).ok_or_else(|| {
+        anyhow!("condition `{}`: `start_from` names no condition `{name}`", exp.condition(i).name)
+    })?;
+    let spec = exp
+        .trials
+        .iter()
+        .find(|t| t.condition == j && t.seed == seed)
+        .cloned()
+        .unwrap_or(TrialSpec { index: 0, condition: j, seed });
+    let o = run_trial(exp, &spec, skill)?;
+    let me = &exp.condition(i).name;
+    let stopped = match (&o.summary.error, &o.summary.safe_stop) {
+        (Some(e), _) => Some(e.clone()),
+        (None, Some(s)) => Some(format!("safe stop: {s}")),
+        (None, None) => None,
+    };
+    if let Some(why) = stopped {
+        return Err(anyhow!(
+            "condition `{me}` starts from condition `{name}`, whose trial with seed {seed} \
+             stopped ({why})"
+        ));
+    }
+    match o.learned {
+        Some(l) => Ok(Some(l)),
+        None => Err(anyhow!(
+            "condition `{me}` starts from condition `{name}`, whose law (`{}`) learns no profiles",
+            o.law
+        )),
+    }
 }
