@@ -43,7 +43,7 @@ pub fn law_scales(exp: &Experiment) -> anyhow::Result<String> {
         let loc = |comp: &str, e: &compliant_core::BuildError| {
             anyhow::anyhow!(exp.file.build_error(i, comp, e))
         };
-        let ctx = BackendContext { seed: 0, base_dir: exp.file.base_dir() };
+        let ctx = BackendContext { seed: 0, base_dir: exp.file.base_dir(), ..Default::default() };
         let backend = c.backend.build(&ctx).map_err(|e| loc("backend", &e))?;
         let spec = backend.spec();
         let dofs = dof_names(c.controller.space, &spec.joints);
