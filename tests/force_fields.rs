@@ -214,9 +214,11 @@ fn repetitions_carry_theta_over_the_error_falls_and_theta_ks_peaks_at_the_pertur
     let rec = records.iter().find(|r| r.trial.condition == "adaptive").expect("stored");
     let ks = &rec.trial.learned.as_ref().expect("learned profiles in the database").theta_ks;
     let n = ks.ncols();
-    let (j, _) = ks.row(1).iter().enumerate().fold((0, f64::NEG_INFINITY), |b, (j, v)| {
-        if *v > b.1 { (j, *v) } else { b }
-    });
+    let (j, _) = ks
+        .row(1)
+        .iter()
+        .enumerate()
+        .fold((0, f64::NEG_INFINITY), |b, (j, v)| if *v > b.1 { (j, *v) } else { b });
     let u = j as f64 / (n - 1) as f64;
     assert!(
         (1.0 / 3.0 - 0.1..=2.0 / 3.0 + 0.1).contains(&u),
@@ -346,7 +348,12 @@ fn catch_ball_a_light_conventional_pd_rebounds_and_eq_3_damping_does_not() {
     let h = |c: &str| value(t(c), "rebound_height_m");
     // Ratio 0.15: a rebound at sigma = 15, not the throw the issue expected at sigma = 30.
     assert!(flag(t("pd_15"), "rebound"), "pd_15: {}", h("pd_15"));
-    assert!(h("pd_30") < 0.02 && h("pd_30") < h("pd_15"), "pd_30 {} pd_15 {}", h("pd_30"), h("pd_15"));
+    assert!(
+        h("pd_30") < 0.02 && h("pd_30") < h("pd_15"),
+        "pd_30 {} pd_15 {}",
+        h("pd_30"),
+        h("pd_15")
+    );
     // Ratio 0.05: the stiff PD throws the ball.
     assert!(flag(t("pd_30_light"), "rebound") && h("pd_30_light") >= 0.01, "{}", h("pd_30_light"));
     assert!(h("pd_30_light") > h("pd_15_light"), "{} vs {}", h("pd_30_light"), h("pd_15_light"));

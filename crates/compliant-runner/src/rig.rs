@@ -227,7 +227,8 @@ impl Experiment {
                     ),
                 ));
             }
-            if let Some(s) = self.configs[i].seeds.iter().find(|s| !self.configs[j].seeds.contains(s))
+            if let Some(s) =
+                self.configs[i].seeds.iter().find(|s| !self.configs[j].seeds.contains(s))
             {
                 return Err(self.file.locate(
                     i,

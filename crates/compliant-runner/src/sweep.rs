@@ -664,7 +664,9 @@ pub(crate) fn draw_figures(
     let which = summary.figures.plots.as_deref();
     if which.is_none_or(|w| w.iter().any(|x| x == "learning")) {
         for t in summary.trials.iter().filter(|t| {
-            t.seed == seed && !summary.figures.swept.contains(&t.condition) && t.iterations.len() > 1
+            t.seed == seed
+                && !summary.figures.swept.contains(&t.condition)
+                && t.iterations.len() > 1
         }) {
             let rel = iterations_csv(t);
             if !dir.file(&rel).exists() {
@@ -674,7 +676,13 @@ pub(crate) fn draw_figures(
                 .map_err(|e| anyhow!("{rel}: {e}"))?;
             let fig_dir = dir.file("figures");
             std::fs::create_dir_all(&fig_dir)?;
-            crate::plots::learning_figure(&fig_dir, &summary.experiment, &t.condition, &t.dofs, &it)?;
+            crate::plots::learning_figure(
+                &fig_dir,
+                &summary.experiment,
+                &t.condition,
+                &t.dofs,
+                &it,
+            )?;
         }
     }
     Ok(())

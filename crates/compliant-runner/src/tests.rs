@@ -384,8 +384,13 @@ fn iterations_repeat_the_reproduction_and_report_each() {
         let it = crate::outputs::Series::from_csv(&text).unwrap();
         let k = it.col("iteration");
         assert_eq!((k[0], *k.last().unwrap()), (1.0, 3.0), "{}", t.condition);
-        assert_eq!(k.iter().filter(|v| **v == 1.0).count(), k.iter().filter(|v| **v == 3.0).count());
-        assert!(it.index("k_s_y").is_some() && it.index("f_z").is_some() && it.index("e_x").is_some());
+        assert_eq!(
+            k.iter().filter(|v| **v == 1.0).count(),
+            k.iter().filter(|v| **v == 3.0).count()
+        );
+        assert!(
+            it.index("k_s_y").is_some() && it.index("f_z").is_some() && it.index("e_x").is_some()
+        );
     }
     let e = check_err(&CONFIG.replace("seeds = [1, 2]", "seeds = [1]\niterations = 0"));
     assert!(e.starts_with("exp.toml:5: `iterations`: must be in 1..=1000"), "{e}");
@@ -404,11 +409,18 @@ fn start_from_is_checked_and_needs_profiles() {
         "[[conditions]]\nname = \"stiff\"\nstart_from = \"soft\"\nskill = { basis = { n = 10 } }",
     ));
     assert!(e.contains("condition `soft` learns another skill"), "{e}");
-    let e = check_err(&with("[[conditions]]\nname = \"stiff\"\nstart_from = \"soft\"\nseeds = [9]"));
-    assert!(e.contains("`seeds`: has seed 9, which condition `soft` (`start_from`) does not run"), "{e}");
+    let e =
+        check_err(&with("[[conditions]]\nname = \"stiff\"\nstart_from = \"soft\"\nseeds = [9]"));
+    assert!(
+        e.contains("`seeds`: has seed 9, which condition `soft` (`start_from`) does not run"),
+        "{e}"
+    );
     let (d, p) = setup(&with("[[conditions]]\nname = \"stiff\"\nstart_from = \"soft\""));
     let e = format!("{:#}", run(&p, &opts(&d.path().join("run"))).unwrap_err());
-    assert!(e.contains("starts from condition `soft`, whose law (`test_fixed`) learns no profiles"), "{e}");
+    assert!(
+        e.contains("starts from condition `soft`, whose law (`test_fixed`) learns no profiles"),
+        "{e}"
+    );
 }
 
 /// Phase 1 is one function for `compliant fit` and `compliant run`: demonstrations of which only

@@ -112,7 +112,8 @@ pub fn run_trial(
             // The profiles this reproduction applied (record: t, phase, then blocks of `m`:
             // x, x_r, xd, f_ext, f_d, k_s, k_d, f).
             let rec = lp.record();
-            for (k, row) in rec.as_slice().chunks(rec.width()).enumerate().step_by(c.outputs.csv_every)
+            for (k, row) in
+                rec.as_slice().chunks(rec.width()).enumerate().step_by(c.outputs.csv_every)
             {
                 let Some(p) = tool.get(k) else { break };
                 let mut r = Vec::with_capacity(3 + 2 * m + 3);
