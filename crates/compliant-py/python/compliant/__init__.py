@@ -3,32 +3,50 @@ online adaptation of stiffness, damping and feedforward force (Python bindings o
 ``compliant`` Rust workspace).
 
 Everything here is computed by the Rust crates the ``compliant`` command line uses, so the
-numbers and the error messages are the CLI's. NumPy arrays go in and come out; batched calls run
+numbers and the error messages are the CLI's. NumPy arrays go in and come out; long calls run
 without the GIL.
 
 - :class:`Model`: a robot model from URDF (or ``"panda"``, ``"sawyer"``): ``rnea``,
   ``mass_matrix``, ``gravity``, ``jacobian``, ``frame_pose`` (pinocchio's conventions).
 - :class:`Demonstration`: a demonstration from a CSV file or from arrays.
-- :class:`CompliantError` and its subclasses :class:`ConfigError`, :class:`DataError`,
-  :class:`ModelError`: ``str(e)`` is the CLI's message (file, line, key).
+- :func:`fit` -> :class:`Skill`: phase 1 (DMP and desired force), as ``compliant fit``;
+  ``Skill.rollout``, ``Skill.save`` / ``Skill.load``, ``to_json`` / ``from_json``.
+- :class:`SkillDB`: the skill database (list, load, add, trials).
+- :func:`run` -> :class:`Results`: an experiment config, as ``compliant run``, with the
+  summary and every trial's per-tick series as arrays.
+- :class:`CompliantError` and its subclasses :class:`ConfigError` (with ``file``, ``line``,
+  ``key``), :class:`DataError`, :class:`ModelError`, :class:`DatabaseError`: ``str(e)`` is the
+  CLI's message.
 """
 
 from ._compliant import (  # noqa: F401
     CompliantError,
     ConfigError,
+    DatabaseError,
     DataError,
     Demonstration,
     Model,
     ModelError,
+    Skill,
+    SkillDB,
     __version__,
+    fit,
 )
+from ._results import Results, TrialResult, run  # noqa: F401
 
 __all__ = [
     "CompliantError",
     "ConfigError",
+    "DatabaseError",
     "DataError",
     "Demonstration",
     "Model",
     "ModelError",
+    "Results",
+    "Skill",
+    "SkillDB",
+    "TrialResult",
     "__version__",
+    "fit",
+    "run",
 ]

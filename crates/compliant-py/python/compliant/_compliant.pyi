@@ -18,11 +18,21 @@ class CompliantError(Exception):
 class ConfigError(CompliantError):
     """A config (TOML file, string or dict) is invalid: the message names the file, line, key."""
 
+    file: Optional[str]
+    """The config file (``"config"`` for TOML text or a dict), or None."""
+    line: Optional[int]
+    """1-based line of the offending value, where known."""
+    key: str
+    """Key path of the offending value (``law.q_s``; ``""`` for the whole document)."""
+
 class DataError(CompliantError):
     """A data file or array is unusable: the message names the file, line and column."""
 
 class ModelError(CompliantError):
     """A robot model (URDF) cannot be built or evaluated."""
+
+class DatabaseError(CompliantError):
+    """The skill database cannot be opened, read or written, or refuses a change."""
 
 class Model:
     """A robot model (URDF) with preallocated buffers.
@@ -108,3 +118,113 @@ class Demonstration:
     @property
     def duration(self) -> float: ...
     def __len__(self) -> int: ...
+
+class Skill:
+    """A learned skill (``compliant fit --out``'s JSON): motion weights ``theta_p`` with the
+    demonstrated start, goal and duration, desired-force weights ``theta_Fd``, component configs
+    and the fit's accuracy."""
+
+    @staticmethod
+    def load(path: StrPath) -> "Skill":
+        """Read a skill JSON file."""
+    @staticmethod
+    def from_json(text: str) -> "Skill":
+        """Parse a skill from JSON text."""
+    def to_json(self) -> str:
+        """The JSON ``compliant fit --out`` writes."""
+    def save(self, path: StrPath) -> None:
+        """Write the skill JSON atomically."""
+    @property
+    def name(self) -> str: ...
+    @property
+    def task(self) -> str: ...
+    @property
+    def robot(self) -> str: ...
+    @property
+    def space(self) -> str:
+        """``"task"`` or ``"joint"``."""
+    @property
+    def dofs(self) -> list[str]: ...
+    @property
+    def n_basis(self) -> int: ...
+    @property
+    def weights(self) -> FloatArray:
+        """``theta_p``, ``(M, N)``."""
+    @property
+    def force_weights(self) -> FloatArray:
+        """``theta_Fd``, ``(M, N)``."""
+    @property
+    def start(self) -> FloatArray: ...
+    @property
+    def goal(self) -> FloatArray: ...
+    @property
+    def duration(self) -> float: ...
+    @property
+    def alpha_s(self) -> float: ...
+    @property
+    def fit_rmse(self) -> FloatArray: ...
+    @property
+    def force_rmse(self) -> Optional[FloatArray]: ...
+    @property
+    def basis(self) -> dict[str, Any]: ...
+    @property
+    def encoder(self) -> dict[str, Any]: ...
+    @property
+    def force_encoder(self) -> dict[str, Any]: ...
+    @property
+    def created(self) -> str: ...
+    @property
+    def source_hash(self) -> str: ...
+    def rollout(
+        self,
+        start: Optional[ArrayLike] = None,
+        goal: Optional[ArrayLike] = None,
+        duration: Optional[float] = None,
+        dt: float = 0.001,
+        t_end: Optional[float] = None,
+    ) -> dict[str, FloatArray]:
+        """Roll out (defaults: the demonstrated start, goal, duration; ``t_end`` = duration):
+        ``t``, ``phase`` ``(K,)``; ``x``, ``xd``, ``xdd``, ``force`` ``(K, M)``; ``g`` ``(K, N)``."""
+
+def fit(
+    demos: Union[Demonstration, Sequence[Demonstration]],
+    config: Union[None, str, "PathLike[str]", Mapping[str, Any]] = None,
+    name: Optional[str] = None,
+) -> Skill:
+    """Phase 1 (DMP and desired force), exactly as ``compliant fit``."""
+
+class SkillDB:
+    """The skill database (SQLite), shared with the ``compliant`` command line."""
+
+    def __init__(self, path: StrPath, create: bool = False) -> None: ...
+    @property
+    def path(self) -> str: ...
+    def list(
+        self, task: Optional[str] = None, robot: Optional[str] = None, tag: Optional[str] = None
+    ) -> list[dict[str, Any]]:
+        """``compliant skills list --json``."""
+    def names(self) -> list[str]: ...
+    def load(self, name: str) -> Skill: ...
+    def add(self, skill: Skill, tags: Optional[Sequence[str]] = None) -> bool:
+        """Store; False if the same skill is already there."""
+    def tags(self, name: str) -> list[str]: ...
+    def trials(
+        self,
+        skill: Optional[str] = None,
+        sweep: Optional[str] = None,
+        condition: Optional[str] = None,
+        limit: Optional[int] = None,
+    ) -> list[dict[str, Any]]:
+        """``compliant skills trials --json``."""
+    def __contains__(self, name: str) -> bool: ...
+    def __len__(self) -> int: ...
+
+def _run(
+    config: str,
+    out: Optional[str],
+    only: Optional[list[str]],
+    jobs: Optional[int],
+    db: Optional[str],
+    figures: bool,
+    force: bool,
+) -> tuple[Optional[str], dict[str, Any], float, list[Optional[tuple[list[str], FloatArray]]]]: ...

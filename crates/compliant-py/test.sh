@@ -1,0 +1,33 @@
+#!/usr/bin/env bash
+# The Python package's tests, from a clone (what .ci/run runs, and the README's command):
+#   1. a virtual environment target/py-venv with maturin, numpy, pytest (and matplotlib for the
+#      example) from the package registry;
+#   2. the `compliant` binary the tests compare against (`cargo test --workspace --no-run`: a
+#      no-op right after `cargo test --workspace`, which built it);
+#   3. the extension built into the venv (`maturin develop`, dev profile: it reuses the
+#      workspace test build's compiled crates, so only pyo3, numpy and compliant-py compile);
+#   4. pytest on crates/compliant-py/tests (which also runs examples/python/).
+# Extra arguments go to pytest (e.g. `-k rollout`).
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+
+start=$SECONDS
+PYTHON=${PYTHON:-python3}
+VENV=target/py-venv
+if [ ! -x "$VENV/bin/python" ]; then
+  "$PYTHON" -m venv "$VENV"
+fi
+"$VENV/bin/python" -m pip install --quiet --disable-pip-version-check \
+  "maturin>=1.9,<2" "numpy>=1.21" "pytest>=7" "matplotlib>=3.5"
+echo "   (venv: $((SECONDS - start)) s)"
+
+cargo test --workspace --locked --no-run --quiet
+test -x target/debug/compliant
+
+VIRTUAL_ENV="$PWD/$VENV" PATH="$PWD/$VENV/bin:$PATH" \
+  "$VENV/bin/maturin" develop --locked --manifest-path crates/compliant-py/Cargo.toml
+echo "   (venv + build: $((SECONDS - start)) s)"
+
+COMPLIANT_BIN="$PWD/target/debug/compliant" MPLBACKEND=Agg \
+  "$VENV/bin/python" -m pytest -q -p no:cacheprovider crates/compliant-py/tests "$@"
+echo "   (Python part: $((SECONDS - start)) s)"
