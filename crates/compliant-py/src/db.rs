@@ -36,9 +36,11 @@ impl SkillDB {
     {
         let path = &self.path;
         let store = &self.store;
-        py.detach(|| {
-            let mut s = store.lock().map_err(|_| anyhow!("{}: the database handle is poisoned (an earlier call panicked)", path.display()))?;
-            f(&mut s).with_context(|| format!("skill database {}", path.display()))
+        py.detach(|| -> anyhow::Result<T> {
+            let mut s = store.lock().map_err(|_| {
+                anyhow!("{}: the database handle is poisoned (an earlier call panicked)", path.display())
+            })?;
+            f(&mut *s).with_context(|| format!("skill database {}", path.display()))
         })
         .py_err()
     }

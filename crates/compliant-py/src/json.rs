@@ -37,7 +37,6 @@ pub fn to_python<'py>(py: Python<'py>, v: &Value) -> PyResult<Bound<'py, PyAny>>
 /// A Python object (dict, list, tuple, str, int, float, bool, None, or anything with
 /// ``tolist()`` such as a NumPy array or scalar) as a JSON value; `what` names it in errors.
 /// (For config dicts: `fit(config=dict)`, `Law(config)`, `run(set={...})`.)
-#[allow(dead_code)]
 pub fn from_python(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Value> {
     if obj.is_none() {
         return Ok(Value::Null);
