@@ -10,7 +10,8 @@ use anyhow::{Context, anyhow};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use crate::outputs::{Series, write_atomic};
+use crate::outputs::Series;
+use crate::signal::moving_average;
 
 /// One line of a panel.
 #[derive(Debug, Clone)]
@@ -84,18 +85,19 @@ pub fn save(fig: &Figure, stem: &Path) -> anyhow::Result<()> {
         draw(fig, &root).map_err(|e| anyhow!("drawing {}: {e}", stem.display()))?;
         root.present().map_err(|e| anyhow!("drawing {}: {e}", stem.display()))?;
     }
-    write_atomic(&stem.with_extension("svg"), svg.as_bytes())?;
-    // The bitmap backend encodes from the file extension: draw to a temporary `.png` beside
-    // the target, then rename (atomic like every other output).
+    let svg_path = stem.with_extension("svg");
+    compliant_data::write_atomic(&svg_path, svg.as_bytes())
+        .with_context(|| format!("cannot write {}", svg_path.display()))?;
+    // The bitmap backend encodes from the file extension: it draws into a temporary `.png`
+    // beside the target, which then replaces it (atomic like every other output).
     let png = stem.with_extension("png");
-    let name = stem.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-    let tmp = stem.with_file_name(format!(".{name}.tmp-{}.png", std::process::id()));
-    {
-        let root = BitMapBackend::new(&tmp, size).into_drawing_area();
-        draw(fig, &root).map_err(|e| anyhow!("drawing {}: {e}", png.display()))?;
-        root.present().map_err(|e| anyhow!("drawing {}: {e}", png.display()))?;
-    }
-    std::fs::rename(&tmp, &png).with_context(|| format!("cannot rename to {}", png.display()))
+    compliant_data::write_atomic_path(&png, ".png", |tmp| {
+        let root = BitMapBackend::new(tmp, size).into_drawing_area();
+        draw(fig, &root)
+            .and_then(|()| root.present().map_err(|e| e.to_string()))
+            .map_err(std::io::Error::other)
+    })
+    .map_err(|e| anyhow!("drawing {}: {e}", png.display()))
 }
 
 fn draw<DB: DrawingBackend>(fig: &Figure, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
@@ -219,25 +221,6 @@ fn decimate(xs: &[f64], ys: &[f64], max: usize) -> Vec<(f64, f64)> {
     }
     v.retain(|(a, b)| a.is_finite() && b.is_finite());
     v
-}
-
-/// Moving average over `w` samples (centred; the paper filters Fig. 2's forces with 50).
-pub fn moving_average(v: &[f64], w: usize) -> Vec<f64> {
-    if w <= 1 || v.is_empty() {
-        return v.to_vec();
-    }
-    let mut prefix = vec![0.0; v.len() + 1];
-    for (i, x) in v.iter().enumerate() {
-        prefix[i + 1] = prefix[i] + x;
-    }
-    let h = w / 2;
-    (0..v.len())
-        .map(|i| {
-            let a = i.saturating_sub(h);
-            let b = (i + w - h).min(v.len());
-            (prefix[b] - prefix[a]) / (b - a) as f64
-        })
-        .collect()
 }
 
 /// The standard figures of a run: tool position against the demonstration (Fig. 2 top, Fig. 7),
@@ -493,14 +476,6 @@ pub fn standard_figures(
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn moving_average_of_a_constant_is_the_constant() {
-        let v = vec![2.0; 10];
-        assert!(moving_average(&v, 4).iter().all(|x| (x - 2.0).abs() < 1e-15));
-        let r = moving_average(&[0.0, 0.0, 3.0, 0.0, 0.0], 3);
-        assert_eq!(r, vec![0.0, 1.0, 1.0, 1.0, 0.0]);
-    }
 
     #[test]
     fn figures_are_written_as_png_and_svg() {

@@ -5,4 +5,6 @@ mod common;
 mod config;
 mod contact;
 mod determinism;
+mod field;
 mod plant;
+mod urdf;

@@ -11,6 +11,8 @@
 use std::path::Path;
 
 use anyhow::{Context, bail};
+
+use crate::exit::ResultExt;
 use compliant_dynamics::{
     Data, Model, ModelOptions, Reference, crba, frame_jacobian, frame_jdot_qd,
     frames_forward_kinematics, generalized_gravity, nonlinear_effects, rnea, robots,
@@ -20,7 +22,7 @@ use serde_json::json;
 /// Arguments of `compliant model`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// URDF file, or a built-in robot: panda, panda_hand, panda_hand_sc, sawyer.
+    /// URDF file, or a built-in robot: panda, panda_hand, panda_hand_sc, sawyer, ur5e.
     pub urdf: String,
     /// Frame for the pose, Jacobian and Jdot qd (default: the built-in's flange, else the last
     /// link in depth-first order).
@@ -103,10 +105,11 @@ pub fn load_model(
         None => {
             let path = Path::new(urdf);
             if !path.exists() {
-                bail!(
+                return Err(anyhow::anyhow!(
                     "'{urdf}' is neither a file nor a built-in robot ({})",
                     robots::BUILTIN_NAMES.join(", ")
-                );
+                ))
+                .exit_code(crate::exit::ExitCode::Data);
             }
             Model::from_urdf_file(path, &options)
                 .with_context(|| format!("loading {}", path.display()))?
