@@ -275,6 +275,11 @@ impl Skill {
                 "rollout: `dt` must be a finite positive number of seconds, got {dt}"
             )));
         }
+        if !(duration.is_finite() && duration > 0.0) {
+            return Err(errors::CompliantError::new_err(format!(
+                "rollout: `duration` must be a finite positive number of seconds, got {duration}"
+            )));
+        }
         let t_end = t_end.unwrap_or(duration);
         if !(t_end.is_finite() && t_end >= dt) {
             return Err(errors::CompliantError::new_err(format!(
