@@ -38,7 +38,10 @@ impl SkillDB {
         let store = &self.store;
         py.detach(|| -> anyhow::Result<T> {
             let mut s = store.lock().map_err(|_| {
-                anyhow!("{}: the database handle is poisoned (an earlier call panicked)", path.display())
+                anyhow!(
+                    "{}: the database handle is poisoned (an earlier call panicked)",
+                    path.display()
+                )
             })?;
             f(&mut *s).with_context(|| format!("skill database {}", path.display()))
         })

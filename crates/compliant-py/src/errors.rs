@@ -4,9 +4,9 @@
 
 use pyo3::PyErr;
 use pyo3::Python;
-use pyo3::types::PyAnyMethods;
 use pyo3::create_exception;
 use pyo3::exceptions::PyException;
+use pyo3::types::PyAnyMethods;
 
 create_exception!(
     compliant,
@@ -114,7 +114,12 @@ impl<T, E: Into<anyhow::Error>> IntoPy<T> for Result<T, E> {
 }
 
 /// A `compliant.ConfigError` with its `file`, `line` and `key` attributes.
-pub fn config_error(message: String, file: Option<String>, line: Option<usize>, key: &str) -> PyErr {
+pub fn config_error(
+    message: String,
+    file: Option<String>,
+    line: Option<usize>,
+    key: &str,
+) -> PyErr {
     let err = ConfigError::new_err(message);
     Python::attach(|py| {
         let v = err.value(py);

@@ -37,23 +37,26 @@ impl Skill {
     /// A skill document, checked the way `compliant` checks a stored skill: it must rebuild
     /// (format version, component types linked, parameter sizes).
     pub(crate) fn checked(skill: compliant_skilldb::Skill, origin: &str) -> PyResult<Self> {
-        rebuild_skill(&skill).with_context(|| format!("{origin}: skill `{}`", skill.name)).py_err()?;
+        rebuild_skill(&skill)
+            .with_context(|| format!("{origin}: skill `{}`", skill.name))
+            .py_err()?;
         Ok(Skill { skill, force_rmse: None })
     }
 
     fn parse(text: &str, origin: &str) -> PyResult<Self> {
         let de = &mut serde_json::Deserializer::from_str(text);
-        let skill: compliant_skilldb::Skill = serde_path_to_error::deserialize(de).map_err(|e| {
-            let key = compliant_runner::document::KeyPath::from(e.path()).to_string();
-            let inner = e.into_inner();
-            let line = inner.line();
-            errors::config_error(
-                format!("{origin}:{line}: `{key}`: {inner}"),
-                Some(origin.to_string()),
-                Some(line),
-                &key,
-            )
-        })?;
+        let skill: compliant_skilldb::Skill =
+            serde_path_to_error::deserialize(de).map_err(|e| {
+                let key = compliant_runner::document::KeyPath::from(e.path()).to_string();
+                let inner = e.into_inner();
+                let line = inner.line();
+                errors::config_error(
+                    format!("{origin}:{line}: `{key}`: {inner}"),
+                    Some(origin.to_string()),
+                    Some(line),
+                    &key,
+                )
+            })?;
         Self::checked(skill, origin)
     }
 }
