@@ -32,7 +32,9 @@ fn ok(out: &Output, what: &str) {
 }
 
 /// A small sweep on the simulated Panda catching a ball: two fixed stiffnesses and the adaptive
-/// law, `seeds` seeds, `duration` seconds, with sensor noise so that the seed matters.
+/// law, `seeds` seeds, `duration` seconds, with sensor noise so that the seed matters. (The
+/// stiffnesses stay at most 1000 N/m: from 1500 up, fixed, the safety layer's joint-velocity
+/// limit stops these trials when the ball lands, and a safe-stopped trial makes a run exit 4.)
 fn config(dir: &Path, name: &str, seeds: &[u64], duration: f64) -> PathBuf {
     let p = dir.join(format!("{name}.toml"));
     let base = root().join("examples/experiments/catch_ball.toml");
@@ -53,7 +55,7 @@ duration = {duration}
 name = "sigma"
 key = "law.k_s_init"
 with = {{ law = {{ q_s = 0.0, q_d = 0.0, q_f = 0.0 }} }}
-values = [[1000.0, 1000.0, 1000.0, 1000.0, 1000.0, 500.0, 500.0], [3000.0, 3000.0, 3000.0, 3000.0, 3000.0, 1500.0, 1500.0]]
+values = [[500.0, 500.0, 500.0, 500.0, 500.0, 250.0, 250.0], [1000.0, 1000.0, 1000.0, 1000.0, 1000.0, 500.0, 500.0]]
 [[sweep]]
 name = "adaptive"
 key = "law.q_s"
@@ -373,8 +375,9 @@ impl CountAll for SqliteStore {
     }
 }
 
-#[test]
-fn sigterm_before_any_trial_finished_leaves_nothing() {
+/// A stop by `signal` before any trial finished writes nothing: no run directory, no staging
+/// directory, no database.
+fn stop_before_any_trial_finished_leaves_nothing(signal: &str) {
     let tmp = tempfile::tempdir().expect("tempdir");
     let d = tmp.path();
     let cfg = config(d, "early", &[0], 3.0);
@@ -397,13 +400,138 @@ fn sigterm_before_any_trial_finished_leaves_nothing() {
     let staging = d.join(format!(".run.partial-{pid}"));
     wait_for("the staging directory", || staging.exists());
     std::thread::sleep(Duration::from_millis(200));
-    Command::new("kill").arg("-TERM").arg(pid.to_string()).status().expect("kill");
+    Command::new("kill").arg(format!("-{signal}")).arg(pid.to_string()).status().expect("kill");
     let res = child.wait_with_output().expect("wait");
     let e = String::from_utf8_lossy(&res.stderr);
     assert_eq!(res.status.code(), Some(130), "{e}");
-    assert!(e.contains("before any trial finished: nothing was written"), "{e}");
+    assert!(
+        e.contains(&format!(
+            "interrupted by SIG{signal} before any trial finished: nothing was written"
+        )),
+        "{e}"
+    );
     assert!(!out.exists() && staging_dirs(d, "run").is_empty(), "no run and no staging directory");
     assert!(!db.exists(), "no database was created");
+}
+
+#[test]
+fn sigterm_before_any_trial_finished_leaves_nothing() {
+    stop_before_any_trial_finished_leaves_nothing("TERM");
+}
+
+#[test]
+fn sigint_before_any_trial_finished_leaves_nothing() {
+    stop_before_any_trial_finished_leaves_nothing("INT");
+}
+
+/// A second signal while the first is being handled ends the process at once (for a stop that
+/// hangs), with 130 and without the clean stop's message; what it leaves is what SIGKILL leaves
+/// (the staging directory; the database is never half-written: one transaction per write).
+#[test]
+fn a_second_signal_exits_at_once() {
+    let tmp = tempfile::tempdir().expect("tempdir");
+    let d = tmp.path();
+    let cfg = config(d, "twice", &[0], 3.0);
+    let out = d.join("run");
+    let child = bin()
+        .arg("run")
+        .arg(&cfg)
+        .arg("--out")
+        .arg(&out)
+        .arg("--no-db")
+        .arg("--jobs")
+        .arg("1")
+        .stderr(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::piped())
+        .spawn()
+        .expect("spawn");
+    let pid = child.id();
+    let staging = d.join(format!(".run.partial-{pid}"));
+    wait_for("the staging directory", || staging.exists());
+    std::thread::sleep(Duration::from_millis(200));
+    // Two different signals from one shell, microseconds apart: both are delivered (two of one
+    // kind could merge into one pending signal), the second while the first is handled.
+    let k = Command::new("sh")
+        .arg("-c")
+        .arg("kill -INT \"$0\"; kill -TERM \"$0\"")
+        .arg(pid.to_string())
+        .status()
+        .expect("kill");
+    assert!(k.success());
+    let res = child.wait_with_output().expect("wait");
+    let e = String::from_utf8_lossy(&res.stderr);
+    assert_eq!(res.status.code(), Some(130), "{e}");
+    assert!(!e.contains("interrupted by"), "no clean stop ran: {e}");
+    assert!(!out.exists(), "no run directory");
+}
+
+/// Ctrl-C (SIGINT) while two threads run trials: both trials in flight are abandoned, the
+/// finished ones are a consistent run directory and are in the database, nothing is left in
+/// staging, and `--resume` completes the run.
+#[test]
+fn sigint_with_two_threads_keeps_the_finished_trials_and_resume_completes_the_run() {
+    let tmp = tempfile::tempdir().expect("tempdir");
+    let d = tmp.path();
+    let db = d.join("skills.db");
+    let cfg = config(d, "ctrl_c", &[0, 1, 2, 3], 1.0);
+    let out = d.join("run");
+    let child = bin()
+        .arg("run")
+        .arg(&cfg)
+        .arg("--out")
+        .arg(&out)
+        .arg("--db")
+        .arg(&db)
+        .arg("--jobs")
+        .arg("2")
+        .arg("--no-figures")
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("spawn");
+    let pid = child.id();
+    let staging = d.join(format!(".run.partial-{pid}"));
+    wait_for("the first finished trial", || {
+        std::fs::read_dir(staging.join("trials"))
+            .map(|r| {
+                r.filter_map(Result::ok).any(|e| e.file_name().to_string_lossy().ends_with(".csv"))
+            })
+            .unwrap_or(false)
+    });
+    Command::new("kill").arg("-INT").arg(pid.to_string()).status().expect("kill");
+    let res = child.wait_with_output().expect("wait");
+    let e = String::from_utf8_lossy(&res.stderr);
+    assert_eq!(res.status.code(), Some(130), "exit code 130 on SIGINT: {e}");
+    assert!(e.contains("interrupted by SIGINT") && e.contains("--resume"), "{e}");
+    assert!(
+        staging_dirs(d, "run").is_empty(),
+        "no staging directory: {:?}",
+        staging_dirs(d, "run")
+    );
+    let s: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(s["interrupted"], true);
+    let done = s["trials"].as_array().unwrap().len();
+    assert!((1..12).contains(&done), "{done} of 12 trials finished before the stop");
+    let csvs = trial_csvs(&out);
+    assert_eq!(csvs.len(), done, "exactly the finished trials' CSVs: {:?}", csvs.keys());
+    let store = SqliteStore::open_existing(&db).unwrap();
+    assert_eq!(store.check_integrity().unwrap(), Vec::<String>::new(), "PRAGMA integrity_check");
+    assert_eq!(store.sweep_trials_count_all(), done);
+    drop(store);
+    let r = run_db(&cfg, &out, &db, &["--jobs", "2", "--no-figures", "--resume"]);
+    ok(&r, "resume");
+    let timing: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("timing.json")).unwrap()).unwrap();
+    assert_eq!(timing["trials_run"], 12 - done, "only the missing trials ran: {timing}");
+    assert_eq!(trial_csvs(&out).len(), 12);
+    // The trials that finished before the stop are kept as they were, byte for byte.
+    for (k, v) in &csvs {
+        assert!(trial_csvs(&out)[k] == *v, "{k} kept as it was");
+    }
+    let store = SqliteStore::open_existing(&db).unwrap();
+    assert_eq!(store.check_integrity().unwrap(), Vec::<String>::new());
+    assert_eq!(store.sweep_trials_count_all(), 12, "each trial stored once");
 }
 
 /// Store trials by (condition, seed), for comparing two databases' trials of one sweep.
@@ -505,34 +633,48 @@ fn sweep_files_run_without_slurm_give_the_unsharded_results() {
     assert_eq!(db_trials(&db).len(), 6, "the merge stores each trial once, also when run twice");
 }
 
-/// Whether a SLURM controller answers (`sinfo` with `SLURM_CONF` or the default config).
+/// Whether a SLURM controller answers (`sinfo` with `SLURM_CONF` or the default config), within
+/// 30 s (`sinfo` retries for a minute when its config file is missing, and longer when no
+/// controller answers).
 fn slurm_available() -> Result<(), String> {
-    match Command::new("sinfo").args(["-h", "-o", "%t"]).output() {
-        Err(e) => Err(format!("no sinfo ({e})")),
-        Ok(o) if !o.status.success() => {
-            Err(format!("sinfo failed: {}", String::from_utf8_lossy(&o.stderr).trim()))
+    if let Some(c) = std::env::var_os("SLURM_CONF")
+        && !Path::new(&c).is_file()
+    {
+        return Err(format!("SLURM_CONF={} is not a file", Path::new(&c).display()));
+    }
+    let mut child = match Command::new("sinfo")
+        .args(["-h", "-o", "%t"])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+    {
+        Err(e) => return Err(format!("no sinfo ({e})")),
+        Ok(c) => c,
+    };
+    let t0 = Instant::now();
+    while child.try_wait().map_err(|e| e.to_string())?.is_none() {
+        if t0.elapsed() > Duration::from_secs(30) {
+            let _ = child.kill();
+            let _ = child.wait();
+            return Err("sinfo did not answer within 30 s".into());
         }
-        Ok(o) => {
-            let s = String::from_utf8_lossy(&o.stdout).to_string();
-            if s.lines().any(|l| l.trim() == "idle" || l.trim() == "mix") {
-                Ok(())
-            } else {
-                Err(format!("no idle node (sinfo: {})", s.trim()))
-            }
-        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    let o = child.wait_with_output().map_err(|e| e.to_string())?;
+    if !o.status.success() {
+        return Err(format!("sinfo failed: {}", String::from_utf8_lossy(&o.stderr).trim()));
+    }
+    let s = String::from_utf8_lossy(&o.stdout).to_string();
+    if s.lines().any(|l| l.trim() == "idle" || l.trim() == "mix") {
+        Ok(())
+    } else {
+        Err(format!("no idle node (sinfo: {})", s.trim()))
     }
 }
 
 #[test]
 fn slurm_job_array_and_afterok_merge_give_the_unsharded_results() {
-    if let Err(why) = slurm_available() {
-        if std::env::var_os("COMPLIANT_REQUIRE_SLURM").is_some_and(|v| v == "1") {
-            panic!("COMPLIANT_REQUIRE_SLURM=1 but SLURM is not usable: {why}");
-        }
-        eprintln!(
-            "SKIPPED slurm_job_array_and_afterok_merge_give_the_unsharded_results: {why}. \
-             `.ci/run` starts a single-node SLURM (`.ci/slurm up DIR`) and runs it."
-        );
+    if !need_slurm("slurm_job_array_and_afterok_merge_give_the_unsharded_results") {
         return;
     }
     let f = fixture();
@@ -566,13 +708,102 @@ fn slurm_job_array_and_afterok_merge_give_the_unsharded_results() {
     );
     eprintln!("SLURM sweep (2 array tasks and the merge) took {:.1} s", t0.elapsed().as_secs_f64());
     let s = String::from_utf8_lossy(&o.stdout);
-    assert!(s.contains("shards: job array") && s.contains("Submitted batch job"), "{s}");
+    assert!(s.contains("shards: job array") && s.contains("merge: job "), "{s}");
     for f in ["shard-0.out", "shard-1.out", "merge.out"] {
         assert!(dir.join("logs").join(f).is_file(), "log {f}: {}", logs());
     }
     assert!(logs().contains("6 trials merged into"), "{}", logs());
     assert_same(&f.reference, &out, "SLURM shards and merge against the unsharded run");
     assert_same_db_trials(&f.reference.with_extension("db"), &db, &out);
+}
+
+/// Skip (saying so on the real stderr) or, with `COMPLIANT_REQUIRE_SLURM=1`, fail when no SLURM
+/// answers. `true`: SLURM is there.
+fn need_slurm(test: &str) -> bool {
+    let Err(why) = slurm_available() else { return true };
+    if std::env::var_os("COMPLIANT_REQUIRE_SLURM").is_some_and(|v| v == "1") {
+        panic!("COMPLIANT_REQUIRE_SLURM=1 but SLURM is not usable: {why}");
+    }
+    // Written to the process's stderr directly, not through `eprintln!`, which the test
+    // harness captures and hides for a passing test: the skip must be seen.
+    use std::io::Write as _;
+    let _ = writeln!(
+        std::io::stderr(),
+        "SKIPPED {test}: {why}. `.ci/run` starts a single-node SLURM (`.ci/slurm up DIR`) and runs it."
+    );
+    false
+}
+
+/// `compliant sweep --slurm` with `args`, in the fixture's directory.
+fn sweep_cmd(f: &Fixture, name: &str, args: &[&str]) -> Output {
+    bin()
+        .arg("sweep")
+        .arg(&f.cfg)
+        .arg("--slurm")
+        .args(["--shards", "2", "--cpus", "1"])
+        .arg("--dir")
+        .arg(f.dir.join(format!("{name}.sweep")))
+        .arg("--out")
+        .arg(f.dir.join(format!("{name}-merged")))
+        .arg("--db")
+        .arg(f.dir.join(format!("{name}.db")))
+        .args(args)
+        .output()
+        .expect("sweep")
+}
+
+/// Issue 18.2 on a real SLURM: a shard task that fails makes SLURM cancel the afterok merge (no
+/// merged run); `compliant sweep --resume --submit` then submits an array of only that shard and
+/// the merge, which completes the set with the unsharded results.
+#[test]
+fn slurm_a_failed_shard_cancels_the_merge_and_resume_completes_the_set() {
+    if !need_slurm("slurm_a_failed_shard_cancels_the_merge_and_resume_completes_the_set") {
+        return;
+    }
+    let f = fixture();
+    let name = "slurmfail";
+    let dir = f.dir.join(format!("{name}.sweep"));
+    let out = f.dir.join(format!("{name}-merged"));
+    std::fs::create_dir_all(&dir).unwrap();
+    // Shard 1 cannot write its run directory: a plain file is in its place.
+    let blocker = dir.join("shard-1-of-2");
+    std::fs::write(&blocker, "not a run directory").unwrap();
+    let o = sweep_cmd(f, name, &["--submit", "--wait"]);
+    let text =
+        format!("{}\n{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr));
+    // `sbatch --wait` itself exits 0 for a job cancelled by its dependency; submit.sh asks
+    // SLURM for the state and exits 4 (trials did not complete), naming the failed shard.
+    assert_eq!(o.status.code(), Some(4), "the merge job must not succeed: {text}");
+    assert!(
+        text.contains("did not run to completion (CANCELLED)")
+            && text.contains("shard 1: FAILED (exit code 2:0)")
+            && text.contains("shard 0: COMPLETED"),
+        "{text}"
+    );
+    assert!(!out.exists(), "no merged run: {text}");
+    let log1 = std::fs::read_to_string(dir.join("logs/shard-1.out")).unwrap_or_default();
+    assert!(log1.contains("holds no run"), "shard 1 failed for the blocker: {log1}");
+    assert!(dir.join("shard-0-of-2/summary.json").is_file(), "shard 0 finished");
+    assert!(!dir.join("logs/merge.out").exists(), "the merge never ran (cancelled by afterok)");
+
+    std::fs::remove_file(&blocker).unwrap();
+    let o = sweep_cmd(f, name, &["--resume", "--submit", "--wait"]);
+    let text =
+        format!("{}\n{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr));
+    assert!(o.status.success(), "resume: {text}");
+    assert!(text.contains("6 trials in 2 shards; 1 to run (1)"), "{text}");
+    let script = std::fs::read_to_string(dir.join("shards.sbatch")).unwrap();
+    assert!(script.contains("#SBATCH --array=1\n"), "{script}");
+    assert_same(
+        &f.reference,
+        &out,
+        "SLURM failed shard resumed, merged, against the unsharded run",
+    );
+    assert_same_db_trials(
+        &f.reference.with_extension("db"),
+        &f.dir.join(format!("{name}.db")),
+        &out,
+    );
 }
 
 /// The Kubernetes manifests, read as YAML (by Python's `yaml` where installed), and their
