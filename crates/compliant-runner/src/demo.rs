@@ -54,7 +54,7 @@ pub fn demonstrate(
     let demos: Vec<Demonstration> = match &c.demo {
         DemoConfig::Tutor { path, press_force, count, seed, dt } => {
             let dt = dt.unwrap_or(c.dt);
-            let (t, pts, down) = tutor_path(path, dt)?;
+            let (t, pts, down) = tutor_path(path, dt, base_dir)?;
             let mut out = Vec::new();
             for k in 0..*count {
                 backend.reset();
@@ -78,11 +78,18 @@ pub fn demonstrate(
             }
             out
         }
-        DemoConfig::Csv { files } => {
+        DemoConfig::Csv { files, columns, delimiter, time_unit } => {
+            let opt = crate::config::csv_options(
+                columns,
+                delimiter.as_deref(),
+                time_unit.as_deref(),
+                Some(dofs.to_vec()),
+            )
+            .map_err(|(k, m)| anyhow!("demo.{k}: {m}"))?;
             let mut out = Vec::new();
             for f in files {
                 let p = base_dir.join(f);
-                let d = compliant_data::load_demo(&p).exit_code(ExitCode::Data)?;
+                let d = compliant_data::load_demo_with(&p, &opt).exit_code(ExitCode::Data)?;
                 let thr = c.metrics.contact_threshold;
                 pen.push(
                     (0..d.len())
@@ -264,8 +271,63 @@ pub fn mean_series(
 /// Times \[s\], tool points \[m, world\] and pen-down flags of a tutor's path.
 type SampledPath = (Vec<f64>, Vec<Vector3<f64>>, Vec<bool>);
 
-/// The tutor's path sampled at `dt`: times, points, and whether the pen is down.
-fn tutor_path(path: &TutorPath, dt: f64) -> anyhow::Result<SampledPath> {
+/// The first point of the tutor's path of condition config `c` \[m, world\] (where a
+/// reproduction starts: `BackendContext::path_start`), `None` unless `[demo]` is a tutor path.
+///
+/// # Errors
+/// As [`demonstrate`] for the path (an unreadable stroke file, say).
+pub fn path_start(c: &ExperimentConfig, base_dir: &Path) -> anyhow::Result<Option<[f64; 3]>> {
+    match &c.demo {
+        DemoConfig::Tutor { path, dt, .. } => {
+            let (_, pts, _) = tutor_path(path, dt.unwrap_or(c.dt), base_dir)?;
+            Ok(pts.first().map(|p| [p.x, p.y, p.z]))
+        }
+        _ => Ok(None),
+    }
+}
+
+fn writing_options(size: f64, lift: f64, speed: f64, dt: f64) -> compliant_data::GlyphOptions {
+    compliant_data::GlyphOptions {
+        size_m: size,
+        lift_m: lift,
+        pen_force: Some(1.0),
+        timing: compliant_data::TimingOptions { rate_hz: 1.0 / dt, speed, ..Default::default() },
+    }
+}
+
+/// A writing demonstration in board coordinates `(u, v, n)` -> the tutor's world path: the box
+/// of the pen-down strokes centred on `origin`, `n` along `u x v` (towards the pen), pen down
+/// where the recorded pen force is on.
+fn board_to_world(d: &Demonstration, origin: &[f64; 3], u: &[f64; 3], v: &[f64; 3]) -> SampledPath {
+    let (ua, va) = (Vector3::from(*u).normalize(), Vector3::from(*v).normalize());
+    let na = ua.cross(&va).normalize();
+    let col = |j: usize| d.position.column(j).iter().copied().collect::<Vec<f64>>();
+    let (cu, cv) = (col(0), col(1));
+    let mid = |c: &[f64]| {
+        let (lo, hi) =
+            c.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), x| (l.min(*x), h.max(*x)));
+        (lo + hi) / 2.0
+    };
+    let (mu, mv) = (mid(&cu), mid(&cv));
+    let o = Vector3::from(*origin);
+    let pts = (0..d.len())
+        .map(|k| {
+            o + ua * (d.position[(k, 0)] - mu)
+                + va * (d.position[(k, 1)] - mv)
+                + na * d.position[(k, 2)]
+        })
+        .collect();
+    let down = match &d.force {
+        Some(f) => (0..d.len()).map(|k| f[(k, 2)] > 0.5).collect(),
+        None => vec![true; d.len()],
+    };
+    let t0 = d.t[0];
+    (d.t.iter().map(|t| t - t0).collect(), pts, down)
+}
+
+/// The tutor's path sampled at `dt`: times, points, and whether the pen is down; stroke files
+/// resolve against `base_dir`.
+fn tutor_path(path: &TutorPath, dt: f64, base_dir: &Path) -> anyhow::Result<SampledPath> {
     match path {
         TutorPath::Line { from, to, duration } => {
             let n = (duration / dt).round() as usize + 1;
@@ -283,45 +345,45 @@ fn tutor_path(path: &TutorPath, dt: f64) -> anyhow::Result<SampledPath> {
             Ok((t, p, vec![true; n]))
         }
         TutorPath::Glyph { name, size, origin, u, v, lift, speed } => {
-            let opt = compliant_data::GlyphOptions {
-                size_m: *size,
-                lift_m: *lift,
-                pen_force: Some(1.0),
-                timing: compliant_data::TimingOptions {
-                    rate_hz: 1.0 / dt,
-                    speed: *speed,
-                    ..Default::default()
-                },
-            };
+            let opt = writing_options(*size, *lift, *speed, dt);
             let d =
                 compliant_data::glyph_demo(name, &opt).map_err(|e| anyhow!("demo.path: {e}"))?;
-            // Board coordinates (u, v, n) -> world: the glyph's box centred on `origin`, `n`
-            // along u x v (towards the pen).
-            let (ua, va) = (Vector3::from(*u).normalize(), Vector3::from(*v).normalize());
-            let na = ua.cross(&va).normalize();
-            let col = |j: usize| d.position.column(j).iter().copied().collect::<Vec<f64>>();
-            let (cu, cv) = (col(0), col(1));
-            let mid = |c: &[f64]| {
-                let (lo, hi) = c
-                    .iter()
-                    .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), x| (l.min(*x), h.max(*x)));
-                (lo + hi) / 2.0
+            Ok(board_to_world(&d, origin, u, v))
+        }
+        TutorPath::Strokes { file, character, size, origin, u, v, lift, speed } => {
+            let p = base_dir.join(file);
+            let ch = character.as_deref().and_then(|c| c.chars().next());
+            let raw = compliant_data::load_strokes(&p, ch)
+                .map_err(|e| anyhow!("demo.path.file: {e}"))
+                .exit_code(ExitCode::Data)?;
+            let opt = writing_options(*size, *lift, *speed, dt);
+            let d = compliant_data::strokes_demo(&format!("strokes:{}", p.display()), &raw, &opt)
+                .map_err(|e| anyhow!("demo.path: {e}"))?;
+            Ok(board_to_world(&d, origin, u, v))
+        }
+        TutorPath::Text { chars, font, file, size, origin, u, v, lift, speed } => {
+            let hanzi = match file {
+                Some(f) => {
+                    let p = base_dir.join(f);
+                    let text = std::fs::read_to_string(&p)
+                        .map_err(|e| anyhow!("demo.path.file: {}: cannot read: {e}", p.display()))
+                        .exit_code(ExitCode::Data)?;
+                    Some((p, text))
+                }
+                None => None,
             };
-            let (mu, mv) = (mid(&cu), mid(&cv));
-            let o = Vector3::from(*origin);
-            let pts = (0..d.len())
-                .map(|k| {
-                    o + ua * (d.position[(k, 0)] - mu)
-                        + va * (d.position[(k, 1)] - mv)
-                        + na * d.position[(k, 2)]
-                })
-                .collect();
-            let down = match &d.force {
-                Some(f) => (0..d.len()).map(|k| f[(k, 2)] > 0.5).collect(),
-                None => vec![true; d.len()],
-            };
-            let t0 = d.t[0];
-            Ok((d.t.iter().map(|t| t - t0).collect(), pts, down))
+            let strokes = compliant_data::text_strokes(
+                chars,
+                font,
+                *size,
+                hanzi.as_ref().map(|(p, t)| (p.as_path(), t.as_str())),
+            )
+            .map_err(|e| anyhow!("demo.path: {e}"))
+            .exit_code(ExitCode::Data)?;
+            let opt = writing_options(*size, *lift, *speed, dt);
+            let d = compliant_data::board_demo(&format!("text:{chars}"), &strokes, &opt)
+                .map_err(|e| anyhow!("demo.path: {e}"))?;
+            Ok(board_to_world(&d, origin, u, v))
         }
     }
 }

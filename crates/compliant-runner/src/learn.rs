@@ -71,7 +71,7 @@ pub fn learn_skill(exp: &Experiment, i: usize) -> anyhow::Result<LearnedSkill> {
     let base_dir = exp.file.base_dir();
     let mut backend = exp
         .base_backend
-        .build(&BackendContext { seed: 0, base_dir: base_dir.clone() })
+        .build(&BackendContext { seed: 0, base_dir: base_dir.clone(), ..Default::default() })
         .map_err(|e| anyhow!(exp.file.build_error(i, "backend", &e)))?;
     let joints = backend.spec().joints.clone();
     let dofs = dof_names(c.controller.space, &joints);
@@ -82,6 +82,15 @@ pub fn learn_skill(exp: &Experiment, i: usize) -> anyhow::Result<LearnedSkill> {
         Some(s) => (s.motion, Some(s.force), s.fit),
         None => {
             let f = crate::skill::fit(c.skill.components(), &demos.demos)?;
+            tracing::info!(
+                "condition {}: {} demonstration(s) fitted, position RMSE {:?} mm",
+                exp.condition(i).name,
+                demos.demos.len(),
+                f.fit.rmse.iter().map(|e| (e * 1e6).round() / 1e3).collect::<Vec<_>>()
+            );
+            for w in crate::skill::fit_warnings(&demos.demos, &f.fit) {
+                tracing::warn!("condition {}: {w}", exp.condition(i).name);
+            }
             (f.motion, f.force, f.fit)
         }
     };

@@ -37,6 +37,30 @@ pub struct Args {
     /// different skill of the same name is refused (choose another --name).
     #[arg(long, value_name = "PATH")]
     pub db: Option<PathBuf>,
+    /// Read the files through a column map: `KEY=HEADER`, repeatable, KEY one of `t`, a DOF
+    /// name (`x`, a joint name) or `f<dof>`; e.g. `--column t=%time --column
+    /// x=field.pose.position.x`. Only mapped columns are read (docs/data-formats.md).
+    #[arg(long = "column", value_name = "KEY=HEADER", value_parser = parse_column)]
+    pub columns: Vec<(String, String)>,
+    /// Field delimiter of the files: one character, or `tab`. Default `,`.
+    #[arg(long, value_name = "CHAR")]
+    pub delimiter: Option<String>,
+    /// Unit of the time column: s, ms, us, ns (ROS stamps). Default s.
+    #[arg(long, value_name = "UNIT")]
+    pub time_unit: Option<String>,
+    /// Print the result as one JSON object on stdout (skill, samples, per-DOF RMSE, warnings,
+    /// files) instead of the table; errors stay on stderr with their exit codes.
+    #[arg(long)]
+    pub json: bool,
+}
+
+fn parse_column(s: &str) -> Result<(String, String), String> {
+    match s.split_once('=') {
+        Some((k, v)) if !k.trim().is_empty() && !v.is_empty() => {
+            Ok((k.trim().to_string(), v.to_string()))
+        }
+        _ => Err(format!("expected KEY=HEADER (e.g. x=field.pose.position.x), got `{s}`")),
+    }
 }
 
 /// Run `compliant fit`.
@@ -52,9 +76,24 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if let Some(n) = &args.name {
         config.name = Some(n.clone());
     }
+    let columns: std::collections::BTreeMap<String, String> =
+        args.columns.iter().cloned().collect();
+    if columns.len() != args.columns.len() {
+        bail!("--column: a key is given twice");
+    }
+    let opt = crate::config::csv_options(
+        &columns,
+        args.delimiter.as_deref(),
+        args.time_unit.as_deref(),
+        None,
+    )
+    .map_err(|(k, m)| match k.strip_prefix("columns.") {
+        Some(key) => anyhow!("--column {key}=...: {m}"),
+        None => anyhow!("--{}: {m}", k.replace('_', "-")),
+    })?;
     let mut demos = Vec::with_capacity(args.demos.len());
     for p in &args.demos {
-        demos.push(compliant_data::load_demo(p).exit_code(ExitCode::Data)?);
+        demos.push(compliant_data::load_demo_with(p, &opt).exit_code(ExitCode::Data)?);
     }
     let stem = args.demos[0]
         .file_stem()
@@ -76,6 +115,27 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .exit_code(ExitCode::Failure)?;
 
     let total: usize = demos.iter().map(|d| d.len()).sum();
+    let warnings = crate::skill::fit_warnings(&demos, &skill.fit);
+    if args.json {
+        let doc = serde_json::json!({
+            "skill": skill.name,
+            "demonstrations": demos.len(),
+            "samples": total,
+            "dofs": skill.dofs,
+            "basis_functions": skill.motion.weights.ncols(),
+            "duration_s": skill.motion.duration,
+            "position_rmse_m": skill.fit.rmse,
+            "force_rmse": fitted.force_rmse,
+            "warnings": warnings,
+            "out": args.out,
+            "db": stored.as_ref().map(|(db, new)| serde_json::json!({ "path": db, "stored": new })),
+        });
+        println!("{doc}");
+        return Ok(());
+    }
+    for w in &warnings {
+        tracing::warn!("{w}");
+    }
     println!(
         "skill `{}`: {} demonstration(s), {total} samples, {} DOF(s), N = {} basis functions, duration {:.3} s",
         skill.name,
