@@ -8,11 +8,49 @@ use compliant_runner::outputs::Series;
 use compliant_runner::sweep::{RunOptions, run as sweep_run};
 use numpy::IntoPyArray;
 use numpy::ndarray::Array2;
+use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
-use pyo3::types::{PyList, PyTuple};
+use pyo3::types::{PyDict, PyList, PyString, PyTuple};
 
 use crate::errors::IntoPy;
-use crate::json::to_python;
+use crate::json::{from_python, to_python};
+
+/// `set=` as the runner's `--set` arguments (`KEY=VALUE`, the value TOML): a dict maps each
+/// key path to a Python value (bool, int, float, str, list, dict, NumPy scalar or array),
+/// written as its TOML literal; a sequence of `"KEY=VALUE"` strings is passed as is.
+fn set_args(set: Option<&Bound<'_, PyAny>>) -> PyResult<Vec<String>> {
+    let Some(set) = set else { return Ok(Vec::new()) };
+    if set.is_none() {
+        return Ok(Vec::new());
+    }
+    if let Ok(d) = set.cast::<PyDict>() {
+        let mut out = Vec::with_capacity(d.len());
+        for (k, v) in d.iter() {
+            let key: String = k.extract().map_err(|_| {
+                PyTypeError::new_err("set: keys must be key paths (str), e.g. \"law.q_s\"")
+            })?;
+            let what = format!("set[{key:?}]");
+            let json = from_python(&v, &what)?;
+            let value = toml::Value::try_from(&json)
+                .map_err(|e| PyValueError::new_err(format!("{what}: not a TOML value ({e})")))?;
+            out.push(format!("{key}={value}"));
+        }
+        return Ok(out);
+    }
+    let wrong = || {
+        PyTypeError::new_err(
+            "set must be a dict {key path: value} or a sequence of \"KEY=VALUE\" strings",
+        )
+    };
+    if set.is_instance_of::<PyString>() {
+        return Err(wrong());
+    }
+    let mut out = Vec::new();
+    for item in set.try_iter().map_err(|_| wrong())? {
+        out.push(item?.extract::<String>().map_err(|_| wrong())?);
+    }
+    Ok(out)
+}
 
 /// What the run left: its directory (kept or temporary), `summary.json` as written, and each
 /// trial's series (in summary order; `None` where no CSV was written).
@@ -61,7 +99,7 @@ fn columns_array(s: &Series) -> Array2<f64> {
 ///
 /// Returns `(dir or None, summary dict, wall_s, [ (columns, array (C, T)) or None per trial ])`.
 #[pyfunction]
-#[pyo3(signature = (config, out=None, only=None, jobs=None, db=None, figures=false, force=false))]
+#[pyo3(signature = (config, out=None, only=None, jobs=None, db=None, figures=false, force=false, set=None))]
 pub fn _run<'py>(
     py: Python<'py>,
     config: PathBuf,
@@ -71,7 +109,9 @@ pub fn _run<'py>(
     db: Option<PathBuf>,
     figures: bool,
     force: bool,
+    set: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyTuple>> {
+    let sets = set_args(set)?;
     let keep = out.is_some();
     let ran = py
         .detach(|| -> anyhow::Result<Ran> {
@@ -101,6 +141,7 @@ pub fn _run<'py>(
                 progress: Some(false),
                 no_db: db.is_none(),
                 db,
+                sets,
                 ..RunOptions::default()
             };
             let r = sweep_run(&config, &opts)?;

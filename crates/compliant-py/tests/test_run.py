@@ -89,3 +89,62 @@ def test_config_errors_carry_file_line_and_key(compliant_cli, tmp_path):
     with pytest.raises(compliant.ConfigError) as e:
         compliant.run(tmp_path / "missing.toml")
     assert "missing.toml" in str(e.value)
+
+
+def test_set_overrides_equal_the_cli_set(compliant_cli, tmp_path):
+    # `set=` is `compliant run --set`: a dict (values written as TOML literals) and the
+    # KEY=VALUE strings give the CLI's summary.json, and the overrides are recorded.
+    code, _, err = run_cli(
+        compliant_cli, "run", str(QUICK), "--out", str(tmp_path / "cli"), "--no-db", "--no-figures",
+        "--quiet", "--set", "law.q_s=55.0", "--set", "duration=0.2",
+    )
+    assert code == 0, err
+    want = json.loads((tmp_path / "cli" / "summary.json").read_text())
+    by_dict = compliant.run(QUICK, out=tmp_path / "dict", set={"law.q_s": 55.0, "duration": 0.2})
+    by_args = compliant.run(QUICK, set=["law.q_s=55.0", "duration=0.2"])
+    assert json.dumps(by_dict.summary, sort_keys=True) == json.dumps(want, sort_keys=True)
+    assert json.dumps(by_args.summary, sort_keys=True) == json.dumps(want, sort_keys=True)
+    rec = (tmp_path / "dict" / "config-set.toml").read_text()
+    assert "law.q_s = 55.0" in rec and "duration = 0.2" in rec, rec
+    # 0.2 s at dt = 1 ms: 200 rows; without the q_s override the law's run differs (the
+    # comparison above can fail).
+    assert by_dict.trial("A").ticks == 200
+    plain = compliant.run(QUICK, only=["A"], set={"duration": 0.2})
+    assert plain.trial("A").summary != by_dict.trial("A").summary
+    # A list value and a NumPy scalar are TOML literals too.
+    q_r = compliant.run(QUICK, only=["A"], set={"duration": 0.2, "law.q_s": np.float64(55.0), "law.q_r": [0.0, 0.0, 1.0]})
+    assert q_r.trial("A").summary == by_dict.trial("A").summary
+
+
+def test_bad_set_names_the_argument(compliant_cli, tmp_path):
+    with pytest.raises(compliant.ConfigError) as e:
+        compliant.run(QUICK, set={"law.q_z": 1})
+    assert "--set law.q_z=1" in str(e.value) and "unknown field `q_z`" in str(e.value), str(e.value)
+    assert e.value.file == "--set law.q_z=1"
+    code, _, err = run_cli(compliant_cli, "run", str(QUICK), "--no-db", "--quiet", "--set", "law.q_z=1",
+                           "--out", str(tmp_path / "o"))
+    assert code == 2 and err.strip() == f"error: {e.value}"
+    with pytest.raises(TypeError, match="set must be"):
+        compliant.run(QUICK, set="law.q_s=1")
+    with pytest.raises(compliant.ConfigError, match="KEY=VALUE"):
+        compliant.run(QUICK, set=["law.q_s"])
+
+
+def test_run_releases_the_gil():
+    # While `run` works in another thread, this thread keeps running Python: the longest pause
+    # between its iterations is a small part of the run (with the GIL held it would be all of it).
+    import threading
+    import time
+
+    box = {}
+    th = threading.Thread(target=lambda: box.setdefault("r", compliant.run(QUICK, jobs=1)))
+    stamps = [time.perf_counter()]
+    th.start()
+    while th.is_alive():
+        time.sleep(0.001)
+        stamps.append(time.perf_counter())
+    th.join()
+    wall = stamps[-1] - stamps[0]
+    gap = np.diff(stamps).max()
+    assert len(box["r"]) == 3 and wall > 0.1, wall
+    assert gap < 0.4 * wall, (gap, wall)

@@ -42,8 +42,9 @@ def test_fit_equals_the_cli_bit_for_bit(compliant_cli, tmp_path):
     assert s.weights.shape == (3, 20) and s.force_weights.shape == (3, 20)
     assert s.source_hash == loaded.source_hash
     # The path form of config is the CLI's --config.
-    assert compliant.fit(compliant.Demonstration.from_csv(DRAW_LINE), config=cfg).to_json() \
-        .replace(s.created, "") == s.to_json().replace(s.created, "")
+    by_path = json.loads(compliant.fit(compliant.Demonstration.from_csv(DRAW_LINE), config=cfg).to_json())
+    assert by_path.pop("created")
+    assert json.dumps(by_path, sort_keys=True) == json.dumps(cli, sort_keys=True)
 
 
 def test_config_dict_equals_toml_and_from_arrays_equals_from_csv():
@@ -133,6 +134,31 @@ def test_rollout_equals_a_numpy_reference(scale):
     assert np.abs(r["force"] - ref["force"]).max() <= 1e-12 * max(np.abs(ref["force"]).max(), 1.0)
     assert r["x"].shape == (steps, 3) and r["g"].shape == (steps, s.n_basis)
     np.testing.assert_allclose(r["g"].sum(axis=1), 1.0, rtol=0, atol=1e-14)
+
+
+def test_rollout_equals_the_runs_reference(tmp_path):
+    # The reference `compliant run` tracked (Rust, the controller's own rollout every tick) in
+    # quick_pointmass's fixed-impedance condition B, where nothing adapts the reference: the
+    # skill it stored, rolled out from Python at the run's dt for the run's 1.2 s, gives the
+    # same x_r, F_d and phase (row k of the run is the reference at t = k dt, the rollout's row
+    # k - 1 the reference after step k).
+    db = tmp_path / "s.db"
+    r = compliant.run(DEMOS.parent / "experiments" / "quick_pointmass.toml", only=["B"], db=db)
+    t = r.trial("B")
+    store = compliant.SkillDB(db)
+    (name,) = store.names()
+    ro = store.load(name).rollout(dt=0.001, t_end=1.2)
+    n = t.ticks - 1
+    assert n == len(ro["t"]) - 1 == 1199
+    x_r = np.stack([t[f"x_r_{a}"] for a in "xyz"], axis=1)[1:]
+    f_d = np.stack([t[f"f_d_{a}"] for a in "xyz"], axis=1)[1:]
+    assert np.abs(x_r - ro["x"][:n]).max() <= 1e-12
+    assert np.abs(f_d - ro["force"][:n]).max() <= 1e-12
+    assert np.abs(t["phase"][1:] - ro["phase"][:n]).max() <= 1e-12
+    np.testing.assert_allclose(t["t"][1:], ro["t"][:n], rtol=0, atol=1e-12)
+    # The comparison can fail: a different duration moves the reference.
+    other = store.load(name).rollout(dt=0.001, t_end=1.2, duration=1.1)
+    assert np.abs(x_r - other["x"][:n]).max() > 1e-4
 
 
 def test_rollout_scaling_invariants():

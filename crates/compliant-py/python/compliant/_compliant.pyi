@@ -227,4 +227,5 @@ def _run(
     db: Optional[str],
     figures: bool,
     force: bool,
+    set: Optional[Union[Mapping[str, Any], Sequence[str]]] = None,
 ) -> tuple[Optional[str], dict[str, Any], float, list[Optional[tuple[list[str], FloatArray]]]]: ...

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
-from typing import Any, Dict, Iterator, List, Optional, Sequence, Union
+from typing import Any, Dict, Iterator, List, Mapping, Optional, Sequence, Union
 
 import numpy as np
 
@@ -121,6 +121,7 @@ def run(
     db: Optional[StrPath] = None,
     figures: bool = False,
     force: bool = False,
+    set: Optional[Union[Mapping[str, Any], Sequence[str]]] = None,
 ) -> Results:
     """Run an experiment config (TOML) exactly as ``compliant run CONFIG`` does (the same code:
     demonstrate, fit, reproduce every condition and seed with online adaptation, measure) and
@@ -133,6 +134,12 @@ def run(
       (``--no-db``), unlike the CLI's ``./compliant.db``.
     - ``only``: run only these conditions; ``jobs``: worker threads (default one per core);
       ``figures``: draw the figures into ``out`` (default off, ``--no-figures``).
+    - ``set``: overrides applied over the config file in order, as ``compliant run --set``:
+      a dict ``{"law.q_s": 55.0, "duration": 0.2}`` (each value written as its TOML literal:
+      bool, int, float, str, list, dict) or a sequence of ``"KEY=VALUE"`` strings (the value
+      TOML, e.g. ``"law.q_r=[0.0, 0.0, 1.0]"``). The run directory records them in
+      ``config-set.toml``. A bad key or value is a ``compliant.ConfigError`` naming the
+      ``--set`` argument.
 
     Runs without the GIL. Raises ``compliant.ConfigError`` (with ``file``, ``line`` and ``key``
     attributes) for a bad config, ``compliant.CompliantError`` for setup and I/O errors. A trial
@@ -146,5 +153,6 @@ def run(
         None if db is None else os.fspath(db),
         figures,
         force,
+        set,
     )
     return Results(d, summary, wall_s, series)
