@@ -31,14 +31,17 @@ class TrialResult:
 
     @property
     def condition(self) -> str:
+        """The condition's name (``[[conditions]] name``)."""
         return self.summary["condition"]
 
     @property
     def seed(self) -> int:
+        """The trial's seed (one of the config's ``seeds``)."""
         return self.summary["seed"]
 
     @property
     def index(self) -> int:
+        """The trial's index in the sweep (its ``index`` in ``summary.json``)."""
         return self.summary["index"]
 
     @property
@@ -47,6 +50,8 @@ class TrialResult:
         return 0 if self.values is None else self.values.shape[1]
 
     def __getitem__(self, column: str) -> np.ndarray:
+        """The per-tick series of ``column`` (e.g. ``"t"``, ``"k_s_z"``, ``"f_ext_z"``), a 1-D
+        float64 array; ``KeyError`` naming the columns there are."""
         if self.series is None:
             raise KeyError(f"trial {self.index} ({self.condition}) has no series (outputs.csv = false)")
         try:
@@ -103,6 +108,7 @@ class Results:
         return iter(self.trials)
 
     def __getitem__(self, i: int) -> TrialResult:
+        """The ``i``-th trial in summary order."""
         return self.trials[i]
 
     def __repr__(self) -> str:
