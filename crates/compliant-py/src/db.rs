@@ -43,7 +43,7 @@ impl SkillDB {
                     path.display()
                 )
             })?;
-            f(&mut *s).with_context(|| format!("skill database {}", path.display()))
+            f(&mut s).with_context(|| format!("skill database {}", path.display()))
         })
         .py_err()
     }
