@@ -137,7 +137,10 @@ def test_run_releases_the_gil():
     import time
 
     box = {}
-    th = threading.Thread(target=lambda: box.setdefault("r", compliant.run(QUICK, jobs=1)))
+    # 4 s of simulated time per trial (3.3x the shipped 1.2 s), so that the run lasts long
+    # enough on a fast machine for the pause to be measured against it.
+    long = {"duration": 4.0}
+    th = threading.Thread(target=lambda: box.setdefault("r", compliant.run(QUICK, jobs=1, set=long)))
     stamps = [time.perf_counter()]
     th.start()
     while th.is_alive():
@@ -146,5 +149,5 @@ def test_run_releases_the_gil():
     th.join()
     wall = stamps[-1] - stamps[0]
     gap = np.diff(stamps).max()
-    assert len(box["r"]) == 3 and wall > 0.1, wall
+    assert len(box["r"]) == 3 and box["r"].trial("A").ticks == 4000 and wall > 0.2, wall
     assert gap < 0.4 * wall, (gap, wall)
