@@ -47,8 +47,8 @@ impl LearnedSkill {
 
 /// A cache key for the demonstration phase of condition `i`: the demo source, the skill's
 /// components, the control space, the step and the base scene's backend table as written
-/// (`serde_json` of the TOML table, so that it, and the skill names `<experiment>-<hash>` made
-/// from it, stay the same across versions that add config fields with defaults).
+/// (`serde_json` of the TOML table, so that it, and the skill names made from it, stay the same
+/// across versions that add config fields with defaults).
 pub fn skill_key(exp: &Experiment, i: usize) -> String {
     let c = &exp.configs[i];
     let v = serde_json::json!({

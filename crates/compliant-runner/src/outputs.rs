@@ -237,12 +237,17 @@ impl Summary {
         let dofs = self.trials.first().map(|t| t.dofs.clone()).unwrap_or_default();
         let mut header = vec!["condition".to_string(), "seed".into()];
         header.extend(["x", "y", "z"].iter().map(|a| format!("RMSE {a} [cm]")));
-        if dofs.len() != 3 || dofs.iter().zip(["x", "y", "z"]).any(|(d, a)| d != a) {
+        let joints = dofs.len() != 3 || dofs.iter().zip(["x", "y", "z"]).any(|(d, a)| d != a);
+        if joints {
             header.push("RMSE joints [rad] (max)".into());
         }
         let any_force = self.trials.iter().any(|t| t.force_rmse.iter().any(|v| *v > 0.0));
         if any_force {
-            header.push("force RMSE [N] (per DOF)".into());
+            // Joint-space runs measure joint torques.
+            header.push(
+                if joints { "torque RMSE [N m] (per joint)" } else { "force RMSE [N] (per DOF)" }
+                    .into(),
+            );
         }
         if self.trials.iter().any(|t| t.contact_kept.is_some()) {
             header.push("contact kept".into());

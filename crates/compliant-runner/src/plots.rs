@@ -315,6 +315,9 @@ pub fn standard_figures(
     }
     if want("force") {
         let mut panels = Vec::new();
+        // Task-space DOFs are x, y, z (forces, N); anything else is a joint (torques, N m).
+        let unit =
+            if dofs.iter().all(|d| ["x", "y", "z"].contains(&d.as_str())) { "N" } else { "N m" };
         for d in dofs {
             let mut lines = Vec::new();
             if let Some((_, s, _)) = trials.first() {
@@ -331,7 +334,7 @@ pub fn standard_figures(
             }
             panels.push(Panel {
                 title: format!("sensed force {d}"),
-                labels: ("t [s]".into(), "N".into()),
+                labels: ("t [s]".into(), unit.into()),
                 lines,
                 equal: false,
             });

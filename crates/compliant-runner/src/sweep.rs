@@ -494,8 +494,9 @@ fn run_into(
 }
 
 /// Store the run's skills and trials (Algorithm 1: "add the learned parametric vectors to the
-/// skill database"). The skill is named `<experiment>-<hash of its sources>`, so rerunning a
-/// config adds trials to the same skill.
+/// skill database"). A skill is named `<experiment>-<condition>-<hash of its sources>` when one
+/// condition of the experiment learns it (each glyph of `write`), `<experiment>-<hash>` when
+/// several share it (draw_line's A-E), so rerunning a config adds trials to the same skill.
 fn store_in_db(
     exp: &Experiment,
     path: &Path,
@@ -518,7 +519,12 @@ fn store_in_db(
     } else {
         Default::default()
     };
-    let name_of = |k: usize| format!("{}-{}", exp.name(), &skills[k].source_hash[..8]);
+    let keys: Vec<String> = (0..exp.configs.len()).map(|i| skill_key(exp, i)).collect();
+    let names: BTreeMap<usize, String> = cond_skill
+        .iter()
+        .map(|(&cond, &k)| (k, skill_name(exp, &keys, cond, &skills[k].source_hash)))
+        .collect();
+    let name_of = |k: usize| names[&k].clone();
     for (cond, k) in cond_skill {
         let name = name_of(*k);
         if store.skill(&name).map_err(|e| anyhow!("{e}"))?.is_some() {
@@ -563,8 +569,13 @@ fn store_in_db(
         for (a, v) in ["x", "y", "z"].iter().zip(t.tool_rmse) {
             tr.metrics.insert(format!("tool_rmse_{a}_m"), DbMetric::from(v));
         }
+        // Units in the name: N for task-space forces, N m for joint torques.
+        let unit = match exp.configs[cond].controller.space {
+            compliant_core::ControlSpace::Task => "n",
+            compliant_core::ControlSpace::Joint => "nm",
+        };
         for (d, v) in t.dofs.iter().zip(&t.force_rmse) {
-            tr.metrics.insert(format!("force_rmse_{d}_n"), DbMetric::from(*v));
+            tr.metrics.insert(format!("force_rmse_{d}_{unit}"), DbMetric::from(*v));
         }
         if let Some(ck) = t.contact_kept {
             tr.metrics.insert("contact_kept".into(), DbMetric::from(ck));
@@ -583,6 +594,27 @@ fn store_in_db(
     }
     store.add_trials(&trials).map_err(|e| anyhow!("{e}"))?;
     Ok(())
+}
+
+/// The database name of the skill that condition `cond` learns: `<experiment>-<condition>-<hash>`
+/// if no other condition of the experiment (all of them, not only this shard's) learns the same
+/// skill, else `<experiment>-<hash>`. Characters other than ASCII letters, digits, `_`, `.` and
+/// `-` in a condition name become `_`.
+/// `keys` holds [`skill_key`] of every condition.
+fn skill_name(exp: &Experiment, keys: &[String], cond: usize, source_hash: &str) -> String {
+    let sharing = keys.iter().filter(|k| **k == keys[cond]).count();
+    let hash = &source_hash[..8];
+    if sharing == 1 {
+        let label: String = exp
+            .condition(cond)
+            .name
+            .chars()
+            .map(|c| if c.is_ascii_alphanumeric() || "_.-".contains(c) { c } else { '_' })
+            .collect();
+        format!("{}-{label}-{hash}", exp.name())
+    } else {
+        format!("{}-{hash}", exp.name())
+    }
 }
 
 /// Before any trial: an existing database file must be a skill database this build can write

@@ -21,7 +21,9 @@ use crate::{
 /// Schema version written by this build (`PRAGMA user_version`). Version history:
 /// - 1: skills, skill_arrays, tags, trials, trial_arrays, trial_metrics, schema_history.
 /// - 2: `trials.sweep` and its index (the trials of a sweep).
-pub const SCHEMA_VERSION: i64 = 2;
+/// - 3: joint-space force metrics in N m: `force_rmse_<joint>_n` of trials of joint-space skills
+///   renamed `force_rmse_<joint>_nm` (they were joint torques labelled N).
+pub const SCHEMA_VERSION: i64 = 3;
 
 /// `PRAGMA application_id` of a skill database (`"Cmpl"` in ASCII), so that the file can be
 /// told apart from other SQLite files (`file(1)` shows it too).
@@ -102,10 +104,18 @@ CREATE TABLE trial_metrics (
 ";
 
 /// Migrations: `MIGRATIONS[i]` takes version `i + 1` to `i + 2`.
-const MIGRATIONS: &[&str] = &["
+const MIGRATIONS: &[&str] = &[
+    "
 ALTER TABLE trials ADD COLUMN sweep TEXT;
 CREATE INDEX trials_by_sweep ON trials (sweep, id);
-"];
+",
+    "
+UPDATE trial_metrics SET name = substr(name, 1, length(name) - 2) || '_nm'
+WHERE name LIKE 'force\\_rmse\\_%\\_n' ESCAPE '\\'
+  AND trial_id IN (SELECT t.id FROM trials t JOIN skills s ON s.id = t.skill_id
+                   WHERE s.space = 'joint');
+",
+];
 
 /// How hard a commit is pushed to disk.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]

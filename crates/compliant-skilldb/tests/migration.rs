@@ -128,3 +128,48 @@ fn version_1_database_is_migrated_on_open_keeping_every_row() {
     let db = SqliteStore::open(&path).unwrap();
     assert_eq!(db.trial_count("old").unwrap(), 2);
 }
+
+/// Version 3 names joint-space force metrics in N m: a migrated database renames
+/// `force_rmse_<joint>_n` of joint-space skills' trials to `_nm` and leaves task-space ones (N)
+/// and every other metric alone.
+#[test]
+fn joint_torque_metrics_are_renamed_to_newton_metres() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("v1.db");
+    make_v1(&path); // skill 1 `old`: task space, trial 1
+    let c = Connection::open(&path).unwrap();
+    c.execute(
+        "INSERT INTO skills SELECT 2, 'arm', task, 'panda', 'joint', dofs, n_dofs, n_basis,
+             alpha_s, basis, encoder, force_encoder, motion_encoder, duration, fit_dofs,
+             format_version, created, 'def', recorded FROM skills WHERE id = 1",
+        [],
+    )
+    .unwrap();
+    c.execute(
+        "INSERT INTO trials (skill_id, condition, seed, law, robot, output, started, finished,
+             recorded)
+         VALUES (2, 'A', 0, 'biomimetic', 'panda', NULL, 'a', 'b', 'c')",
+        [],
+    )
+    .unwrap();
+    let metric = |trial: i64, name: &str, v: f64| {
+        c.execute(
+            "INSERT INTO trial_metrics VALUES (?1, ?2, 'number', ?3, ?4)",
+            params![trial, name, v, v.to_bits() as i64],
+        )
+        .unwrap();
+    };
+    metric(1, "force_rmse_x_n", 1.5);
+    metric(2, "force_rmse_fer_joint2_n", 18.1);
+    metric(2, "rmse_fer_joint2", 0.03);
+    drop(c);
+
+    let db = SqliteStore::open(&path).unwrap();
+    assert!(db.check_integrity().unwrap().is_empty());
+    let task = db.latest_trial("old").unwrap().unwrap().trial.metrics;
+    assert_eq!(task["force_rmse_x_n"].as_f64(), Some(1.5), "task-space forces stay in N");
+    let joint = db.latest_trial("arm").unwrap().unwrap().trial.metrics;
+    assert_eq!(joint["force_rmse_fer_joint2_nm"].as_f64(), Some(18.1));
+    assert!(!joint.contains_key("force_rmse_fer_joint2_n"), "{joint:?}");
+    assert_eq!(joint["rmse_fer_joint2"].as_f64(), Some(0.03));
+}
