@@ -132,7 +132,9 @@ def test_bad_set_names_the_argument(compliant_cli, tmp_path):
 
 def test_run_releases_the_gil():
     # While `run` works in another thread, this thread keeps running Python: the longest pause
-    # between its iterations is a small part of the run (with the GIL held it would be all of it).
+    # between its iterations is a small part of the run (with the GIL held it would be all of it:
+    # checked on 17 Dec 2026 by building `_run` without `py.detach`, the test then failed with a
+    # pause of 0.383 s in a 0.383 s run).
     import threading
     import time
 
