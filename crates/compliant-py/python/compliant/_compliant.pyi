@@ -221,11 +221,11 @@ class SkillDB:
 
 def _run(
     config: str,
-    out: Optional[str],
-    only: Optional[list[str]],
-    jobs: Optional[int],
-    db: Optional[str],
-    figures: bool,
-    force: bool,
+    out: Optional[str] = None,
+    only: Optional[list[str]] = None,
+    jobs: Optional[int] = None,
+    db: Optional[str] = None,
+    figures: bool = False,
+    force: bool = False,
     set: Optional[Union[Mapping[str, Any], Sequence[str]]] = None,
 ) -> tuple[Optional[str], dict[str, Any], float, list[Optional[tuple[list[str], FloatArray]]]]: ...
