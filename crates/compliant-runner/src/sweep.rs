@@ -300,7 +300,16 @@ fn write_trial(exp: &Experiment, dir: &RunDir, o: &TrialOutcome) -> anyhow::Resu
     if let Some(l) = &o.learned {
         dir.write(&format!("trials/{stem}.learned.json"), serde_json::to_string(l)?.as_bytes())?;
     }
+    if let Some(it) = &o.iterations {
+        dir.write(&iterations_csv(&s), it.to_csv().as_bytes())?;
+    }
     Ok(s)
+}
+
+/// The per-reproduction profiles of a trial with `iterations > 1`
+/// ([`TrialOutcome::iterations`]), relative to the run directory.
+pub fn iterations_csv(t: &TrialSummary) -> String {
+    format!("trials/{}.iterations.csv", trial_stem(t))
 }
 
 /// Copy a kept trial's files from the run being resumed; returns its learned profiles.
@@ -311,6 +320,9 @@ fn copy_kept(
 ) -> anyhow::Result<Option<compliant_adapt::LearnedProfiles>> {
     if let Some(rel) = &t.csv {
         dir.copy_from(from, rel)?;
+    }
+    if from.join(iterations_csv(t)).exists() {
+        dir.copy_from(from, &iterations_csv(t))?;
     }
     let rel = format!("trials/{}.learned.json", trial_stem(t));
     if !from.join(&rel).exists() {
@@ -494,8 +506,9 @@ fn run_into(
 }
 
 /// Store the run's skills and trials (Algorithm 1: "add the learned parametric vectors to the
-/// skill database"). The skill is named `<experiment>-<hash of its sources>`, so rerunning a
-/// config adds trials to the same skill.
+/// skill database"). A skill is named `<experiment>-<condition>-<hash of its sources>` when one
+/// condition of the experiment learns it (each glyph of `write`), `<experiment>-<hash>` when
+/// several share it (draw_line's A-E), so rerunning a config adds trials to the same skill.
 fn store_in_db(
     exp: &Experiment,
     path: &Path,
@@ -518,7 +531,12 @@ fn store_in_db(
     } else {
         Default::default()
     };
-    let name_of = |k: usize| format!("{}-{}", exp.name(), &skills[k].source_hash[..8]);
+    let keys: Vec<String> = (0..exp.configs.len()).map(|i| skill_key(exp, i)).collect();
+    let names: BTreeMap<usize, String> = cond_skill
+        .iter()
+        .map(|(&cond, &k)| (k, skill_name(exp, &keys, cond, &skills[k].source_hash)))
+        .collect();
+    let name_of = |k: usize| names[&k].clone();
     for (cond, k) in cond_skill {
         let name = name_of(*k);
         if store.skill(&name).map_err(|e| anyhow!("{e}"))?.is_some() {
@@ -563,8 +581,13 @@ fn store_in_db(
         for (a, v) in ["x", "y", "z"].iter().zip(t.tool_rmse) {
             tr.metrics.insert(format!("tool_rmse_{a}_m"), DbMetric::from(v));
         }
+        // Units in the name: N for task-space forces, N m for joint torques.
+        let unit = match exp.configs[cond].controller.space {
+            compliant_core::ControlSpace::Task => "n",
+            compliant_core::ControlSpace::Joint => "nm",
+        };
         for (d, v) in t.dofs.iter().zip(&t.force_rmse) {
-            tr.metrics.insert(format!("force_rmse_{d}_n"), DbMetric::from(*v));
+            tr.metrics.insert(format!("force_rmse_{d}_{unit}"), DbMetric::from(*v));
         }
         if let Some(ck) = t.contact_kept {
             tr.metrics.insert("contact_kept".into(), DbMetric::from(ck));
@@ -583,6 +606,27 @@ fn store_in_db(
     }
     store.add_trials(&trials).map_err(|e| anyhow!("{e}"))?;
     Ok(())
+}
+
+/// The database name of the skill that condition `cond` learns: `<experiment>-<condition>-<hash>`
+/// if no other condition of the experiment (all of them, not only this shard's) learns the same
+/// skill, else `<experiment>-<hash>`. Characters other than ASCII letters, digits, `_`, `.` and
+/// `-` in a condition name become `_`.
+/// `keys` holds [`skill_key`] of every condition.
+fn skill_name(exp: &Experiment, keys: &[String], cond: usize, source_hash: &str) -> String {
+    let sharing = keys.iter().filter(|k| **k == keys[cond]).count();
+    let hash = &source_hash[..8];
+    if sharing == 1 {
+        let label: String = exp
+            .condition(cond)
+            .name
+            .chars()
+            .map(|c| if c.is_ascii_alphanumeric() || "_.-".contains(c) { c } else { '_' })
+            .collect();
+        format!("{}-{label}-{hash}", exp.name())
+    } else {
+        format!("{}-{hash}", exp.name())
+    }
 }
 
 /// Before any trial: an existing database file must be a skill database this build can write
@@ -647,6 +691,31 @@ pub(crate) fn draw_figures(
             summary.figures.force_window,
             summary.figures.plots.as_deref(),
         )?;
+    }
+    // The learning figure of every such trial with several reproductions.
+    let which = summary.figures.plots.as_deref();
+    if which.is_none_or(|w| w.iter().any(|x| x == "learning")) {
+        for t in summary.trials.iter().filter(|t| {
+            t.seed == seed
+                && !summary.figures.swept.contains(&t.condition)
+                && t.iterations.len() > 1
+        }) {
+            let rel = iterations_csv(t);
+            if !dir.file(&rel).exists() {
+                continue;
+            }
+            let it = Series::from_csv(&std::fs::read_to_string(dir.file(&rel))?)
+                .map_err(|e| anyhow!("{rel}: {e}"))?;
+            let fig_dir = dir.file("figures");
+            std::fs::create_dir_all(&fig_dir)?;
+            crate::plots::learning_figure(
+                &fig_dir,
+                &summary.experiment,
+                &t.condition,
+                &t.dofs,
+                &it,
+            )?;
+        }
     }
     Ok(())
 }
