@@ -4,7 +4,11 @@
 #   bash scripts/bench-all.sh [--quick] [--peers DIR] [--no-peers] [--install-peers]
 #                             [--skip STEP,...] [--report-only]
 #
-# Steps (in this order, one cargo command at a time, all under `nice -n 10`):
+# Steps (in this order, all under `nice -n 10`):
+#   build      ONE build of everything measured: `cargo bench --workspace --no-run` (every
+#              criterion bench and, with them, the binaries latency, bench_report, compliant);
+#              the steps below run the built executables, so no cargo runs (and nothing
+#              compiles) while anything is measured
 #   criterion  the criterion benches: compliant-bench (tick, arm_tick, adapt, dmp, force),
 #              compliant-dynamics, basis-gaussian, robot-pointmass, robot-rapier, compliant-skilldb
 #   callgrind  instructions per iteration of the tick and law ids (ir.json) and where the arm
@@ -12,22 +16,22 @@
 #   latency    the latency harness: 10^6 ticks per arm configuration (latency.json + figure)
 #   sweep      wall clock of `compliant run bench/configs/sweep_throughput.toml` with --jobs 1,
 #              --jobs 2 and two concurrent --shard I/2 processes + `compliant merge` (sweep.json)
-#   peers      the peer scripts of DIR (default ../shared/peers when it exists), each with the
-#              Python of target/peers-venv if present (--install-peers creates it with pip), else
-#              python3; a peer whose packages do not import is recorded as skipped, with why
+#   peers      the peer scripts of DIR (default bench/peers, copied into the project), each with
+#              the Python of target/peers-venv if present (--install-peers creates it with pip),
+#              else python3; a peer whose packages do not import is recorded as skipped, with why
 #   report     bench_report: docs/benchmarks.md and docs/figures/bench_{growth,latency}.{png,svg}
 # Results go to target/bench-all/ (criterion's output in target/bench-all/criterion, a fresh
 # directory per sitting so no figure of an earlier run is reported). --quick shortens criterion
 # (0.5 s warm-up, 1 s measurement) and the latency run (10^5 ticks): for trying the script only.
-# Takes about 30-40 minutes on the 2-core machine without --quick. Exit status: non-zero when a
-# step fails (the report is still written from what was measured, failed cells "not measured").
+# Takes about 30-40 minutes on the 2-core machine without --quick (plus the build). Exit status:
+# non-zero when a step fails (the report is still written from what was measured, failed cells
+# "not measured").
 set -uo pipefail
 cd "$(dirname "$0")/.."
 ROOT=$PWD
 OUT=$ROOT/target/bench-all
 QUICK=0
-PEERS=""
-[ -d "$ROOT/../shared/peers" ] && PEERS=$(cd "$ROOT/../shared/peers" && pwd)
+PEERS=$ROOT/bench/peers
 INSTALL=0
 SKIP=","
 REPORT_ONLY=0
@@ -68,47 +72,72 @@ json.dump({"commit": subprocess.run(["git", "rev-parse", "--short", "HEAD"], cap
 EOF
 fi
 
+EXES=$OUT/executables.tsv
+if [ $REPORT_ONLY = 0 ]; then
+  step build
+  # Benches make cargo build their packages' binaries too (release, the same features).
+  $NICE cargo bench --workspace --locked --no-run --message-format=json \
+    > "$OUT/build.jsonl" 2> "$OUT/build.log" || fail build
+  # name, kind, package directory, executable of every built bench and binary.
+  python3 - "$OUT/build.jsonl" > "$EXES" <<'EOF2'
+import json, os, sys
+for line in open(sys.argv[1]):
+    try:
+        m = json.loads(line)
+    except ValueError:
+        continue
+    if m.get("reason") == "compiler-artifact" and m.get("executable"):
+        t = m["target"]
+        print("\t".join([t["name"], t["kind"][0], os.path.dirname(m["manifest_path"]), m["executable"]]))
+EOF2
+fi
+# exe NAME KIND: the executable cargo just built; pkgdir NAME KIND: its package directory.
+exe() { awk -F'\t' -v n="$1" -v k="$2" '$1 == n && $2 == k { print $4; exit }' "$EXES" 2>/dev/null; }
+pkgdir() { awk -F'\t' -v n="$1" -v k="$2" '$1 == n && $2 == k { print $3; exit }' "$EXES" 2>/dev/null; }
+
 if ! skip criterion; then
   step criterion
-  for b in tick arm_tick adapt dmp force; do
-    $NICE cargo bench -q -p compliant-bench --bench $b -- $CRIT || fail "criterion:$b"
-  done
-  for p in "compliant-dynamics dynamics" "compliant-basis-gaussian basis" \
-           "compliant-robot-pointmass pointmass" "compliant-robot-rapier robot" \
-           "compliant-robot-rapier growth" "compliant-robot-rapier sim_speed" \
-           "compliant-skilldb skilldb"; do
-    set -- $p
-    [ -f "$(cargo metadata -q --no-deps --format-version 1 2>/dev/null | python3 -c "import json,sys; d=json.load(sys.stdin); print(next((t['src_path'] for p in d['packages'] if p['name']=='$1' for t in p['targets'] if t['name']=='$2'), ''))")" ] || continue
-    $NICE cargo bench -q -p $1 --bench $2 -- $CRIT || fail "criterion:$2"
+  for b in tick arm_tick adapt dmp force dynamics basis pointmass robot growth sim_speed skilldb; do
+    e=$(exe $b bench)
+    if [ -z "$e" ]; then echo "bench-all: no bench named $b was built" >&2; continue; fi
+    # As `cargo bench` runs it: from its package's directory.
+    (cd "$(pkgdir $b bench)" && $NICE "$e" --bench $CRIT) >> "$OUT/criterion.log" 2>&1 || fail "criterion:$b"
   done
 fi
-
-# The bench binaries cargo just built (the newest of each name).
-bin() { ls -t "$ROOT"/target/release/deps/$1-* 2>/dev/null | grep -v '\.d$' | head -1; }
 
 if ! skip callgrind; then
   step callgrind
   if command -v valgrind >/dev/null; then
     IR=$OUT/ir.jsonl; : > "$IR"
-    TICK=$(bin tick); ADAPT=$(bin adapt); ARM=$(bin arm_tick)
+    TICK=$(exe tick bench); ADAPT=$(exe adapt bench); ARM=$(exe arm_tick bench)
+    # Toggle on the benches' own measured routine (`measured_tick`): only the selected id's
+    # ticks are counted, not the allocation checks or recordings of every id that run first.
     for v in joint task joint_nosafety task_nosafety joint_tank task_tank joint_fixed task_fixed; do
-      $NICE python3 scripts/callgrind_ir.py "$TICK" "control/tick/point_mass_$v/M3_N15" '*ControlLoop*tick*' >> "$IR" || fail "callgrind:tick_$v"
+      $NICE python3 scripts/callgrind_ir.py "$TICK" "control/tick/point_mass_$v/M3_N15" '*measured_tick*' >> "$IR" || fail "callgrind:tick_$v"
     done
     for v in projection_shared_g paper_practical_shared_g paper_exact_shared_g; do
-      $NICE python3 scripts/callgrind_ir.py "$ADAPT" "adapt/step/$v/M3_N15" '*Biomimetic*step*' >> "$IR" || fail "callgrind:$v"
+      $NICE python3 scripts/callgrind_ir.py "$ADAPT" "adapt/step/$v/M3_N15" '*Biomimetic*AdaptationLaw*step*' >> "$IR" || fail "callgrind:$v"
     done
     PROFILE=$OUT/profile.jsonl; : > "$PROFILE"
     for a in panda sawyer; do for s in "joint M7" "task M3"; do
       set -- $s
-      $NICE python3 scripts/callgrind_ir.py "$ARM" "control/arm_tick/${a}_$1/$2_N15" '*ArmTick*tick*' \
+      $NICE python3 scripts/callgrind_ir.py "$ARM" "control/arm_tick/${a}_$1/$2_N15" '*measured_tick*' \
         "model terms (compute_all_terms)=compute_all_terms" \
+        "  RNEA + Jdot qd, one pass=nle_and_jdot_qd" \
+        "  RNEA (C qd + g)=rnea_pass" \
+        "  Jdot qd pass=frame_jdot_qd" \
+        "  CRBA (M)=crba_at_placements" \
+        "  gravity g(q)=gravity_at_placements" \
+        "  tool Jacobian=frame_jacobian_at_placements" \
         "controller (eqs 2-5, Lambda, null space)=Controller.*compute" \
         "law (biomimetic step)=Biomimetic.*step" \
         "DMP step (with g(s))=Dmp.*step" \
         "force profile=ForceProfile.*eval" \
         "safety layer=Guard" \
         "record=Record.*push" >> "$PROFILE" || fail "callgrind:arm_${a}_$1"
-    done; done
+    done
+      $NICE python3 scripts/callgrind_ir.py "$ARM" "control/arm_tick/${a}_terms/7dof" '*measured_terms*' >> "$IR" || fail "callgrind:${a}_terms"
+    done
     python3 - "$OUT" <<'EOF'
 import json, sys
 out = sys.argv[1]
@@ -132,13 +161,13 @@ fi
 
 if ! skip latency; then
   step latency
-  $NICE cargo run -q --release -p compliant-bench --bin latency -- --ticks $TICKS --out "$OUT" || fail latency
+  $NICE "$(exe latency bin)" --ticks $TICKS --out "$OUT" || fail latency
 fi
 
 if ! skip sweep; then
   step sweep
-  if $NICE cargo build -q --release -p compliant-runner --bin compliant; then
-    C=$ROOT/target/release/compliant
+  C=$(exe compliant bin)
+  if [ -n "$C" ]; then
     CFG=$ROOT/bench/configs/sweep_throughput.toml
     W=$OUT/sweep; rm -rf "$W"; mkdir -p "$W"
     now() { date +%s.%N; }
@@ -157,11 +186,11 @@ if ! skip sweep; then
       echo ']}'
     } > "$OUT/sweep.json" || fail sweep
   else
-    fail "sweep (build)"
+    fail "sweep (no compliant binary built)"
   fi
 fi
 
-if ! skip peers && [ -n "$PEERS" ]; then
+if ! skip peers && [ -n "$PEERS" ] && [ -d "$PEERS" ]; then
   step "peers ($PEERS)"
   VENV=$ROOT/target/peers-venv
   if [ $INSTALL = 1 ] && [ ! -x "$VENV/bin/python" ]; then
@@ -195,6 +224,8 @@ m["load_end"] = os.getloadavg()[0]
 m["shared"] = m.get("load_start", 0) > 0.5 or m["load_end"] > 1.5
 json.dump(m, open(p, "w"))
 EOF
-$NICE cargo run -q --release -p compliant-bench --bin bench_report -- --results "$OUT" || fail report
+REPORT=$(exe bench_report bin)
+[ -z "$REPORT" ] && REPORT=$ROOT/target/release/bench_report   # --report-only: the last build's
+"$REPORT" --results "$OUT" || fail report
 if [ -n "$FAILED" ]; then echo "bench-all: failed steps:$FAILED" >&2; exit 1; fi
 echo "bench-all: wrote docs/benchmarks.md" >&2

@@ -12,7 +12,7 @@
 
 use std::hint::black_box;
 
-use compliant_bench::arm::{Arm, ArmTick, N, TICKS};
+use compliant_bench::arm::{Arm, ArmPlant, ArmTick, N, TICKS};
 use compliant_control::SafetyConfig;
 use compliant_core::ControlSpace;
 use compliant_robot::RobotBackend;
@@ -22,6 +22,21 @@ use nalgebra::DVector;
 
 #[global_allocator]
 static ALLOC: CountingAlloc = CountingAlloc;
+
+/// The measured routine. Not inlined and called only by the bench closure:
+/// `scripts/callgrind_ir.py` counts the selected id's instructions by this symbol
+/// (`*measured_tick*`), so the recording of every configuration's movement and the
+/// allocation checks (which run before criterion filters by id) stay out of the count.
+#[inline(never)]
+fn measured_tick(t: &mut ArmTick) {
+    t.tick();
+}
+
+/// The model terms alone (one replayed plant step), for callgrind as [`measured_tick`].
+#[inline(never)]
+fn measured_terms(plant: &mut ArmPlant, tau: &DVector<f64>) {
+    plant.step(tau).unwrap();
+}
 
 fn arm_tick(c: &mut Criterion) {
     let mut g = c.benchmark_group("control/arm_tick");
@@ -40,14 +55,14 @@ fn arm_tick(c: &mut Criterion) {
             assert!(t.lp.safe_stop().is_none());
             g.bench_function(
                 BenchmarkId::new(format!("{}_{label}", arm.name()), format!("M{m}_N{N}")),
-                |b| b.iter(|| black_box(&mut t).tick()),
+                |b| b.iter(|| measured_tick(black_box(&mut t))),
             );
         }
         // The model terms alone: one replayed step (compute_all_terms, tool pose and twist).
         let mut t = ArmTick::new(arm, ControlSpace::Joint, N, &safety).unwrap();
         let tau = DVector::zeros(7);
         g.bench_function(BenchmarkId::new(format!("{}_terms", arm.name()), "7dof"), |b| {
-            b.iter(|| t.plant.step(black_box(&tau)).unwrap())
+            b.iter(|| measured_terms(&mut t.plant, black_box(&tau)))
         });
     }
     g.finish();

@@ -16,6 +16,7 @@ use std::hint::black_box;
 
 use compliant_control::{ControlLoop, ControllerConfig, LoopParts, SafetyConfig, TankConfig};
 use compliant_core::ControlSpace;
+use compliant_robot::RobotBackend;
 use compliant_testkit::alloc::{CountingAlloc, allocations_in};
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 
@@ -25,6 +26,19 @@ use tick_parts::{M, N, TICKS, basis, encoder, force, law, robot};
 
 #[global_allocator]
 static ALLOC: CountingAlloc = CountingAlloc;
+
+/// The measured routine: one tick, restarting the movement every [`TICKS`] ticks. Not inlined
+/// and called only by the bench closure: `scripts/callgrind_ir.py` counts the instructions of
+/// the selected id by this symbol (`*measured_tick*`), so neither the allocation check above
+/// nor the rollouts of the other ids (which run before criterion filters by id) enter the count.
+#[inline(never)]
+fn measured_tick(lp: &mut ControlLoop, robot: &mut dyn RobotBackend) {
+    if lp.ticks() as usize == TICKS {
+        lp.begin_demonstrated().unwrap();
+        robot.reset();
+    }
+    lp.tick(robot).unwrap();
+}
 
 fn full_tick(c: &mut Criterion) {
     let mut g = c.benchmark_group("control/tick");
@@ -66,13 +80,7 @@ fn full_tick(c: &mut Criterion) {
         lp.begin_demonstrated().unwrap();
         robot.reset();
         g.bench_function(BenchmarkId::new(name, format!("M{M}_N{N}")), |bch| {
-            bch.iter(|| {
-                if lp.ticks() as usize == TICKS {
-                    lp.begin_demonstrated().unwrap();
-                    robot.reset();
-                }
-                lp.tick(black_box(robot.as_mut())).unwrap();
-            })
+            bch.iter(|| measured_tick(&mut lp, black_box(robot.as_mut())))
         });
     }
     g.finish();

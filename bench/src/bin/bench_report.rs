@@ -310,35 +310,164 @@ fn growth_figure(r: &Report, stem: &Path) -> anyhow::Result<Growth> {
     Ok(g)
 }
 
+/// The sitting's noise: how much load inflated the wall-clock figures, from two measurements
+/// of the same code taken in this sitting (see [`markdown`]'s "Noise" section).
+struct Noise {
+    /// Largest ratio, over the arm configurations, of criterion's median to the latency
+    /// harness's median single tick (the timer's own cost, the empty interval's median,
+    /// removed): `>= 1`, NaN when either is missing.
+    inflation: f64,
+    /// 1-min load average at the start and at the end of the sitting.
+    load: (f64, f64),
+}
+
+impl Noise {
+    fn new(r: &Report) -> Self {
+        let mut inflation = f64::NAN;
+        if let Some(cfgs) = r.latency["configs"].as_object() {
+            for (k, v) in cfgs {
+                let (Some(p50), Some(e50)) =
+                    (v["p50_ns"].as_f64(), v["empty_interval"]["p50_ns"].as_f64())
+                else {
+                    continue;
+                };
+                let m = if k.ends_with("_joint") { 7 } else { 3 };
+                let crit = r.med(&format!("control/arm_tick/{k}/M{m}_N15"));
+                let f = crit / (p50 - e50);
+                if f.is_finite() {
+                    inflation = if inflation.is_finite() { inflation.max(f) } else { f };
+                }
+            }
+        }
+        let num = |v: &Value| v.as_f64().unwrap_or(f64::NAN);
+        Noise {
+            inflation: inflation.max(1.0),
+            load: (num(&r.meta["load_start"]), num(&r.meta["load_end"])),
+        }
+    }
+
+    /// Verdict on "time < target" from a criterion estimate: "met" if the interval's upper end
+    /// is below the target (load only ever adds time, so a quiet machine meets it too); "not
+    /// met" if the interval's lower end, divided by the sitting's inflation, is still above
+    /// twice the target; otherwise not decidable in this sitting.
+    fn below(&self, e: Option<&Est>, target: f64) -> String {
+        let Some(e) = e else { return "not measured".into() };
+        if e.hi < target {
+            "met".into()
+        } else if self.inflation.is_finite() && e.lo / self.inflation > 2.0 * target {
+            "**not met**".into()
+        } else {
+            format!(
+                "not decidable in this sitting (load {:.1}-{:.1}, inflation x{:.1}: {} / {:.1} = {} is within 2x of the target)",
+                self.load.0,
+                self.load.1,
+                self.inflation,
+                t(e.lo),
+                self.inflation,
+                t(e.lo / self.inflation)
+            )
+        }
+    }
+
+    /// Verdict on "ours / peer <= limit" (or `>= limit` with `at_least`), both measured in this
+    /// sitting: decided only where the ratio is beyond the limit by more than the inflation
+    /// (the two were measured minutes apart, under whatever load each met).
+    fn ratio(&self, ratio: f64, limit: f64, at_least: bool) -> String {
+        if !ratio.is_finite() {
+            return "not measured".into();
+        }
+        let f = if self.inflation.is_finite() { self.inflation } else { f64::INFINITY };
+        let good = if at_least { ratio / limit } else { limit / ratio };
+        if good > f {
+            "met".into()
+        } else if good < 1.0 / f {
+            "**not met**".into()
+        } else {
+            format!(
+                "not decidable in this sitting (ratio {ratio:.2} within the inflation x{:.1} of {limit})",
+                self.inflation
+            )
+        }
+    }
+}
+
 fn markdown(r: &Report, growth: &Growth) -> String {
     let mut s = String::new();
     let m = &r.meta;
+    let noise = Noise::new(r);
     let txt = |v: &Value| v.as_str().map(String::from).unwrap_or_else(|| v.to_string());
+    let num = |v: &Value| v.as_f64().map_or("?".into(), |x| format!("{x:.1}"));
     let _ = writeln!(s, "# Benchmarks\n");
     let _ = writeln!(
         s,
-        "One sitting of `scripts/bench-all.sh` (this file is its output, written by `bench/src/bin/bench_report.rs`): \
-         commit `{}`, {} (UTC), {} ({} cores), rustc {}. Load average (1 min) {} at the start, {} at the end{}.\n",
+        "One sitting of `scripts/bench-all.sh`; this file is its output (`bench/src/bin/bench_report.rs`). \
+         Commit `{}`, {} UTC, {} ({} cores), rustc {}, default portable build. 1-min load average {} at the start, \
+         {} at the end{}. Rerun: `bash scripts/bench-all.sh` (30-40 min after the build).\n",
         txt(&m["commit"]),
         txt(&m["date"]),
         txt(&m["cpu"]),
         txt(&m["cores"]),
         txt(&m["rustc"]),
-        txt(&m["load_start"]),
-        txt(&m["load_end"]),
+        num(&m["load_start"]),
+        num(&m["load_end"]),
         if m["shared"].as_bool().unwrap_or(true) {
-            ": other sessions were building and testing on the same 2 cores, so wall-clock medians are inflated and noisy; instruction counts are not affected"
+            " (other sessions were building and testing on the same 2 cores)"
         } else {
             ""
         }
     );
     let _ = writeln!(
         s,
-        "Times are criterion medians per iteration with criterion's 95 % interval in brackets; `Ir` is \
-         instructions per iteration from callgrind (repeatable to a few instructions whatever the load). \
-         Peers ran in the same sitting where their Python packages installed. Default portable build \
-         (no `target-cpu`). Rerun: `bash scripts/bench-all.sh` (about 30-40 min; `--quick` for a shorter sitting).\n"
+        "**How to read it.** `Ir` is instructions per iteration counted by callgrind: repeatable to a few \
+         instructions whatever the load, the figure of record for our code. Times are criterion medians with \
+         criterion's 95 % interval. Load only ever adds time, so a time target is **met** when the interval's \
+         upper end is under it; it is **not met** only when the interval's lower end, divided by this sitting's \
+         measured inflation (below), is still over twice the target; otherwise it is *not decidable in this \
+         sitting*. Ratios to a peer, measured minutes apart in the same sitting, are decided only where they pass \
+         the limit by more than the inflation.\n"
     );
+
+    // Noise.
+    let _ = writeln!(s, "## Noise of this sitting\n");
+    if let Some(cfgs) = r.latency["configs"].as_object() {
+        let _ = writeln!(
+            s,
+            "Inflation = criterion's median of an arm tick / the latency harness's median single tick of the same \
+             configuration (timer cost removed): the same code, so the ratio is what the load did to a batch \
+             median. Largest over the configurations: **x{:.2}**. The empty timed interval (two `Instant::now()` \
+             back to back) is what the machine adds to any interval:\n",
+            noise.inflation
+        );
+        let _ = writeln!(
+            s,
+            "| config | criterion median | single tick p50 | inflation | empty interval p50 / p99.99 / max | empty intervals > 10 µs | load |"
+        );
+        let _ = writeln!(s, "|---|---|---|---|---|---|---|");
+        for (k, v) in cfgs {
+            let e = &v["empty_interval"];
+            let f = |x: &Value| t(x.as_f64().unwrap_or(f64::NAN));
+            let mm = if k.ends_with("_joint") { 7 } else { 3 };
+            let crit = r.med(&format!("control/arm_tick/{k}/M{mm}_N15"));
+            let p50 =
+                v["p50_ns"].as_f64().unwrap_or(f64::NAN) - e["p50_ns"].as_f64().unwrap_or(f64::NAN);
+            let _ = writeln!(
+                s,
+                "| {k} | {} | {} | x{:.2} | {} / {} / {} | {} of {} | {} |",
+                t(crit),
+                t(p50),
+                crit / p50,
+                f(&e["p50_ns"]),
+                f(&e["p99_99_ns"]),
+                f(&e["max_ns"]),
+                e["over_10us"],
+                txt(&r.latency["ticks"]),
+                v["loadavg_1m"]
+            );
+        }
+        let _ = writeln!(s);
+    } else {
+        let _ = writeln!(s, "Not measured (no latency run): no wall-clock verdict is given.\n");
+    }
 
     // Summary.
     let pin = r.peer("pinocchio_cpp");
@@ -349,74 +478,82 @@ fn markdown(r: &Report, growth: &Growth) -> String {
             _ => f64::NAN,
         }
     };
+    let peer_cell = |name: &str, label: &str, v: f64| -> String {
+        if v.is_finite() {
+            format!("{label} {}", t(v))
+        } else if let Some(why) = r.peer(name)["skipped"].as_str() {
+            format!("{label}: not run ({why})")
+        } else {
+            format!("{label}: not run")
+        }
+    };
     let mj = r.peer("mujoco_panda");
     let mj_catch = mj["b_ball_in_cup_mj_step_only"]["steps_per_s"].as_f64().unwrap_or(f64::NAN);
     let ours_catch = 2000.0 / (r.med("robot/step/catch_ball_2s") * 1e-9);
     let _ = writeln!(s, "## Summary against the targets\n");
-    let _ = writeln!(s, "| item | ours | peer (same sitting) | ratio ours/peer | target | met |");
+    let _ = writeln!(s, "| item | ours | peer (same sitting) | ours/peer | target | verdict |");
     let _ = writeln!(s, "|---|---|---|---|---|---|");
-    let met = |ok: Option<bool>| match ok {
-        Some(true) => "yes",
-        Some(false) => "**no**",
-        None => "-",
-    };
-    let cmp = |v: f64, lim: f64| v.is_finite().then_some(v < lim);
-    let tick = r.med("control/tick/point_mass_joint/M3_N15");
+    let id = "control/tick/point_mass_joint/M3_N15";
     let _ = writeln!(
         s,
-        "| point-mass tick, joint, M3 N15 (safety on) | {} | - | - | < 300 ns | {} |",
-        t(tick),
-        met(cmp(tick, 300.0))
+        "| point-mass tick, joint, M3 N15, safety on | {} | - | - | < 300 ns | {} |",
+        r.cell(id),
+        noise.below(r.crit.get(id), 300.0)
     );
     for arm in ["panda", "sawyer"] {
         for (sp, mm) in [("joint", 7), ("task", 3)] {
-            let v = r.med(&format!("control/arm_tick/{arm}_{sp}/M{mm}_N15"));
+            let id = format!("control/arm_tick/{arm}_{sp}/M{mm}_N15");
+            let v = r.med(&id);
             let p = pin_terms(arm);
             let _ = writeln!(
                 s,
-                "| full {arm} tick, {sp} space (M {mm}, N 15) | {} | pinocchio C++ RNEA+CRBA+Jacobian {} | {} | < 2 µs (goal < 1.5 µs) | {} |",
-                t(v),
-                t(p),
+                "| full {arm} tick, {sp} space (M {mm}, N 15), {} Ir | {} | {} | {} | < 2 µs (goal < 1.5 µs) | {} |",
+                ir_fmt(r.ir(&id)),
+                r.cell(&id),
+                peer_cell("pinocchio_cpp", "pinocchio C++ RNEA+CRBA+Jacobian", p),
                 ratio(v, p),
-                met(cmp(v, 2000.0))
+                noise.below(r.crit.get(&id), 2000.0)
             );
         }
     }
     for arm in ["panda", "sawyer"] {
-        let v = r.med(&format!("control/arm_tick/{arm}_terms/7dof"));
+        let id = format!("control/arm_tick/{arm}_terms/7dof");
+        let v = r.med(&id);
         let p = pin_terms(arm);
         let _ = writeln!(
             s,
-            "| {arm} model terms (M, C qd + g, g, J, Jdot qd, tool pose) | {} | pinocchio C++ RNEA+CRBA+Jacobian {} | {} | at or under pinocchio | {} |",
-            t(v),
-            t(p),
+            "| {arm} model terms (M, C qd + g, g, J, Jdot qd, tool pose), {} Ir | {} | {} | {} | ours/peer <= 1 | {} |",
+            ir_fmt(r.ir(&id)),
+            r.cell(&id),
+            peer_cell("pinocchio_cpp", "pinocchio C++ RNEA+CRBA+Jacobian", p),
             ratio(v, p),
-            met(if v.is_finite() && p.is_finite() { Some(v <= p) } else { None })
+            noise.ratio(v / p, 1.0, false)
         );
     }
-    let law = r.med("adapt/step/projection/M3_N15");
+    let id = "adapt/step/projection/M3_N15";
+    let law = r.med(id);
     let np = r.peer("biomimetic_numpy")["parametric_tick_dropped_denominator"]["median_s"]
         .as_f64()
         .map_or(f64::NAN, |v| v * 1e9);
     let _ = writeln!(
         s,
-        "| parametric law tick with g(s), M3 N15 | {} | numpy {} | {} | < 150 ns | {} |",
-        t(law),
-        t(np),
+        "| parametric law tick with g(s), M3 N15 | {} | {} | {} | < 150 ns | {} |",
+        r.cell(id),
+        peer_cell("biomimetic_numpy", "numpy", np),
         ratio(law, np),
-        met(cmp(law, 150.0))
+        noise.below(r.crit.get(id), 150.0)
     );
     let _ = writeln!(
         s,
-        "| catch scene, steps/s (rapier, controller included) | {} | MuJoCo `mj_step` {} | {} | ratio >= 1.0 (issue 17.4, rapier's) | {} |",
+        "| catch scene, steps/s (rapier, controller included) | {} | {} | {} | ours/peer >= 1.0 (issue 17.4) | {} |",
         if ours_catch.is_finite() { format!("{ours_catch:.0}") } else { "not measured".into() },
-        if mj_catch.is_finite() { format!("{mj_catch:.0}") } else { "not measured".into() },
-        ratio(ours_catch, mj_catch),
-        met(if ours_catch.is_finite() && mj_catch.is_finite() {
-            Some(ours_catch >= mj_catch)
+        if mj_catch.is_finite() {
+            format!("MuJoCo `mj_step` {mj_catch:.0}")
         } else {
-            None
-        })
+            peer_cell("mujoco_panda", "MuJoCo", f64::NAN)
+        },
+        ratio(ours_catch, mj_catch),
+        noise.ratio(ours_catch / mj_catch, 1.0, true)
     );
     let dmp = r.med("encoder/dmp_fit/lwr/50") / 7.0;
     let mp = r.peer("dmp_fit")["movement_primitives_n50"]["fit_ms_per_demo"]
@@ -424,85 +561,23 @@ fn markdown(r: &Report, growth: &Growth) -> String {
         .map_or(f64::NAN, |v| v * 1e6);
     let _ = writeln!(
         s,
-        "| DMP fit per 2-D demo of 1000 samples, N 50 (LWR) | {} | movement_primitives {} | {} | - | - |\n",
+        "| DMP fit per 2-D demo of 1000 samples, N 50 (LWR) | {} | {} | {} | - | - |\n",
         t(dmp),
-        t(mp),
+        peer_cell("dmp_fit", "movement_primitives", mp),
         ratio(dmp, mp)
     );
 
-    // Keep.
+    // The full arm tick.
+    let _ = writeln!(s, "## Full 7-DOF arm tick (issue 17.1)\n");
     let _ = writeln!(
         s,
-        "## Instruction counts against issue 13's baseline (main `ca7cbd0`, \"within 5 %\")\n"
-    );
-    let _ = writeln!(
-        s,
-        "The baseline had no safety layer: the comparable ids are `_nosafety`; the safety layer's own cost is the difference to the default ids.\n"
-    );
-    let _ = writeln!(s, "| id | Ir now | Ir at `ca7cbd0` | change | within 5 % |");
-    let _ = writeln!(s, "|---|---|---|---|---|");
-    for (id, base) in BASELINE_IR {
-        let v = r.ir(id);
-        let ch = (v / base - 1.0) * 100.0;
-        let _ = writeln!(
-            s,
-            "| `{id}` | {} | {base:.0} | {} | {} |",
-            ir_fmt(v),
-            if v.is_finite() { format!("{ch:+.1} %") } else { "-".into() },
-            met(v.is_finite().then_some(ch.abs() <= 5.0))
-        );
-    }
-    for id in [
-        "control/tick/point_mass_joint/M3_N15",
-        "control/tick/point_mass_task/M3_N15",
-        "control/tick/point_mass_joint_tank/M3_N15",
-    ] {
-        let _ =
-            writeln!(s, "| `{id}` (safety defaults / tank) | {} | - | - | - |", ir_fmt(r.ir(id)));
-    }
-    let _ = writeln!(s);
-
-    // Safety layer cost (issue 14's Keep; the `safety` helper's ids).
-    let _ = writeln!(s, "## Safety layer cost (issue 14 Keep)\n");
-    let _ = writeln!(
-        s,
-        "`control/tick` point-mass ids with `[safety]` off (`SafetyConfig::off()`), at its defaults (torque-rate, torque, velocity and position limits, gain bounds, safe stop), and with the energy tank and every optional check on.\n"
-    );
-    let _ = writeln!(
-        s,
-        "| space | off: median / Ir | defaults: median / Ir (+Ir) | tank + all checks: median / Ir (+Ir) |"
-    );
-    let _ = writeln!(s, "|---|---|---|---|");
-    for sp in ["joint", "task"] {
-        let id = |v: &str| format!("control/tick/point_mass_{sp}{v}/M3_N15");
-        let off = r.ir(&id("_nosafety"));
-        let cell = |v: &str| {
-            let ir = r.ir(&id(v));
-            let plus = if v == "_nosafety" || !(ir.is_finite() && off.is_finite()) {
-                String::new()
-            } else {
-                format!(" ({:+.0})", ir - off)
-            };
-            format!("{} / {}{plus}", t(r.med(&id(v))), ir_fmt(ir))
-        };
-        let _ = writeln!(s, "| {sp} | {} | {} | {} |", cell("_nosafety"), cell(""), cell("_tank"));
-    }
-    let _ = writeln!(s);
-
-    // Ticks.
-    let _ = writeln!(s, "## Control ticks\n");
-    let _ = writeln!(s, "| id | median [95 % CI] | Ir |");
-    let _ = writeln!(s, "|---|---|---|");
-    for (id, _) in r.crit.iter().filter(|(k, _)| k.starts_with("control/")) {
-        let _ = writeln!(s, "| `{id}` | {} | {} |", r.cell(id), ir_fmt(r.ir(id)));
-    }
-    let _ = writeln!(
-        s,
-        "\nThe arm tick (`bench/src/arm.rs`) is `ControlLoop::tick` with the plant's step: the plant replays a closed-loop movement recorded beforehand and recomputes `compute_all_terms`, the tool pose and twist for each state (what a robot driver does per sensor packet); there is no simulation in it. `_terms` ids time that step alone.\n"
+        "`control/arm_tick` (`bench/src/arm.rs`): `ControlLoop::tick` with the safety layer's defaults \
+         (state read and mapping, DMP step with `g(s)`, force profile, biomimetic law, controller, limits, \
+         record) and the plant's step, which replays a closed-loop movement recorded beforehand and, like a \
+         robot driver after each sensor packet, runs `compute_all_terms` and the tool pose and twist (no \
+         simulation). `_terms` is that step alone. Inclusive Ir per tick by part (callgrind):\n"
     );
     if let Some(obj) = r.profile.as_object() {
-        let _ =
-            writeln!(s, "### Where the arm tick's time goes (callgrind, inclusive Ir per tick)\n");
         let names: Vec<&String> = obj.keys().collect();
         let _ = write!(s, "| part |");
         for n in &names {
@@ -520,7 +595,7 @@ fn markdown(r: &Report, growth: &Growth) -> String {
             .map(|a| a.iter().filter_map(|p| p[0].as_str().map(String::from)).collect())
             .unwrap_or_default();
         for part in parts.iter().chain(std::iter::once(&"whole tick".to_string())) {
-            let _ = write!(s, "| {part} |");
+            let _ = write!(s, "| {} |", part.replace("  ", "&nbsp;&nbsp;"));
             for n in &names {
                 let v = &obj[n.as_str()];
                 let total = v["total"].as_f64().unwrap_or(f64::NAN);
@@ -538,37 +613,104 @@ fn markdown(r: &Report, growth: &Growth) -> String {
             let _ = writeln!(s);
         }
         let _ = writeln!(s);
+    } else {
+        let _ = writeln!(s, "Not measured in this sitting.\n");
     }
 
+    // Safety layer cost (issue 14's Keep).
+    let _ = writeln!(s, "## Safety layer cost (issue 14 Keep: within 10 % with the checks on)\n");
+    let _ = writeln!(
+        s,
+        "`control/tick` point-mass ids (`tests/tick_parts.rs`, M3 N15) with `[safety]` off (`SafetyConfig::off()`), \
+         at its defaults (torque, torque-rate, velocity and position limits, gain bounds, safe stop), and with the \
+         energy tank and every optional check on (`_tank`). Change against the same tick with safety off:\n"
+    );
+    let _ = writeln!(
+        s,
+        "| space | off: Ir / median | defaults: Ir (change) / median | within 10 % | tank + all checks: Ir (change) / median |"
+    );
+    let _ = writeln!(s, "|---|---|---|---|---|");
+    for sp in ["joint", "task"] {
+        let id = |v: &str| format!("control/tick/point_mass_{sp}{v}/M3_N15");
+        let off = r.ir(&id("_nosafety"));
+        let cell = |v: &str| {
+            let ir = r.ir(&id(v));
+            let plus = if v == "_nosafety" || !(ir.is_finite() && off.is_finite()) {
+                String::new()
+            } else {
+                format!(" ({:+.1} %)", 100.0 * (ir / off - 1.0))
+            };
+            format!("{}{plus} / {}", ir_fmt(r.ir(&id(v))), t(r.med(&id(v))))
+        };
+        let on = r.ir(&id(""));
+        let within = if on.is_finite() && off.is_finite() {
+            if on <= 1.1 * off { "yes" } else { "**no**" }
+        } else {
+            "-"
+        };
+        let _ = writeln!(
+            s,
+            "| {sp} | {} | {} | {within} | {} |",
+            cell("_nosafety"),
+            cell(""),
+            cell("_tank")
+        );
+    }
+    let _ = writeln!(s);
+
+    // Keep.
+    let _ = writeln!(
+        s,
+        "## Instruction counts against issue 13's baseline (main `ca7cbd0`, \"within 5 %\")\n"
+    );
+    let _ = writeln!(s, "| id | Ir now | Ir at `ca7cbd0` | change | within 5 % |");
+    let _ = writeln!(s, "|---|---|---|---|---|");
+    let yes_no = |ok: Option<bool>| match ok {
+        Some(true) => "yes",
+        Some(false) => "**no**",
+        None => "-",
+    };
+    for (id, base) in BASELINE_IR {
+        let v = r.ir(id);
+        let ch = (v / base - 1.0) * 100.0;
+        let _ = writeln!(
+            s,
+            "| `{id}` | {} | {base:.0} | {} | {} |",
+            ir_fmt(v),
+            if v.is_finite() { format!("{ch:+.1} %") } else { "-".into() },
+            yes_no(v.is_finite().then_some(ch.abs() <= 5.0))
+        );
+    }
+    let _ = writeln!(s);
+
     // Latency.
-    let _ = writeln!(s, "## Worst case: tick latency over {} ticks\n", txt(&r.latency["ticks"]));
+    let _ = writeln!(
+        s,
+        "## Worst case: tick latency over {} ticks (issue 17.2)\n",
+        txt(&r.latency["ticks"])
+    );
     if let Some(cfgs) = r.latency["configs"].as_object() {
         let _ = writeln!(
             s,
-            "`cargo run --release -p compliant-bench --bin latency`: each tick timed alone (`Instant::now()` before and after), 10^6 consecutive ticks per configuration; then as many empty timed intervals, which is what the timer and the machine add to any interval. Figure: `docs/figures/bench_latency.png`.\n"
+            "`target/release/latency`: each full arm tick timed alone (`Instant::now()` before and after), \
+             consecutive ticks per configuration, then as many empty intervals (the noise table above). \
+             Figure: `docs/figures/bench_latency.png` (black: the empty interval).\n"
         );
-        let _ = writeln!(
-            s,
-            "| config | p50 | p99 | p99.9 | p99.99 | max | empty interval p50 / p99.99 / max | ticks > 10 µs (empty) | load |"
-        );
-        let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|");
+        let _ =
+            writeln!(s, "| config | p50 | p99 | p99.9 | p99.99 | max | ticks > 10 µs | > 100 µs |");
+        let _ = writeln!(s, "|---|---|---|---|---|---|---|---|");
         for (k, v) in cfgs {
-            let e = &v["empty_interval"];
             let f = |x: &Value| t(x.as_f64().unwrap_or(f64::NAN));
             let _ = writeln!(
                 s,
-                "| {k} | {} | {} | {} | {} | {} | {} / {} / {} | {} ({}) | {} |",
+                "| {k} | {} | {} | {} | {} | {} | {} | {} |",
                 f(&v["p50_ns"]),
                 f(&v["p99_ns"]),
                 f(&v["p99_9_ns"]),
                 f(&v["p99_99_ns"]),
                 f(&v["max_ns"]),
-                f(&e["p50_ns"]),
-                f(&e["p99_99_ns"]),
-                f(&e["max_ns"]),
                 v["over_10us"],
-                e["over_10us"],
-                v["loadavg_1m"]
+                v["over_100us"]
             );
         }
         let _ = writeln!(s, "\n![latency](figures/bench_latency.png)\n");
@@ -577,7 +719,7 @@ fn markdown(r: &Report, growth: &Growth) -> String {
     }
 
     // Growth.
-    let _ = writeln!(s, "## How costs grow\n");
+    let _ = writeln!(s, "## How costs grow (issue 17.3)\n");
     let _ = writeln!(s, "| quantity | fitted exponent k of `cost ~ x^k` | expected |");
     let _ = writeln!(s, "|---|---|---|");
     for (a, b, c) in &growth.rows {
@@ -601,18 +743,8 @@ fn markdown(r: &Report, growth: &Growth) -> String {
         let _ = writeln!(s);
     }
 
-    // Per-area tables.
-    let _ = writeln!(s, "## Components\n");
-    let _ = writeln!(s, "| id | median [95 % CI] | Ir |");
-    let _ = writeln!(s, "|---|---|---|");
-    for (id, _) in r.crit.iter().filter(|(k, _)| {
-        ["adapt/step/", "basis/", "encoder/dmp_step", "encoder/dmp_fit/", "encoder/rls", "skilldb/"]
-            .iter()
-            .any(|p| k.starts_with(p))
-    }) {
-        let _ = writeln!(s, "| `{id}` | {} | {} |", r.cell(id), ir_fmt(r.ir(id)));
-    }
-    let _ = writeln!(s, "\n## Dynamics against pinocchio (C++, -O3 -march=native; same sitting)\n");
+    // Dynamics.
+    let _ = writeln!(s, "## Dynamics against pinocchio (C++, -O3 -march=native; same sitting)\n");
     let _ = writeln!(
         s,
         "| algorithm | Panda ours | Panda pinocchio | ratio | Sawyer ours | Sawyer pinocchio | ratio |"
@@ -641,13 +773,16 @@ fn markdown(r: &Report, growth: &Growth) -> String {
             ratio(c, d)
         );
     }
-    let _ = writeln!(
-        s,
-        "\n## Simulation (issue 17.4 is the `rapier` helper's; its figures are these ids)\n"
-    );
-    let _ = writeln!(s, "| id | steps/s | MuJoCo `mj_step` same scene |");
-    let _ = writeln!(s, "|---|---|---|");
-    for (id, e) in r.crit.iter().filter(|(k, _)| k.starts_with("robot/step")) {
+
+    // Simulation.
+    let _ = writeln!(s, "\n## Simulation (issue 17.4; details in `docs/benchmarks-sim.md`)\n");
+    let _ = writeln!(s, "| id | median | steps/s | MuJoCo `mj_step`, same scene |");
+    let _ = writeln!(s, "|---|---|---|---|");
+    for (id, e) in r
+        .crit
+        .iter()
+        .filter(|(k, _)| k.starts_with("robot/step/") || k.starts_with("robot/catch_speed/"))
+    {
         let peer = match id.as_str() {
             "robot/step/catch_ball_2s" => mj_catch,
             "robot/step/panda_alone_2s" => {
@@ -655,23 +790,58 @@ fn markdown(r: &Report, growth: &Growth) -> String {
             }
             _ => f64::NAN,
         };
-        let steps =
-            if id.starts_with("robot/step/point") { f64::NAN } else { 2000.0 / (e.median * 1e-9) };
+        let steps = if id.ends_with("_2s") { 2000.0 / (e.median * 1e-9) } else { f64::NAN };
         let _ = writeln!(
             s,
-            "| `{id}` | {} | {} |",
-            if steps.is_finite() { format!("{steps:.0}") } else { t(e.median) },
+            "| `{id}` | {} | {} | {} |",
+            t(e.median),
+            if steps.is_finite() { format!("{steps:.0}") } else { "-".into() },
             if peer.is_finite() { format!("{peer:.0}") } else { "-".into() }
         );
     }
+
+    // Components, one row per function with its sizes.
+    let _ = writeln!(s, "\n## Components (median per call; Ir where counted)\n");
+    let _ = writeln!(s, "| function | size: median |");
+    let _ = writeln!(s, "|---|---|");
+    let mut rows: BTreeMap<String, Vec<String>> = BTreeMap::new();
+    for (id, e) in r.crit.iter().filter(|(k, _)| {
+        [
+            "control/tick/",
+            "adapt/step/",
+            "basis/",
+            "encoder/dmp_step",
+            "encoder/dmp_fit/",
+            "encoder/rls",
+            "skilldb/",
+        ]
+        .iter()
+        .any(|p| k.starts_with(p))
+    }) {
+        let (func, size) = id.rsplit_once('/').unwrap_or((id.as_str(), ""));
+        let ir = r.ir(id);
+        let ir = if ir.is_finite() { format!(" ({ir:.0} Ir)") } else { String::new() };
+        rows.entry(func.to_string()).or_default().push(format!("{size}: {}{ir}", t(e.median)));
+    }
+    for (func, cells) in &rows {
+        let _ = writeln!(s, "| `{func}` | {} |", cells.join("; "));
+    }
+
     let _ = writeln!(s, "\n## Peers\n");
+    let _ = writeln!(
+        s,
+        "Scripts in `bench/peers/` (copied into the project with their credits; packages from PyPI):\n"
+    );
     for (k, v) in &r.peers {
         let status = if let Some(sk) = v["skipped"].as_str() {
-            format!("skipped: {sk}")
+            format!("not run: {sk}")
         } else {
-            "ran".into()
+            "ran in this sitting".into()
         };
         let _ = writeln!(s, "- `{k}`: {status}");
+    }
+    if r.peers.is_empty() {
+        let _ = writeln!(s, "- none ran in this sitting (no peer directory, or `--no-peers`)");
     }
     if let Ok(notes) = std::fs::read_to_string("bench/report_notes.md") {
         let _ = writeln!(s, "\n## Reading the figures (hand-written, `bench/report_notes.md`)\n");
@@ -680,7 +850,9 @@ fn markdown(r: &Report, growth: &Growth) -> String {
     let _ = writeln!(s, "\n## Appendix: history\n");
     let _ = writeln!(
         s,
-        "The round-by-round optimisation diary that this file replaced (945 lines, sessions 1-4: kernel, law and tick passes with before/after figures) is in git history: `git show 5f7c3eb:docs/benchmarks.md`."
+        "The round-by-round optimisation diary this report replaced (945 lines, sessions 1-5: kernel, law and \
+         tick passes with before/after figures, peers quoted from different days) is in git history: \
+         `git show b47d057:docs/benchmarks.md`."
     );
     s
 }

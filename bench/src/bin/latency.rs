@@ -8,7 +8,7 @@
 //! `<out>/latency.{png,svg}`.
 //!
 //! Usage: `latency [--ticks N] [--out DIR] [--only panda_joint,sawyer_task,...]`
-//! (release build: `cargo run --release -p compliant-bench --bin latency`).
+//! (built with the benches: `cargo bench --workspace --no-run`, then `target/release/latency`).
 
 use std::hint::black_box;
 use std::path::PathBuf;
@@ -93,8 +93,8 @@ fn main() -> anyhow::Result<()> {
                 *v = black_box(t0).elapsed().as_nanos() as f64;
             }
             let lb = loadavg();
-            let (centres, counts) = log_histogram(&ns, 50.0, 1e6, 120);
-            let (_, null_counts) = log_histogram(&null, 50.0, 1e6, 120);
+            let (centres, counts) = log_histogram(&ns, 10.0, 1e6, 140);
+            let (_, null_counts) = log_histogram(&null, 10.0, 1e6, 140);
             let mut s = summary(&mut ns);
             s["empty_interval"] = summary(&mut null);
             s["loadavg_1m"] = json!([la, lb]);
