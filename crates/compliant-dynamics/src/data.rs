@@ -66,6 +66,9 @@ pub struct Data {
     pub(crate) composite: Vec<Inertia>,
     pub(crate) subspace_world: Vec<Motion>,
     pub(crate) first_moment_world: Vec<Vector3<f64>>,
+    /// RNEA's accelerations (with the `-g` root offset) while `compute_all_terms` propagates
+    /// them beside `accelerations` (without gravity).
+    pub(crate) accelerations_gravity: Vec<Motion>,
     pub(crate) mj: DMatrix<f64>,
 }
 
@@ -98,6 +101,7 @@ impl Data {
             composite: vec![Inertia::zero(); nb],
             subspace_world: vec![Motion::zero(); nv],
             first_moment_world: vec![Vector3::zeros(); nb],
+            accelerations_gravity: vec![Motion::zero(); nb],
             mj: DMatrix::zeros(nv, 6),
         }
     }

@@ -6,7 +6,7 @@ use nalgebra::{DMatrix, DVector, Matrix3, Matrix6, SymmetricEigen, Vector3};
 use crate::data::Data;
 use crate::error::DynamicsError;
 use crate::kinematics::{
-    Reference, check, forward_kinematics, frame_jacobian_at_placements, frame_jdot_qd,
+    Reference, check, forward_kinematics, frame_jacobian_at_placements, jdot_qd_at_velocities,
     world_subspace,
 };
 use crate::model::Model;
@@ -49,7 +49,14 @@ fn rnea_pass(
         data.accelerations[b] = a;
         data.forces[b] = f;
     }
-    for b in (1..nb).rev() {
+    rnea_backward(model, data);
+}
+
+/// RNEA's backward pass: `data.tau` from the body wrenches `data.forces` (accumulated into the
+/// parents in place) and `data.parent_placements`.
+#[inline(always)]
+fn rnea_backward(model: &Model, data: &mut Data) {
+    for b in (1..model.nbodies()).rev() {
         let j = b - 1;
         let f = data.forces[b];
         data.tau[j] = model.subspace[j].dot(&f);
@@ -59,6 +66,44 @@ fn rnea_pass(
             data.forces[p] = data.forces[p].add(&fp);
         }
     }
+}
+
+/// [`nonlinear_effects`] and [`frame_jdot_qd`](crate::frame_jdot_qd) in ONE forward pass: both propagate the same
+/// joint transforms (`liMi`, a sine and cosine per joint) and the same body velocities, and
+/// differ only in the root acceleration (`-g` for RNEA, zero for `Jdot qd`). Each joint
+/// transform and velocity is computed once here and both accelerations are propagated side by
+/// side, every value with the same operations in the same order as in the two separate passes,
+/// so every output is bit-for-bit theirs (`tests/consistency.rs` compares them with `==`).
+/// Leaves `data` as the two calls in that order would: `nle` (= `tau`), `forces`,
+/// `parent_placements`, `body_placements`, `velocities`, `accelerations` WITHOUT gravity,
+/// `frame_placements[frame]` and `jdot_qd`.
+#[inline(never)] // its own symbol in callgrind profiles (one call per compute_all_terms)
+fn nle_and_jdot_qd(model: &Model, data: &mut Data, q: &[f64], qd: &[f64], frame: usize) {
+    check(model, data, q);
+    debug_assert_eq!(qd.len(), model.nv(), "qd has the wrong length");
+    data.velocities[0] = Motion::zero();
+    data.accelerations[0] = Motion::zero();
+    data.accelerations_gravity[0] = Motion { angular: Vector3::zeros(), linear: -model.gravity };
+    for b in 1..model.nbodies() {
+        let j = b - 1;
+        let li = model.joint_transform(j, q[j]);
+        let p = model.parent[b];
+        data.body_placements[b] = if p == 0 { li } else { data.body_placements[p].compose(&li) };
+        let vj = model.subspace[j].scale(qd[j]);
+        let v = li.act_inv_motion(&data.velocities[p]).add(&vj);
+        let vxvj = v.cross_motion(&vj);
+        let a = li.act_inv_motion(&data.accelerations[p]).add(&vxvj);
+        let ag = li.act_inv_motion(&data.accelerations_gravity[p]).add(&vxvj);
+        let inertia = &model.inertia[b];
+        data.forces[b] = inertia.apply(&ag).add(&v.cross_force(&inertia.apply(&v)));
+        data.parent_placements[b] = li;
+        data.velocities[b] = v;
+        data.accelerations[b] = a;
+        data.accelerations_gravity[b] = ag;
+    }
+    rnea_backward(model, data);
+    data.nle.copy_from(&data.tau);
+    jdot_qd_at_velocities(model, data, frame);
 }
 
 /// Inverse dynamics: `data.tau = M(q) qdd + C(q, qd) qd + g(q) + armature * qdd` \[Nm or N\]
@@ -374,11 +419,15 @@ fn clamp_inverse(mu: &[f64], ratio: f64) -> ([f64; 6], usize, f64) {
 /// `frame`: `data.mass_matrix` (incl. armature), `data.nle = C qd + g`, `data.gravity`,
 /// `data.coriolis = nle - gravity`, `data.jacobian` (world-aligned) and `data.jdot_qd`, plus
 /// `body_placements` and the frame's placement.
+///
+/// RNEA at `qdd = 0` and `Jdot qd` share one forward pass (the joint transforms and body
+/// velocities are computed once); every result is bit-for-bit that of the separate functions
+/// ([`nonlinear_effects`], [`frame_jdot_qd`](crate::frame_jdot_qd), [`crba`], [`generalized_gravity`],
+/// [`frame_jacobian`](crate::frame_jacobian)).
 pub fn compute_all_terms(model: &Model, data: &mut Data, q: &[f64], qd: &[f64], frame: usize) {
-    // NOTE: order matters: frame_jdot_qd and crba run forward kinematics, the Jacobian and
-    // gravity reuse the placements of the last one.
-    nonlinear_effects(model, data, q, qd);
-    frame_jdot_qd(model, data, q, qd, frame);
+    // NOTE: crba, gravity and the Jacobian reuse the body placements of the first pass.
+    // One forward pass for C qd + g and Jdot qd (the same transforms and velocities).
+    nle_and_jdot_qd(model, data, q, qd, frame);
     data.mass_matrix.as_mut_slice().fill(0.0);
     crba_at_placements(model, data);
     gravity_at_placements(model, data);

@@ -152,6 +152,15 @@ pub fn frame_jdot_qd<'d>(
         data.velocities[b] = v;
         data.accelerations[b] = a;
     }
+    jdot_qd_at_velocities(model, data, frame);
+    &data.jdot_qd
+}
+
+/// The frame part of [`frame_jdot_qd`], from the body placements, velocities and
+/// accelerations (without gravity) already in `data`: `data.frame_placements[frame]`,
+/// `data.jdot_qd`.
+#[inline(always)]
+pub(crate) fn jdot_qd_at_velocities(model: &Model, data: &mut Data, frame: usize) {
     let fb = model.frames[frame].body;
     let xf = &model.frame_placement[frame];
     let v = xf.act_inv_motion(&data.velocities[fb]);
@@ -161,5 +170,4 @@ pub fn frame_jdot_qd<'d>(
     data.frame_placements[frame] = of;
     data.jdot_qd.fixed_rows_mut::<3>(0).copy_from(&(of.rotation * lin));
     data.jdot_qd.fixed_rows_mut::<3>(3).copy_from(&(of.rotation * a.angular));
-    &data.jdot_qd
 }

@@ -416,6 +416,21 @@ fn compute_all_terms_agrees_with_the_separate_algorithms() {
             for j in 0..model.nv() {
                 assert!(rel(d.coriolis[j], c[j]) < 1e-12);
             }
+            // compute_all_terms runs RNEA and the Jdot qd pass as ONE forward pass: it must
+            // leave every intermediate exactly as the two separate passes in that order do
+            // (the rapier backend's golden trajectories depend on every bit of these terms).
+            let mut s = Data::new(&model);
+            nonlinear_effects(&model, &mut s, &q, &qd);
+            frame_jdot_qd(&model, &mut s, &q, &qd, f);
+            assert_eq!(d.nle, s.nle, "{name}");
+            assert_eq!(d.tau, s.tau, "{name}");
+            assert_eq!(d.jdot_qd, s.jdot_qd, "{name}");
+            assert_eq!(d.velocities, s.velocities, "{name}");
+            assert_eq!(d.accelerations, s.accelerations, "{name}: without gravity");
+            assert_eq!(d.forces, s.forces, "{name}");
+            assert_eq!(d.parent_placements, s.parent_placements, "{name}");
+            assert_eq!(d.body_placements, s.body_placements, "{name}");
+            assert_eq!(d.frame_placements[f], s.frame_placements[f], "{name}");
         }
     }
 }
