@@ -4,16 +4,16 @@
 #   bash scripts/bench-all.sh [--quick] [--peers DIR] [--no-peers] [--install-peers]
 #                             [--skip STEP,...] [--report-only]
 #
-# Steps (in this order, all under `nice -n 10`):
+# Steps (in this order, all under `nice -n 10`; the order below is the order they run):
 #   build      ONE build of everything measured: `cargo bench --workspace --no-run` (every
 #              criterion bench and, with them, the binaries latency, bench_report, compliant);
 #              the steps below run the built executables, so no cargo runs (and nothing
 #              compiles) while anything is measured
-#   criterion  the criterion benches: compliant-bench (tick, arm_tick, adapt, dmp, force),
-#              compliant-dynamics, basis-gaussian, robot-pointmass, robot-rapier, compliant-skilldb
 #   callgrind  instructions per iteration of the tick and law ids (ir.json) and where the arm
 #              tick's instructions go (profile.json); needs valgrind
 #   latency    the latency harness: 10^6 ticks per arm configuration (latency.json + figure)
+#   criterion  the criterion benches: compliant-bench (tick, arm_tick, adapt, dmp, force),
+#              compliant-dynamics, basis-gaussian, robot-pointmass, robot-rapier, compliant-skilldb
 #   sweep      wall clock of `compliant run bench/configs/sweep_throughput.toml` with --jobs 1,
 #              --jobs 2 and two concurrent --shard I/2 processes + `compliant merge` (sweep.json)
 #   peers      the peer scripts of DIR (default bench/peers, copied into the project), each with
@@ -95,16 +95,6 @@ fi
 exe() { awk -F'\t' -v n="$1" -v k="$2" '$1 == n && $2 == k { print $4; exit }' "$EXES" 2>/dev/null; }
 pkgdir() { awk -F'\t' -v n="$1" -v k="$2" '$1 == n && $2 == k { print $3; exit }' "$EXES" 2>/dev/null; }
 
-if ! skip criterion; then
-  step criterion
-  for b in tick arm_tick adapt dmp force dynamics basis pointmass robot growth sim_speed skilldb; do
-    e=$(exe $b bench)
-    if [ -z "$e" ]; then echo "bench-all: no bench named $b was built" >&2; continue; fi
-    # As `cargo bench` runs it: from its package's directory.
-    (cd "$(pkgdir $b bench)" && $NICE "$e" --bench $CRIT) >> "$OUT/criterion.log" 2>&1 || fail "criterion:$b"
-  done
-fi
-
 if ! skip callgrind; then
   step callgrind
   if command -v valgrind >/dev/null; then
@@ -162,6 +152,16 @@ fi
 if ! skip latency; then
   step latency
   $NICE "$(exe latency bin)" --ticks $TICKS --out "$OUT" || fail latency
+fi
+
+if ! skip criterion; then
+  step criterion
+  for b in tick arm_tick adapt dmp force dynamics basis pointmass robot growth sim_speed skilldb; do
+    e=$(exe $b bench)
+    if [ -z "$e" ]; then echo "bench-all: no bench named $b was built" >&2; continue; fi
+    # As `cargo bench` runs it: from its package's directory.
+    (cd "$(pkgdir $b bench)" && $NICE "$e" --bench $CRIT) >> "$OUT/criterion.log" 2>&1 || fail "criterion:$b"
+  done
 fi
 
 if ! skip sweep; then
