@@ -23,7 +23,8 @@
 # Results go to target/bench-all/ (criterion's output in target/bench-all/criterion, a fresh
 # directory per sitting so no figure of an earlier run is reported). --quick shortens criterion
 # (0.5 s warm-up, 1 s measurement) and the latency run (10^5 ticks): for trying the script only.
-# Takes about 30-40 minutes on the 2-core machine without --quick (plus the build). Exit status:
+# BENCH_TICKS and BENCH_CRIT override the latency ticks and criterion's options (the report
+# states the criterion options and ticks used). Takes about 30-40 minutes on the 2-core machine without --quick (plus the build). Exit status:
 # non-zero when a step fails (the report is still written from what was measured, failed cells
 # "not measured").
 set -uo pipefail
@@ -52,6 +53,7 @@ export CRITERION_HOME=$OUT/criterion
 if [ $QUICK = 1 ]; then CRIT="--warm-up-time 0.5 --measurement-time 1"; TICKS=100000
 else CRIT="--warm-up-time 1 --measurement-time 3"; TICKS=1000000; fi
 TICKS=${BENCH_TICKS:-$TICKS}
+CRIT=${BENCH_CRIT:-$CRIT}   # e.g. BENCH_CRIT="--warm-up-time 0.5 --measurement-time 1.5"
 FAILED=""
 skip() { case "$SKIP" in *",$1,"*) return 0 ;; esac; [ $REPORT_ONLY = 1 ] && [ "$1" != report ]; }
 step() { echo "== bench-all: $* ($(date -u +%H:%M:%S), load $(cut -d' ' -f1 /proc/loadavg))" >&2; }
@@ -68,7 +70,7 @@ json.dump({"commit": subprocess.run(["git", "rev-parse", "--short", "HEAD"], cap
            "date": datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M"),
            "cpu": cpu, "cores": os.cpu_count(),
            "rustc": subprocess.run(["rustc", "-V"], capture_output=True, text=True).stdout.split()[1],
-           "load_start": os.getloadavg()[0], "quick": bool($QUICK)}, open(sys.argv[1], "w"))
+           "load_start": os.getloadavg()[0], "quick": bool($QUICK), "criterion_options": "$CRIT"}, open(sys.argv[1], "w"))
 EOF
 fi
 

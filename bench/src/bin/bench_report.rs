@@ -402,7 +402,7 @@ fn markdown(r: &Report, growth: &Growth) -> String {
         s,
         "One sitting of `scripts/bench-all.sh`; this file is its output (`bench/src/bin/bench_report.rs`). \
          Commit `{}`, {} UTC, {} ({} cores), rustc {}, default portable build. 1-min load average {} at the start, \
-         {} at the end{}. Rerun: `bash scripts/bench-all.sh` (30-40 min after the build).\n",
+         {} at the end{}. Criterion options `{}`. Rerun: `bash scripts/bench-all.sh` (30-40 min after the build).\n",
         txt(&m["commit"]),
         txt(&m["date"]),
         txt(&m["cpu"]),
@@ -414,7 +414,8 @@ fn markdown(r: &Report, growth: &Growth) -> String {
             " (other sessions were building and testing on the same 2 cores)"
         } else {
             ""
-        }
+        },
+        txt(&m["criterion_options"])
     );
     let _ = writeln!(
         s,
