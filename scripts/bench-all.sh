@@ -77,22 +77,28 @@ fi
 EXES=$OUT/executables.tsv
 if [ $REPORT_ONLY = 0 ]; then
   step build
-  # Benches make cargo build their packages' binaries too (release, the same features).
-  $NICE cargo bench --workspace --locked --no-run --message-format=json \
-    > "$OUT/build.jsonl" 2> "$OUT/build.log" || fail build
-  # name, kind, package directory, executable of every built bench and binary.
-  python3 - "$OUT/build.jsonl" > "$EXES" <<'EOF2'
+  # Benches make cargo build their own package's binaries too (latency, bench_report); the
+  # `compliant` binary (for the sweep) is built beside them.
+  {
+    $NICE cargo bench --workspace --locked --no-run --message-format=json &&
+      $NICE cargo build --workspace --locked --release --bin compliant --message-format=json
+  } > "$OUT/build.jsonl" 2> "$OUT/build.log" || fail build
+fi
+# name, kind, package directory, executable of every built bench and binary (not the test
+# harness builds of binaries that `cargo bench` also makes).
+python3 - "$OUT/build.jsonl" > "$EXES" <<'EOF2'
 import json, os, sys
-for line in open(sys.argv[1]):
+for line in open(sys.argv[1]) if os.path.exists(sys.argv[1]) else []:
     try:
         m = json.loads(line)
     except ValueError:
         continue
     if m.get("reason") == "compiler-artifact" and m.get("executable"):
         t = m["target"]
+        if t["kind"][0] == "bin" and m["profile"]["test"]:
+            continue
         print("\t".join([t["name"], t["kind"][0], os.path.dirname(m["manifest_path"]), m["executable"]]))
 EOF2
-fi
 # exe NAME KIND: the executable cargo just built; pkgdir NAME KIND: its package directory.
 exe() { awk -F'\t' -v n="$1" -v k="$2" '$1 == n && $2 == k { print $4; exit }' "$EXES" 2>/dev/null; }
 pkgdir() { awk -F'\t' -v n="$1" -v k="$2" '$1 == n && $2 == k { print $3; exit }' "$EXES" 2>/dev/null; }
@@ -125,8 +131,7 @@ if ! skip callgrind; then
         "law (biomimetic step)=Biomimetic.*step" \
         "DMP step (with g(s))=Dmp.*step" \
         "force profile=ForceProfile.*eval" \
-        "safety layer=Guard" \
-        "record=Record.*push" >> "$PROFILE" || fail "callgrind:arm_${a}_$1"
+            "record=Record.*push" >> "$PROFILE" || fail "callgrind:arm_${a}_$1"
     done
       $NICE python3 scripts/callgrind_ir.py "$ARM" "control/arm_tick/${a}_terms/7dof" '*measured_terms*' >> "$IR" || fail "callgrind:${a}_terms"
     done
@@ -153,7 +158,8 @@ fi
 
 if ! skip latency; then
   step latency
-  $NICE "$(exe latency bin)" --ticks $TICKS --out "$OUT" || fail latency
+  L=$(exe latency bin)
+  if [ -n "$L" ]; then $NICE "$L" --ticks $TICKS --out "$OUT" || fail latency; else fail "latency (not built)"; fi
 fi
 
 if ! skip criterion; then
@@ -173,20 +179,26 @@ if ! skip sweep; then
     CFG=$ROOT/bench/configs/sweep_throughput.toml
     W=$OUT/sweep; rm -rf "$W"; mkdir -p "$W"
     now() { date +%s.%N; }
+    # A run that fails is not timed: the step fails and sweep.json is not written.
+    ok=1
+    t0=$(now); $NICE "$C" run "$CFG" --jobs 1 --no-db --quiet --out "$W/j1" >/dev/null || ok=0; t1=$(now); j1=$(awk "BEGIN{print $t1 - $t0}")
+    t0=$(now); $NICE "$C" run "$CFG" --jobs 2 --no-db --quiet --out "$W/j2" >/dev/null || ok=0; t1=$(now); j2=$(awk "BEGIN{print $t1 - $t0}")
+    t0=$(now)
+    $NICE "$C" run "$CFG" --jobs 1 --no-db --quiet --shard 0/2 --out "$W/s0" >/dev/null & p0=$!
+    $NICE "$C" run "$CFG" --jobs 1 --no-db --quiet --shard 1/2 --out "$W/s1" >/dev/null || ok=0
+    wait $p0 || ok=0
+    $NICE "$C" merge "$W/s0" "$W/s1" --out "$W/merged" >/dev/null || ok=0; t1=$(now); sh=$(awk "BEGIN{print $t1 - $t0}")
+    if [ $ok = 1 ]; then
     {
       echo '{"config": "bench/configs/sweep_throughput.toml", "trials": 8, "runs": ['
-      t0=$(now); $NICE "$C" run "$CFG" --jobs 1 --no-db --quiet --out "$W/j1" >/dev/null; t1=$(now)
-      echo "{\"label\": \"compliant run --jobs 1\", \"wall_s\": $(awk "BEGIN{print $t1 - $t0}")},"
-      t0=$(now); $NICE "$C" run "$CFG" --jobs 2 --no-db --quiet --out "$W/j2" >/dev/null; t1=$(now)
-      echo "{\"label\": \"compliant run --jobs 2\", \"wall_s\": $(awk "BEGIN{print $t1 - $t0}")},"
-      t0=$(now)
-      $NICE "$C" run "$CFG" --jobs 1 --no-db --quiet --shard 0/2 --out "$W/s0" >/dev/null &
-      $NICE "$C" run "$CFG" --jobs 1 --no-db --quiet --shard 1/2 --out "$W/s1" >/dev/null
-      wait
-      $NICE "$C" merge "$W/s0" "$W/s1" --out "$W/merged" >/dev/null; t1=$(now)
-      echo "{\"label\": \"2 x compliant run --jobs 1 --shard I/2 (concurrent) + compliant merge\", \"wall_s\": $(awk "BEGIN{print $t1 - $t0}")}"
+      echo "{\"label\": \"compliant run --jobs 1\", \"wall_s\": $j1},"
+      echo "{\"label\": \"compliant run --jobs 2\", \"wall_s\": $j2},"
+      echo "{\"label\": \"2 x compliant run --jobs 1 --shard I/2 (concurrent) + compliant merge\", \"wall_s\": $sh}"
       echo ']}'
-    } > "$OUT/sweep.json" || fail sweep
+    } > "$OUT/sweep.json"
+    else
+      fail "sweep (a compliant run or merge failed; see $W)"
+    fi
   else
     fail "sweep (no compliant binary built)"
   fi
