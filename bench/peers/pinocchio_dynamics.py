@@ -92,11 +92,11 @@ def main():
     g = pin.computeGeneralizedGravity(model, data, q0)
     g2 = pin.rnea(model, data, q0, np.zeros(nv), np.zeros(nv))  # rnea(q, 0, 0) == g(q)
 
-    sawyer = {"skipped": f"no URDF at {SAWYER_URDF.relative_to(SHARED)}"}
+    sawyer = {"skipped": f"no URDF at {SAWYER_URDF.relative_to(ROOT)}"}
     if SAWYER_URDF.is_file():
         sm = arm_model(str(SAWYER_URDF), ["head_pan"])
         sres, _ = bench_robot(sm, "right_hand", a.n, a.repeats)
-        sawyer = {"urdf": str(SAWYER_URDF.relative_to(SHARED)), "nq": sm.nq, "ee_frame": "right_hand",
+        sawyer = {"urdf": str(SAWYER_URDF.relative_to(ROOT)), "nq": sm.nq, "ee_frame": "right_hand",
                   "times_median_per_call": sres}
     emit({
         "bench": "pinocchio_dynamics", "robot": "panda (example-robot-data URDF, fingers locked)",

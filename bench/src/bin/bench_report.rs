@@ -347,24 +347,19 @@ impl Noise {
     }
 
     /// Verdict on "time < target" from a criterion estimate: "met" if the interval's upper end
-    /// is below the target (load only ever adds time, so a quiet machine meets it too); "not
-    /// met" if the interval's lower end, divided by the sitting's inflation, is still above
-    /// twice the target; otherwise not decidable in this sitting.
+    /// is below the target (load only ever adds time, so a quiet machine meets it too).
+    /// Otherwise not decidable in this sitting: how much load inflated a given id is not known
+    /// (the measured inflation is that of the arm ticks at one moment; other ids, measured at
+    /// other moments, were inflated more or less), so no "not met" is drawn from times taken
+    /// on a loaded machine.
     fn below(&self, e: Option<&Est>, target: f64) -> String {
         let Some(e) = e else { return "not measured".into() };
         if e.hi < target {
             "met".into()
-        } else if self.inflation.is_finite() && e.lo / self.inflation > 2.0 * target {
-            "**not met**".into()
         } else {
             format!(
-                "not decidable in this sitting (load {:.1}-{:.1}, inflation x{:.1}: {} / {:.1} = {} is within 2x of the target)",
-                self.load.0,
-                self.load.1,
-                self.inflation,
-                t(e.lo),
-                self.inflation,
-                t(e.lo / self.inflation)
+                "not decidable in this sitting (load {:.1}-{:.1}; the arm ticks' medians were inflated x{:.1})",
+                self.load.0, self.load.1, self.inflation
             )
         }
     }
@@ -422,10 +417,10 @@ fn markdown(r: &Report, growth: &Growth) -> String {
         "**How to read it.** `Ir` is instructions per iteration counted by callgrind: repeatable to a few \
          instructions whatever the load, the figure of record for our code. Times are criterion medians with \
          criterion's 95 % interval. Load only ever adds time, so a time target is **met** when the interval's \
-         upper end is under it; it is **not met** only when the interval's lower end, divided by this sitting's \
-         measured inflation (below), is still over twice the target; otherwise it is *not decidable in this \
-         sitting*. Ratios to a peer, measured minutes apart in the same sitting, are decided only where they pass \
-         the limit by more than the inflation.\n"
+         upper end is under it; otherwise, on a loaded machine, it is *not decidable in this sitting* (how much \
+         the load inflated one id is not known: the inflation measured below is the arm ticks'). Ratios to a \
+         peer, measured minutes apart in the same sitting, are decided only where they pass the limit by more \
+         than that inflation.\n"
     );
 
     // Noise.
@@ -779,11 +774,8 @@ fn markdown(r: &Report, growth: &Growth) -> String {
     let _ = writeln!(s, "\n## Simulation (issue 17.4; details in `docs/benchmarks-sim.md`)\n");
     let _ = writeln!(s, "| id | median | steps/s | MuJoCo `mj_step`, same scene |");
     let _ = writeln!(s, "|---|---|---|---|");
-    for (id, e) in r
-        .crit
-        .iter()
-        .filter(|(k, _)| k.starts_with("robot/step/") || k.starts_with("robot/catch_speed/"))
-    {
+    // (rapier's settings variants, `robot/catch_speed/*`: docs/benchmarks-sim.md.)
+    for (id, e) in r.crit.iter().filter(|(k, _)| k.starts_with("robot/step/")) {
         let peer = match id.as_str() {
             "robot/step/catch_ball_2s" => mj_catch,
             "robot/step/panda_alone_2s" => {
@@ -808,7 +800,8 @@ fn markdown(r: &Report, growth: &Growth) -> String {
     let mut rows: BTreeMap<String, Vec<String>> = BTreeMap::new();
     for (id, e) in r.crit.iter().filter(|(k, _)| {
         [
-            "control/tick/",
+            "control/tick/point_mass_joint_fixed",
+            "control/tick/point_mass_task_fixed",
             "adapt/step/",
             "basis/",
             "encoder/dmp_step",
