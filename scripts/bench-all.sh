@@ -229,7 +229,8 @@ if ! skip peers && [ -n "$PEERS" ] && [ -d "$PEERS" ]; then
 fi
 
 step report
-python3 - "$OUT/meta.json" <<'EOF'
+# The load at the end of the measurements (a --report-only rerun keeps the sitting's).
+[ $REPORT_ONLY = 0 ] && python3 - "$OUT/meta.json" <<'EOF'
 import json, os, sys
 p = sys.argv[1]
 m = json.load(open(p)) if os.path.exists(p) else {}

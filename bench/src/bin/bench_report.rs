@@ -528,9 +528,9 @@ fn markdown(r: &Report, growth: &Growth) -> String {
     }
     let id = "adapt/step/projection/M3_N15";
     let law = r.med(id);
-    let np = r.peer("biomimetic_numpy")["parametric_tick_dropped_denominator"]["median_s"]
+    let np = r.peer("biomimetic_numpy")["parametric_tick_dropped_denominator"]["median_us"]
         .as_f64()
-        .map_or(f64::NAN, |v| v * 1e9);
+        .map_or(f64::NAN, |v| v * 1e3);
     let _ = writeln!(
         s,
         "| parametric law tick with g(s), M3 N15 | {} | {} | {} | < 150 ns | {} |",
