@@ -94,6 +94,27 @@ impl Experiment {
     pub fn condition(&self, i: usize) -> &ConditionSpec {
         &self.file.conditions[i]
     }
+
+    /// The DOF names a demonstration of condition `i` must have: x, y, z in task space, the
+    /// backend's joints in joint space (the backend is built to read them).
+    fn demo_dofs(&self, i: usize) -> anyhow::Result<Vec<String>> {
+        let c = &self.configs[i];
+        Ok(match c.controller.space {
+            ControlSpace::Task => dof_names(ControlSpace::Task, &[]),
+            ControlSpace::Joint => {
+                let ctx = compliant_robot::BackendContext {
+                    seed: 0,
+                    base_dir: self.file.base_dir(),
+                    ..Default::default()
+                };
+                let b = c
+                    .backend
+                    .build(&ctx)
+                    .map_err(|e| anyhow!(self.file.build_error(i, "backend", &e)))?;
+                dof_names(ControlSpace::Joint, &b.spec().joints)
+            }
+        })
+    }
 }
 
 /// The most ticks of a trial, and samples of a generated demonstration: 4 million (about an
@@ -122,21 +143,7 @@ impl Experiment {
             let DemoConfig::Csv { files, columns, delimiter, time_unit } = &c.demo else {
                 continue;
             };
-            let dofs = match c.controller.space {
-                ControlSpace::Task => dof_names(ControlSpace::Task, &[]),
-                ControlSpace::Joint => {
-                    let ctx = compliant_robot::BackendContext {
-                        seed: 0,
-                        base_dir: self.file.base_dir(),
-                        ..Default::default()
-                    };
-                    let b = c
-                        .backend
-                        .build(&ctx)
-                        .map_err(|e| anyhow!(self.file.build_error(i, "backend", &e)))?;
-                    dof_names(ControlSpace::Joint, &b.spec().joints)
-                }
-            };
+            let dofs = self.demo_dofs(i)?;
             for (k, f) in files.iter().enumerate() {
                 let p = self.file.base_dir().join(f);
                 if seen.iter().any(|(q, d)| *q == p && *d == dofs) {
@@ -191,21 +198,7 @@ impl Experiment {
             let DemoConfig::Csv { files, columns, delimiter, time_unit } = &c.demo else {
                 continue;
             };
-            let dofs = match c.controller.space {
-                ControlSpace::Task => dof_names(ControlSpace::Task, &[]),
-                ControlSpace::Joint => {
-                    let ctx = compliant_robot::BackendContext {
-                        seed: 0,
-                        base_dir: self.file.base_dir(),
-                        ..Default::default()
-                    };
-                    let b = c
-                        .backend
-                        .build(&ctx)
-                        .map_err(|e| anyhow!(self.file.build_error(i, "backend", &e)))?;
-                    dof_names(ControlSpace::Joint, &b.spec().joints)
-                }
-            };
+            let dofs = self.demo_dofs(i)?;
             let opt = crate::config::csv_options(
                 columns,
                 delimiter.as_deref(),
