@@ -25,7 +25,7 @@ use std::fmt::Debug;
 pub use compliant_core::{BuildError, ControlSpace, Demonstration};
 
 pub mod prelude;
-use nalgebra::{DMatrix, DVector, Matrix3, Matrix6xX, UnitQuaternion, Vector3, Vector6};
+use nalgebra::{DMatrix, DVector, Isometry3, Matrix3, Matrix6xX, UnitQuaternion, Vector3, Vector6};
 use serde::{Deserialize, Serialize};
 
 /// Static description of a backend's robot.
@@ -472,6 +472,66 @@ pub struct DemoRequest {
     pub seed: u64,
 }
 
+/// The geometry of one shape of a [`VisualBody`], in the shape's own frame: centred at its
+/// origin, cylinders and capsules along its z axis (the URDF convention).
+#[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
+pub enum ShapeKind {
+    /// A box with full side lengths \[m\].
+    Box {
+        /// Side lengths x, y, z \[m\].
+        size: [f64; 3],
+    },
+    /// A sphere.
+    Sphere {
+        /// Radius \[m\].
+        radius: f64,
+    },
+    /// A cylinder along z.
+    Cylinder {
+        /// Radius \[m\].
+        radius: f64,
+        /// Length \[m\].
+        length: f64,
+    },
+    /// A capsule along z; `length` is that of the cylindrical part (without the caps).
+    Capsule {
+        /// Radius \[m\].
+        radius: f64,
+        /// Length of the cylindrical part \[m\].
+        length: f64,
+    },
+    /// A mesh file, as the robot description names it (not loaded by the backend).
+    Mesh {
+        /// The file name as written (e.g. a URDF's `filename` attribute).
+        filename: String,
+        /// Scale per axis.
+        scale: [f64; 3],
+    },
+}
+
+/// One shape of a [`VisualBody`]: its geometry, where it sits on the body, and a colour.
+#[derive(Debug, Clone, PartialEq)]
+pub struct VisualShape {
+    /// The geometry.
+    pub kind: ShapeKind,
+    /// Placement of the shape's frame in the body frame.
+    pub pose: Isometry3<f64>,
+    /// Colour, RGBA.
+    pub color: [u8; 4],
+}
+
+/// A rigid body of the robot or its scene as a 3-D replay draws it (a link of the arm, the cup,
+/// the ball, the board): a name and its shapes. Not used on the control path.
+#[derive(Debug, Clone, PartialEq)]
+pub struct VisualBody {
+    /// A path-like name, unique within the backend: `robot/<link>` for the arm's bodies,
+    /// `scene/<object>` for the scene's (e.g. `robot/fer_link3`, `scene/ball`).
+    pub name: String,
+    /// Its shapes (may be empty: the body is then only a moving frame).
+    pub shapes: Vec<VisualShape>,
+}
+
 /// A torque-controlled robot in a scene.
 pub trait RobotBackend: Send {
     /// The robot's static description.
@@ -523,6 +583,20 @@ pub trait RobotBackend: Send {
     /// for the state after the last step (or reset). On the control path: no allocation.
     fn signals(&self) -> &[f64] {
         &[]
+    }
+
+    /// The bodies a 3-D replay draws (the arm's links, the tool, the scene's objects), with
+    /// their shapes, fixed when the backend is built (and after each reset). Not on the control
+    /// path (allocates); the default is none.
+    fn visual_bodies(&self) -> Vec<VisualBody> {
+        Vec::new()
+    }
+
+    /// World poses of the bodies of [`RobotBackend::visual_bodies`], in that order, at the state
+    /// after the last step (or reset), written into `out` (of that length; entries beyond it
+    /// are left alone). Called once per tick by a recording runner: no allocation.
+    fn visual_poses(&self, out: &mut [Isometry3<f64>]) {
+        let _ = out;
     }
 }
 

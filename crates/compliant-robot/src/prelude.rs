@@ -6,7 +6,8 @@
 
 pub use crate::{
     ArmModel, ArmTerms, BackendContext, BackendError, DemoRequest, ForceField, Metric, Push,
-    RobotBackend, RobotBackendConfig, RobotSpec, RobotState, SceneReport, Window,
+    RobotBackend, RobotBackendConfig, RobotSpec, RobotState, SceneReport, ShapeKind, VisualBody,
+    VisualShape, Window,
 };
 pub use compliant_core::{BuildError, ControlSpace, Demonstration};
 pub use nalgebra::{self, DMatrix, DVector, Matrix6xX, UnitQuaternion, Vector3, Vector6};

@@ -35,6 +35,7 @@ pub mod metrics;
 pub mod outputs;
 pub mod plots;
 mod registry;
+pub mod replay;
 pub mod resume;
 pub mod rig;
 pub mod scales;

@@ -425,7 +425,7 @@ fn run_into(
                     return Ok(None);
                 }
                 let s = &skills[cond_skill[&t.condition]];
-                let o = match run_trial(exp, t, s) {
+                let o = match run_trial(exp, t, s, false) {
                     Ok(o) => o,
                     Err(e) if crate::interrupt::is_interrupted(&e) => return Ok(None),
                     Err(e) => return Err(e.context(trial_context(exp, t))),

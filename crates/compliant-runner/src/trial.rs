@@ -8,6 +8,7 @@ use compliant_adapt::LearnedProfiles;
 use crate::experiment::{Experiment, TrialSpec};
 use crate::learn::LearnedSkill;
 use crate::outputs::{Series, TrialSummary};
+use crate::replay::Replay;
 use crate::rig::Rig;
 use crate::signal::interp;
 
@@ -27,9 +28,13 @@ pub struct TrialOutcome {
     /// tool's error against the demonstration `e_x, e_y, e_z` \[m\] (`trials/<stem>.iterations.csv`,
     /// the learning figure).
     pub iterations: Option<Series>,
+    /// With `replay`: what the 3-D replay of the last reproduction draws ([`Replay`]).
+    pub replay: Option<Replay>,
 }
 
-/// Run one trial.
+/// Run one trial; with `replay`, also record what its 3-D replay needs ([`Replay`]: the
+/// backend's body poses and the sensed tool force at every tick, into buffers sized before the
+/// loop).
 ///
 /// # Errors
 /// Build errors (located in the config) and setup errors. A divergence or a safe stop during the
@@ -39,6 +44,7 @@ pub fn run_trial(
     exp: &Experiment,
     trial: &TrialSpec,
     skill: &LearnedSkill,
+    replay: bool,
 ) -> anyhow::Result<TrialOutcome> {
     let i = trial.condition;
     let c = &exp.configs[i];
@@ -53,6 +59,8 @@ pub fn run_trial(
     let signal_names = backend.signal_names();
     let nsig = signal_names.len();
     let mut signals: Vec<f64> = Vec::with_capacity(ticks * nsig);
+    // The replay's per-tick buffers, preallocated (the loop only fills them).
+    let mut rep = replay.then(|| Replay::new(backend.visual_bodies(), ticks));
     let mut error = None;
     // `start_from`: the profiles the named condition's trial (same seed) ends with.
     let mut learned = match &c.start_from {
@@ -80,16 +88,25 @@ pub fn run_trial(
         }
         tool.clear();
         signals.clear();
+        if let Some(r) = &mut rep {
+            r.clear();
+        }
         for _ in 0..ticks {
             // SIGINT/SIGTERM abandons the trial (a load of one flag, outside the control tick).
             crate::interrupt::check()?;
             let p = backend.state().tool_position;
             tool.push([p.x, p.y, p.z]);
             signals.extend_from_slice(backend.signals());
+            if let Some(r) = &mut rep {
+                r.sample(backend.as_ref());
+            }
             if let Err(e) = lp.tick(backend.as_mut()) {
                 error = Some(format!("iteration {it}, t = {:.3} s: {e}", backend.state().t));
                 tool.pop();
                 signals.truncate(tool.len() * nsig);
+                if let Some(r) = &mut rep {
+                    r.truncate(tool.len());
+                }
                 break;
             }
             // A safe stop ends the trial once the safe behaviour's ramp is complete.
@@ -155,11 +172,21 @@ pub fn run_trial(
         }
         all_rows.push(r);
     }
-    let full = Series { columns: columns.clone(), rows: all_rows };
+    let mut full = Series { columns: columns.clone(), rows: all_rows };
     let name = &exp.condition(i).name;
     let mut summary =
         crate::metrics::summarize(trial, name, &c.metrics, skill, &full, scene, error);
     summary.iterations = per_iteration;
+    // The replay keeps the full-rate series, with the demonstration's tool path beside it.
+    let replay = rep.map(|mut r| {
+        full.columns.extend(["ref_x", "ref_y", "ref_z"].map(String::from));
+        for row in &mut full.rows {
+            let t = row[0];
+            row.extend((0..3).map(|a| interp(&demo_t, &demo_tool[a], t)));
+        }
+        r.series = std::mem::take(&mut full);
+        r
+    });
     summary.safe_stop = safe_stop;
     let law = lp.law().name().to_string();
     let iterations = (c.iterations > 1).then(|| {
@@ -169,7 +196,7 @@ pub fn run_trial(
         columns.extend(["e_x", "e_y", "e_z"].map(String::from));
         Series { columns, rows: iteration_rows }
     });
-    Ok(TrialOutcome { summary, series: Series { columns, rows }, learned, law, iterations })
+    Ok(TrialOutcome { summary, series: Series { columns, rows }, learned, law, iterations, replay })
 }
 
 /// The profiles condition `name`'s trial with `seed` ends with, for condition `i`'s
@@ -192,7 +219,7 @@ fn start_profiles(
         .find(|t| t.condition == j && t.seed == seed)
         .cloned()
         .unwrap_or(TrialSpec { index: 0, condition: j, seed });
-    let o = run_trial(exp, &spec, skill)?;
+    let o = run_trial(exp, &spec, skill, false)?;
     let me = &exp.condition(i).name;
     let stopped = match (&o.summary.error, &o.summary.safe_stop) {
         (Some(e), _) => Some(e.clone()),

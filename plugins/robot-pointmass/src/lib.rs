@@ -65,9 +65,9 @@
 use compliant_core::{BuildError, PerDof};
 use compliant_robot::{
     ArmModel, ArmTerms, BackendContext, BackendError, ForceField, Metric, Push, RobotBackend,
-    RobotBackendConfig, RobotSpec, RobotState, SceneReport,
+    RobotBackendConfig, RobotSpec, RobotState, SceneReport, ShapeKind, VisualBody, VisualShape,
 };
-use nalgebra::{DMatrix, DVector, Matrix6xX, Vector3, Vector6};
+use nalgebra::{DMatrix, DVector, Isometry3, Matrix6xX, Translation3, Vector3, Vector6};
 use serde::{Deserialize, Serialize};
 
 /// One time segment of the eq 7 environment, active from `start` until the next segment.
@@ -937,6 +937,42 @@ impl RobotBackend for PointMass {
 
     fn name(&self) -> &'static str {
         "point_mass"
+    }
+
+    /// The mass as a 2 cm sphere (`robot/mass`) and each wall as a thin plate across its DOF's
+    /// axis (`scene/wall_<k>`, fixed at its surface position).
+    fn visual_bodies(&self) -> Vec<VisualBody> {
+        let sphere = VisualShape {
+            kind: ShapeKind::Sphere { radius: 0.02 },
+            pose: Isometry3::identity(),
+            color: [230, 120, 40, 255],
+        };
+        let mut v = vec![VisualBody { name: "robot/mass".into(), shapes: vec![sphere] }];
+        for (k, w) in self.walls.iter().enumerate() {
+            let mut size = [0.4; 3];
+            size[w.dof.min(2)] = 0.004;
+            v.push(VisualBody {
+                name: format!("scene/wall_{k}"),
+                shapes: vec![VisualShape {
+                    kind: ShapeKind::Box { size },
+                    pose: Isometry3::identity(),
+                    color: [150, 150, 160, 160],
+                }],
+            });
+        }
+        v
+    }
+
+    fn visual_poses(&self, out: &mut [Isometry3<f64>]) {
+        let p = self.state.tool_position;
+        if let Some(o) = out.first_mut() {
+            *o = Isometry3::from_parts(Translation3::new(p.x, p.y, p.z), Default::default());
+        }
+        for (o, w) in out.iter_mut().skip(1).zip(&self.walls) {
+            let mut c = [0.0; 3];
+            c[w.dof.min(2)] = w.position;
+            *o = Isometry3::from_parts(Translation3::new(c[0], c[1], c[2]), Default::default());
+        }
     }
 }
 

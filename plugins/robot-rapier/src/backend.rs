@@ -8,7 +8,7 @@ use compliant_dynamics::{
 };
 use compliant_robot::{
     ArmModel, BackendError, DemoRequest, ForceField, Metric, Push, RobotBackend, RobotSpec,
-    RobotState, SceneReport,
+    RobotState, SceneReport, VisualBody,
 };
 use nalgebra::{DMatrix, DVector, Isometry3, Matrix6, Matrix6xX, Vector3, Vector6};
 use rapier3d_f64::prelude::*;
@@ -606,5 +606,18 @@ impl RobotBackend for RapierBackend {
 
     fn name(&self) -> &'static str {
         self.backend
+    }
+
+    fn visual_bodies(&self) -> Vec<VisualBody> {
+        crate::visual::bodies(
+            &self.dynamics.model,
+            &self.arm,
+            self.scene.as_ref(),
+            (!matches!(self.cfg.scene, SceneConfig::Empty)).then_some(self.tool_body),
+        )
+    }
+
+    fn visual_poses(&self, out: &mut [Isometry3<f64>]) {
+        crate::visual::poses(&self.arm, out);
     }
 }

@@ -46,6 +46,7 @@ mod ik;
 mod scene;
 mod sensor;
 mod tutor;
+mod visual;
 mod world;
 
 pub use arm::{CATCH_POSE_DEG, PANDA_READY_DEG, Robot, SAWYER_NEUTRAL_RAD};

@@ -8,3 +8,4 @@ mod determinism;
 mod field;
 mod plant;
 mod urdf;
+mod visual;

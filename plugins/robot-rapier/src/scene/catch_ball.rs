@@ -408,6 +408,16 @@ pub(super) fn build(
 }
 
 impl Scene for CatchState {
+    fn body_name(&self, body: RigidBodyHandle) -> Option<&'static str> {
+        if body == self.ball {
+            Some("ball")
+        } else if Some(body) == self.liner {
+            Some("cup_liner")
+        } else {
+            None
+        }
+    }
+
     fn tool_colliders(&self) -> &[ColliderHandle] {
         &self.cup
     }

@@ -51,6 +51,11 @@ pub(crate) trait Scene: Send + std::fmt::Debug {
     fn board_pose(&self, _world: &PhysicsWorld) -> Option<Isometry3<f64>> {
         None
     }
+    /// Name of one of the scene's own bodies for a 3-D replay (`ball`, `board`, ...); `None`
+    /// for the others (they are named by their index).
+    fn body_name(&self, _body: RigidBodyHandle) -> Option<&'static str> {
+        None
+    }
 }
 
 /// Validate a scene config.

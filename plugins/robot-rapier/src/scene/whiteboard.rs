@@ -369,6 +369,10 @@ pub(super) fn build(
 }
 
 impl Scene for BoardState {
+    fn body_name(&self, body: RigidBodyHandle) -> Option<&'static str> {
+        (body == self.board).then_some("board")
+    }
+
     fn tool_colliders(&self) -> &[ColliderHandle] {
         std::slice::from_ref(&self.pen)
     }
