@@ -359,7 +359,10 @@ impl ForceFit {
             )
         })?;
         let theta = chol.solve(&b); // N x M
+        // The inverse's two triangles need not round alike; `update` relies on a symmetric `P`
+        // (see there), so take its symmetric part, bit-for-bit symmetric.
         let p = chol.inverse();
+        let p = DMatrix::from_fn(n, n, |i, j| 0.5 * (p[(i, j)] + p[(j, i)]));
         if theta.iter().chain(p.iter()).any(|v| !v.is_finite()) {
             return Err(EncoderError::Numerical("non-finite force weights".into()));
         }
@@ -398,14 +401,20 @@ impl ForceFit {
             }
         }
         // P = (P - pg pg^T / denom) / lambda (symmetric rank-1 downdate), column by column on
-        // the contiguous storage.
+        // the contiguous storage. Entry (i, j) is computed as `(P_ij - (pg_i pg_j) / denom) /
+        // lambda` with the product `pg_i pg_j` first: the same operands in the same order as
+        // entry (j, i), so a bit-for-bit symmetric `P` stays bit-for-bit symmetric. With
+        // `pj * (pi / denom)` (the former association) the two triangles round differently, and
+        // that antisymmetric rounding error is not damped by the downdate: it grows by `1 /
+        // lambda` per update (Verhaegen 1989, the conventional RLS form), so with forgetting `P`
+        // became indefinite and overflowed (lambda = 0.999: non-finite weights after ~730 000
+        // updates, the `encoder/rls_update` bench's panic; `rls_with_forgetting_stays_bounded`).
         let inv_l = 1.0 / lambda;
         let inv_d = 1.0 / denom;
         let pg = self.pg.as_slice();
         for (col, &pj) in self.p.as_mut_slice().chunks_exact_mut(n).zip(pg) {
-            let c = pj * inv_d;
             for (v, &pi) in col.iter_mut().zip(pg) {
-                *v = (*v - pi * c) * inv_l;
+                *v = (*v - pi * pj * inv_d) * inv_l;
             }
         }
         Ok(())
@@ -415,6 +424,92 @@ impl ForceFit {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A normalized Gaussian basis on the DMP phase like the `gaussian` plugin's (centres
+    /// evenly spaced in time for a phase decay of 4, neighbours overlapping at 0.2, exact
+    /// zeros far from a centre); this crate does not depend on the plugin.
+    #[derive(Debug)]
+    struct LocalGaussians {
+        c: Vec<f64>,
+        h: Vec<f64>,
+    }
+
+    impl LocalGaussians {
+        fn shared(n: usize) -> Arc<dyn Basis> {
+            let c: Vec<f64> = (0..n).map(|i| (-4.0 * i as f64 / (n - 1) as f64).exp()).collect();
+            let h = (0..n)
+                .map(|i| {
+                    let d = if i + 1 < n { c[i + 1] - c[i] } else { c[i] - c[i - 1] };
+                    -2.0 * 0.2f64.ln() / (d * d)
+                })
+                .collect();
+            Arc::new(Self { c, h })
+        }
+    }
+
+    impl Basis for LocalGaussians {
+        fn len(&self) -> usize {
+            self.c.len()
+        }
+        fn eval(&self, s: f64, g: &mut [f64]) {
+            let mut sum = 0.0;
+            for ((o, c), h) in g.iter_mut().zip(&self.c).zip(&self.h) {
+                let a = 0.5 * h * (s - c) * (s - c);
+                *o = if a > 40.0 { 0.0 } else { (-a).exp() };
+                sum += *o;
+            }
+            for o in g.iter_mut() {
+                *o /= sum;
+            }
+        }
+        fn centers(&self) -> &[f64] {
+            &self.c
+        }
+        fn name(&self) -> &'static str {
+            "local_gaussians"
+        }
+    }
+
+    /// The `encoder/rls_update` bench's loop: forgetting 0.999, the phase sweeping 1 -> 0.02
+    /// again and again (every basis function excited once per sweep of ~3 900 updates),
+    /// constant forces. With the former downdate `P` lost its symmetry (the antisymmetric
+    /// rounding error grows by `1 / lambda` per update), turned indefinite within 10^5
+    /// updates (max |P| 3e31, asymmetry as large) and overflowed at update ~731 700 (non-finite
+    /// weights, the bench's panic). Now `P` stays bit-for-bit symmetric, positive definite and
+    /// bounded (max |P| <= 1.5) over 10^6 updates, and the fit is the constant forces.
+    #[test]
+    fn rls_with_forgetting_stays_symmetric_and_bounded_over_a_million_updates() {
+        let n = 15;
+        let cfg = ForceProfileConfig { forgetting: 0.999, ..Default::default() };
+        let mut fit = ForceFit::new(cfg, LocalGaussians::shared(n), 3);
+        let mut s = 1.0f64;
+        let mut worst = 0.0f64;
+        for k in 1..=1_000_000u32 {
+            s = if s < 0.02 { 1.0 } else { s * 0.999 };
+            fit.update(s, &[1.0, 2.0, 3.0]).unwrap();
+            if k % 50_000 == 0 {
+                let p = fit.covariance();
+                for i in 0..n {
+                    for j in 0..n {
+                        assert_eq!(p[(i, j)].to_bits(), p[(j, i)].to_bits(), "P symmetric, {k}");
+                    }
+                }
+                let eig = p.clone().symmetric_eigen().eigenvalues;
+                assert!(eig.min() > 0.0, "P positive definite at update {k}: {}", eig.min());
+                worst = worst.max(p.amax());
+            }
+        }
+        // Measured with the fix: max |P| 0.25-1.5, smallest eigenvalue 5.7e-3, at every check.
+        assert!(worst < 10.0, "P bounded: max |P| {worst:.3e}");
+        let mut g = vec![0.0; n];
+        for s in [0.9, 0.5, 0.2, 0.05] {
+            fit.basis.eval(s, &mut g);
+            for (d, want) in [1.0, 2.0, 3.0].into_iter().enumerate() {
+                let got: f64 = (0..n).map(|i| fit.weights()[(d, i)] * g[i]).sum();
+                assert!((got - want).abs() < 1e-9, "F_d({s}) DOF {d}: {got}");
+            }
+        }
+    }
 
     #[test]
     fn weighted_sum_skipping_zero_g_equals_the_full_sum_bit_for_bit() {
