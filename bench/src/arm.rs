@@ -203,13 +203,7 @@ impl ArmPlant {
         compute_all_terms(&self.model, data, &self.q, &self.qd, self.frame);
         let x = frame_placement(&self.model, data, self.frame).to_isometry();
         let st = &mut self.state;
-        st.q.copy_from_slice(&self.q);
-        st.qd.copy_from_slice(&self.qd);
-        st.tool_position = x.translation.vector;
-        st.tool_orientation = x.rotation;
-        let twist: Vector6<f64> = &data.jacobian * &st.qd;
-        st.tool_linear_velocity = twist.fixed_rows::<3>(0).into_owned();
-        st.tool_angular_velocity = twist.fixed_rows::<3>(3).into_owned();
+        st.set_joints_and_tool(&self.q, &self.qd, &x, &data.jacobian);
         st.wrench = self.wrench;
         st.wrench_true = self.wrench;
     }
@@ -272,17 +266,8 @@ impl RobotBackend for ArmPlant {
 
     fn step(&mut self, tau: &DVector<f64>) -> Result<(), BackendError> {
         let n = self.q.len();
-        if tau.len() != n {
-            return Err(BackendError::TorqueLength { expected: n, found: tau.len() });
-        }
-        if let Some(joint) = tau.iter().position(|v| !v.is_finite()) {
-            return Err(BackendError::NonFiniteTorque { joint });
-        }
-        for j in 0..n {
-            let lim = self.spec.effort_limits[j];
-            self.tau[j] = tau[j].clamp(-lim, lim);
-            self.state.tau_applied[j] = self.tau[j];
-        }
+        self.spec.saturate_torque(tau, &mut self.tau)?;
+        self.state.tau_applied.copy_from_slice(&self.tau);
         match &mut self.plant {
             Plant::Integrate => {
                 let qdd = forward_dynamics(

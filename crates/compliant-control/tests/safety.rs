@@ -488,6 +488,50 @@ fn bad_safety_config_is_a_build_error_naming_the_key() {
     assert!(e.contains("safety.tank") && e.contains("regressor"), "{e}");
 }
 
+/// The output of the tank tests' one-DOF laws: stiffness `k_s` only (no damping, no
+/// feedforward), the encoder's reference, the error regressor's feedback.
+fn stiffness_only(k_s: f64, input: &LawInput<'_>, out: &mut Impedance) {
+    out.set_diagonal(|_| (k_s, 0.0, 0.0));
+    out.pass_reference(input);
+    out.feedback(&ResolvedRegressor::Error, input);
+}
+
+/// One tick of a tank test's record: the energy `H = 1/2 m v^2 + 1/2 (Gamma alpha + K_S) x^2`
+/// \[J\], the applied `K_S` \[N/m\] and the tank level (`None` without the tank).
+type TankRow = (f64, f64, Option<f64>);
+
+/// The tank tests' plant and controller: a 1 kg point mass (1 DOF, dt 1 ms) under a soft
+/// joint-space controller (`alpha = 0.1`, `Gamma = 0.1 N s/m`, so the controller's own
+/// stiffness `Gamma alpha` is 0.01 N/m), at rest `x0` from its reference at the start, run
+/// `ticks` with `law` and `safety` (no safe stop allowed); one [`TankRow`] per tick.
+fn tank_run(
+    law: Box<dyn AdaptationLaw>,
+    x0: f64,
+    ticks: usize,
+    safety: &SafetyConfig,
+) -> Vec<TankRow> {
+    let (m, dt, spring_const) = (1.0, 1e-3, 0.1 * 0.1);
+    let cfg = ControllerConfig {
+        space: ControlSpace::Joint,
+        alpha_track: 0.1,
+        gamma: PerDof::Scalar(0.1),
+        ..Default::default()
+    };
+    let mut robot = MockRobot::point_mass(1, m, dt);
+    let mut lp =
+        ControlLoop::with_safety(parts(1, 0.0, law, cfg), robot.spec(), ticks, safety).unwrap();
+    lp.begin_demonstrated().unwrap();
+    robot.set_state(&DVector::from_element(1, x0), &DVector::zeros(1));
+    assert_eq!(run(&mut lp, &mut robot, ticks), None);
+    lp.record()
+        .rows()
+        .map(|r| {
+            let h = 0.5 * m * r.xd[0] * r.xd[0] + 0.5 * (spring_const + r.k_s[0]) * r.x[0] * r.x[0];
+            (h, r.k_s[0], r.tank)
+        })
+        .collect()
+}
+
 /// The adversarial stiffness schedule of the tank test: stiff while moving towards the
 /// reference, soft while moving away, so the stiffness rises at the turning points (spring
 /// deflected) and falls at the crossings (spring relaxed): a parametric pump.
@@ -503,12 +547,7 @@ impl AdaptationLaw for Pump {
     fn step(&mut self, input: &LawInput<'_>, out: &mut Impedance) -> Result<(), LawError> {
         let e = input.x[0] - input.x_r[0];
         let ed = input.xd[0] - input.xd_r[0];
-        out.k_s[(0, 0)] = if e * ed < 0.0 { self.stiff } else { self.soft };
-        out.k_d[(0, 0)] = 0.0;
-        out.f[0] = 0.0;
-        out.x_r[0] = input.x_r[0];
-        out.xd_r[0] = input.xd_r[0];
-        ResolvedRegressor::Error.feedback(input, out);
+        stiffness_only(if e * ed < 0.0 { self.stiff } else { self.soft }, input, out);
         Ok(())
     }
     fn reset(&mut self) {}
@@ -526,30 +565,11 @@ impl AdaptationLaw for Pump {
 /// plus the tank's initial level (the tick is passive), and the tank level is recorded.
 #[test]
 fn energy_tank_keeps_an_adversarial_stiffness_schedule_passive() {
-    let (m, dt, ticks) = (1.0, 1e-3, 10_000);
-    let cfg = ControllerConfig {
-        space: ControlSpace::Joint,
-        alpha_track: 0.1,
-        gamma: PerDof::Scalar(0.1),
-        ..Default::default()
-    };
-    let spring_const = 0.1 * 0.1; // Gamma alpha: the controller's own stiffness
     let tank = TankConfig { initial: 1e-4, max: 1e-3, min: 0.0 };
     let energies = |safety: &SafetyConfig| {
-        let mut robot = MockRobot::point_mass(1, m, dt);
-        let p = parts(1, 0.0, Box::new(Pump { soft: 10.0, stiff: 40.0 }), cfg.clone());
-        let mut lp = ControlLoop::with_safety(p, robot.spec(), ticks, safety).unwrap();
-        lp.begin_demonstrated().unwrap();
-        robot.set_state(&DVector::from_element(1, 0.01), &DVector::zeros(1));
-        assert_eq!(run(&mut lp, &mut robot, ticks), None);
-        let h: Vec<f64> = lp
-            .record()
-            .rows()
-            .map(|r| {
-                0.5 * m * r.xd[0] * r.xd[0] + 0.5 * (spring_const + r.k_s[0]) * r.x[0] * r.x[0]
-            })
-            .collect();
-        let levels: Vec<Option<f64>> = lp.record().rows().map(|r| r.tank).collect();
+        let rows = tank_run(Box::new(Pump { soft: 10.0, stiff: 40.0 }), 0.01, 10_000, safety);
+        let h: Vec<f64> = rows.iter().map(|r| r.0).collect();
+        let levels: Vec<Option<f64>> = rows.iter().map(|r| r.2).collect();
         (h, levels)
     };
     let unguarded = SafetyConfig { k_s_max: PerDof::Scalar(1e6), ..Default::default() };
@@ -608,12 +628,7 @@ impl AdaptationLaw for StiffnessRamp {
     fn step(&mut self, input: &LawInput<'_>, out: &mut Impedance) -> Result<(), LawError> {
         let u = (self.k as f64 / self.ramp as f64).min(1.0);
         self.k += 1;
-        out.k_s[(0, 0)] = self.from + (self.to - self.from) * u;
-        out.k_d[(0, 0)] = 0.0;
-        out.f[0] = 0.0;
-        out.x_r[0] = input.x_r[0];
-        out.xd_r[0] = input.xd_r[0];
-        ResolvedRegressor::Error.feedback(input, out);
+        stiffness_only(self.from + (self.to - self.from) * u, input, out);
         Ok(())
     }
     fn reset(&mut self) {
@@ -636,38 +651,16 @@ impl AdaptationLaw for StiffnessRamp {
 /// `H(0) + s(0)`, and the applied stiffness stops near `K(0) + 2 s(0) / x^2 = 12 N/m`.
 #[test]
 fn energy_tank_stops_a_rising_stiffness_from_injecting_energy() {
-    let (m, dt, ticks, x0) = (1.0, 1e-3, 2_000, 0.01);
-    let cfg = ControllerConfig {
-        space: ControlSpace::Joint,
-        alpha_track: 0.1,
-        gamma: PerDof::Scalar(0.1),
-        ..Default::default()
-    };
-    let spring_const = 0.1 * 0.1;
+    let (x0, spring_const) = (0.01, 0.1 * 0.1);
     let tank = TankConfig { initial: 1e-4, max: 1e-3, min: 0.0 };
     let energies = |safety: &SafetyConfig| {
-        let mut robot = MockRobot::point_mass(1, m, dt);
         let law = Box::new(StiffnessRamp { from: 10.0, to: 40.0, ramp: 50, k: 0 });
-        let p = parts(1, 0.0, law, cfg.clone());
-        let mut lp = ControlLoop::with_safety(p, robot.spec(), ticks, safety).unwrap();
-        lp.begin_demonstrated().unwrap();
-        robot.set_state(&DVector::from_element(1, x0), &DVector::zeros(1));
-        assert_eq!(run(&mut lp, &mut robot, ticks), None);
-        let rows: Vec<(f64, f64, Option<f64>)> = lp
-            .record()
-            .rows()
-            .map(|r| {
-                let h =
-                    0.5 * m * r.xd[0] * r.xd[0] + 0.5 * (spring_const + r.k_s[0]) * r.x[0] * r.x[0];
-                (h, r.k_s[0], r.tank)
-            })
-            .collect();
-        rows
+        tank_run(law, x0, 2_000, safety)
     };
     let off = energies(&SafetyConfig::default());
     let on = energies(&SafetyConfig { tank: Some(tank.clone()), ..Default::default() });
     let h0 = 0.5 * (spring_const + 10.0) * x0 * x0;
-    let peak = |r: &[(f64, f64, Option<f64>)]| r.iter().map(|x| x.0).fold(0.0, f64::max);
+    let peak = |r: &[TankRow]| r.iter().map(|x| x.0).fold(0.0, f64::max);
     let (off_end, on_end) = (off.last().unwrap(), on.last().unwrap());
     println!(
         "ramp, tank off: H(0) = {h0:.3e} J, peak {:.3e} J (x{:.2}), H(2 s) = {:.3e} J, K_S end \

@@ -48,6 +48,22 @@ impl PerDof {
         }
         Ok(v)
     }
+
+    /// Expand to `m` values and require each to be `> 0` (and finite).
+    ///
+    /// # Errors
+    /// As [`PerDof::expand`], plus [`BuildError::InvalidField`] naming the first value that is
+    /// not positive and its DOF.
+    pub fn expand_positive(&self, field: &str, m: usize) -> Result<DVector<f64>, BuildError> {
+        let v = self.expand(field, m)?;
+        if let Some((i, bad)) = v.iter().enumerate().find(|(_, x)| **x <= 0.0) {
+            return Err(BuildError::invalid(
+                field,
+                format!("must be a positive finite number, got {bad} (DOF {i})"),
+            ));
+        }
+        Ok(v)
+    }
 }
 
 impl<'de> Deserialize<'de> for PerDof {
@@ -102,5 +118,19 @@ mod tests {
         assert!(e.contains("invalid type: string \"x\""), "{e}");
         assert_eq!(serde_json::to_string(&PerDof::List(vec![1.0])).unwrap(), "[1.0]");
         assert_eq!(serde_json::to_string(&PerDof::Scalar(2.0)).unwrap(), "2.0");
+    }
+
+    #[test]
+    fn expand_positive_names_the_field_and_the_dof() {
+        let v = PerDof::List(vec![1.0, 2.0]).expand_positive("design.tau", 2).unwrap();
+        assert_eq!(v.as_slice(), &[1.0, 2.0]);
+        for (p, what) in [
+            (PerDof::List(vec![1.0, 0.0]), "got 0 (DOF 1)"),
+            (PerDof::Scalar(-1.0), "got -1 (DOF 0)"),
+            (PerDof::Scalar(f64::INFINITY), "not finite"),
+        ] {
+            let e = p.expand_positive("design.tau", 2).unwrap_err().to_string();
+            assert!(e.contains("design.tau") && e.contains(what), "{e}");
+        }
     }
 }

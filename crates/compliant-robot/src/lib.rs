@@ -25,7 +25,7 @@ use std::fmt::Debug;
 pub use compliant_core::{BuildError, ControlSpace, Demonstration};
 
 pub mod prelude;
-use nalgebra::{DMatrix, DVector, Matrix3, Matrix6xX, UnitQuaternion, Vector3, Vector6};
+use nalgebra::{DMatrix, DVector, Isometry3, Matrix3, Matrix6xX, UnitQuaternion, Vector3, Vector6};
 use serde::{Deserialize, Serialize};
 
 /// Static description of a backend's robot.
@@ -51,6 +51,32 @@ impl RobotSpec {
     /// Number of actuated joints.
     pub fn dofs(&self) -> usize {
         self.joints.len()
+    }
+
+    /// The start of every backend's [`RobotBackend::step`]: check the commanded torque `tau`
+    /// (one finite entry per joint) and write it saturated at the effort limits into
+    /// `applied` (`applied[j] = tau[j].clamp(-limit_j, limit_j)`, `applied` of length
+    /// [`RobotSpec::dofs`]). Does not allocate.
+    ///
+    /// # Errors
+    /// [`BackendError::TorqueLength`] or [`BackendError::NonFiniteTorque`] (the first such
+    /// joint); `applied` is then left as it was.
+    pub fn saturate_torque(
+        &self,
+        tau: &DVector<f64>,
+        applied: &mut [f64],
+    ) -> Result<(), BackendError> {
+        let n = self.dofs();
+        if tau.len() != n {
+            return Err(BackendError::TorqueLength { expected: n, found: tau.len() });
+        }
+        if let Some(joint) = tau.iter().position(|v| !v.is_finite()) {
+            return Err(BackendError::NonFiniteTorque { joint });
+        }
+        for ((a, t), lim) in applied.iter_mut().zip(tau.iter()).zip(self.effort_limits.iter()) {
+            *a = t.clamp(-lim, *lim);
+        }
+        Ok(())
     }
 }
 
@@ -84,6 +110,25 @@ pub struct RobotState {
 }
 
 impl RobotState {
+    /// The joint state `q`, `qd` and what follows from it for the tool: its pose `tool` and
+    /// its twist `J qd` from the world-aligned tool Jacobian `jacobian` (`6 x n`, linear rows
+    /// first), as a backend sets them after computing its model terms. Does not allocate.
+    pub fn set_joints_and_tool(
+        &mut self,
+        q: &[f64],
+        qd: &[f64],
+        tool: &Isometry3<f64>,
+        jacobian: &Matrix6xX<f64>,
+    ) {
+        self.q.copy_from_slice(q);
+        self.qd.copy_from_slice(qd);
+        self.tool_position = tool.translation.vector;
+        self.tool_orientation = tool.rotation;
+        let twist: Vector6<f64> = jacobian * &self.qd;
+        self.tool_linear_velocity = twist.fixed_rows::<3>(0).into_owned();
+        self.tool_angular_velocity = twist.fixed_rows::<3>(3).into_owned();
+    }
+
     /// A zero state for `n` joints.
     pub fn zeros(n: usize) -> Self {
         Self {

@@ -263,44 +263,19 @@ fn corrupt(tick: &LawTick, k: usize) -> (LawTick, String) {
     let value = [f64::NAN, f64::INFINITY, f64::NEG_INFINITY][(k / 90) % 3];
     let dof = (k / 30) % m.max(1);
     let field = (k / 10) % 9;
-    let name = match field {
-        0 => {
-            bad.x[dof] = value;
-            "x"
-        }
-        1 => {
-            bad.xd[dof] = value;
-            "xd"
-        }
-        2 => {
-            bad.x_r[dof] = value;
-            "x_r"
-        }
-        3 => {
-            bad.xd_r[dof] = value;
-            "xd_r"
-        }
-        4 => {
-            bad.f_d[dof] = value;
-            "f_d"
-        }
-        5 => {
-            bad.f_ext[dof] = value;
-            "f_ext"
-        }
-        6 => {
-            bad.t = value;
-            "t"
-        }
-        7 => {
-            bad.dt = value;
-            "dt"
-        }
-        _ => {
-            bad.phase = value;
-            "phase"
-        }
+    // The nine inputs in a fixed order: the six per-DOF vectors, then the three scalars.
+    let (name, slot): (&str, &mut f64) = match field {
+        0 => ("x", &mut bad.x[dof]),
+        1 => ("xd", &mut bad.xd[dof]),
+        2 => ("x_r", &mut bad.x_r[dof]),
+        3 => ("xd_r", &mut bad.xd_r[dof]),
+        4 => ("f_d", &mut bad.f_d[dof]),
+        5 => ("f_ext", &mut bad.f_ext[dof]),
+        6 => ("t", &mut bad.t),
+        7 => ("dt", &mut bad.dt),
+        _ => ("phase", &mut bad.phase),
     };
+    *slot = value;
     let dof = if field < 6 { format!("[{dof}]") } else { String::new() };
     (bad, format!("{name}{dof} = {value}"))
 }

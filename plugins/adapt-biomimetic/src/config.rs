@@ -337,15 +337,7 @@ impl BiomimeticConfig {
             }
         }
         let positive = |name: &str, p: &PerDof| -> Result<Vec<f64>, BuildError> {
-            let v = p.expand(&format!("design.{name}"), m)?;
-            if let Some((i, x)) = v.iter().enumerate().find(|(_, x)| !(x.is_finite() && **x > 0.0))
-            {
-                return Err(BuildError::invalid(
-                    format!("design.{name}"),
-                    format!("must be a positive finite number, got {x} (DOF {i})"),
-                ));
-            }
-            Ok(v.as_slice().to_vec())
+            Ok(p.expand_positive(&format!("design.{name}"), m)?.as_slice().to_vec())
         };
         let (e, k, tau) = (
             positive("error", &d.error)?,

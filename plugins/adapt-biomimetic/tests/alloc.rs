@@ -11,17 +11,24 @@ use crate::common::*;
 #[global_allocator]
 static ALLOC: CountingAlloc = CountingAlloc;
 
+/// Every form, update and matrix variant of the law.
+const VARIANTS: [(Form, Update, Matrix); 5] = [
+    (Form::Parametric, Update::Projection, Matrix::Diagonal),
+    (Form::Parametric, Update::PaperExact, Matrix::Diagonal),
+    (Form::Parametric, Update::PaperPractical, Matrix::Diagonal),
+    (Form::Trajectory, Update::Projection, Matrix::Diagonal),
+    (Form::Trajectory, Update::Projection, Matrix::Full),
+];
+
+/// The drawing config with one variant.
+fn variant(form: Form, update: Update, matrix: Matrix) -> BiomimeticConfig {
+    BiomimeticConfig { form, update, matrix, ..BiomimeticConfig::drawing() }
+}
+
 #[test]
 fn full_law_and_controller_tick_does_not_allocate() {
-    let variants = [
-        (Form::Parametric, Update::Projection, Matrix::Diagonal),
-        (Form::Parametric, Update::PaperExact, Matrix::Diagonal),
-        (Form::Parametric, Update::PaperPractical, Matrix::Diagonal),
-        (Form::Trajectory, Update::Projection, Matrix::Diagonal),
-        (Form::Trajectory, Update::Projection, Matrix::Full),
-    ];
-    for (form, update, matrix) in variants {
-        let cfg = BiomimeticConfig { form, update, matrix, ..BiomimeticConfig::drawing() };
+    for (form, update, matrix) in VARIANTS {
+        let cfg = variant(form, update, matrix);
         let mut robot = MockRobot::point_mass(3, 2.0, 1e-3);
         let traj = MockTrajectory::constant(vec![0.0; 3], 2.0).with_wave(vec![0.05; 3], 3.0, 0.0);
         let parts = LoopParts {
@@ -43,15 +50,8 @@ fn full_law_and_controller_tick_does_not_allocate() {
 #[test]
 fn every_variant_keeps_the_law_contract() {
     use compliant_adapt::AdaptationLaw;
-    let variants = [
-        (Form::Parametric, Update::Projection, Matrix::Diagonal),
-        (Form::Parametric, Update::PaperExact, Matrix::Diagonal),
-        (Form::Parametric, Update::PaperPractical, Matrix::Diagonal),
-        (Form::Trajectory, Update::Projection, Matrix::Diagonal),
-        (Form::Trajectory, Update::Projection, Matrix::Full),
-    ];
-    for (form, update, matrix) in variants {
-        let cfg = BiomimeticConfig { form, update, matrix, ..BiomimeticConfig::drawing() };
+    for (form, update, matrix) in VARIANTS {
+        let cfg = variant(form, update, matrix);
         let ctx = ctx(3, 15);
         let mut law = cfg.build_law(&ctx).unwrap();
         let law: &mut dyn AdaptationLaw = &mut law;

@@ -451,13 +451,7 @@ impl RapierBackend {
         compute_all_terms(model, data, &self.q_buf, &self.qd_buf, self.dynamics.frame);
         let x = frame_placement(model, data, self.dynamics.frame).to_isometry();
         let st = &mut self.state;
-        st.q.copy_from_slice(&self.q_buf);
-        st.qd.copy_from_slice(&self.qd_buf);
-        st.tool_position = x.translation.vector;
-        st.tool_orientation = x.rotation;
-        let twist: Vector6<f64> = &data.jacobian * &st.qd;
-        st.tool_linear_velocity = twist.fixed_rows::<3>(0).into_owned();
-        st.tool_angular_velocity = twist.fixed_rows::<3>(3).into_owned();
+        st.set_joints_and_tool(&self.q_buf, &self.qd_buf, &x, &data.jacobian);
         if after_step {
             let (f, t) = crate::contact::contact_wrench(
                 &self.arm.world,
@@ -504,19 +498,9 @@ impl RobotBackend for RapierBackend {
     }
 
     fn step(&mut self, tau: &DVector<f64>) -> Result<(), BackendError> {
-        let n = self.spec.dofs();
-        debug_assert_eq!(self.tau_buf.len(), n);
-        if tau.len() != n {
-            return Err(BackendError::TorqueLength { expected: n, found: tau.len() });
-        }
-        if let Some(joint) = tau.iter().position(|v| !v.is_finite()) {
-            return Err(BackendError::NonFiniteTorque { joint });
-        }
-        for j in 0..n {
-            let lim = self.spec.effort_limits[j];
-            self.tau_buf[j] = tau[j].clamp(-lim, lim);
-            self.state.tau_applied[j] = self.tau_buf[j];
-        }
+        debug_assert_eq!(self.tau_buf.len(), self.spec.dofs());
+        self.spec.saturate_torque(tau, &mut self.tau_buf)?;
+        self.state.tau_applied.copy_from_slice(&self.tau_buf);
         self.arm.apply_torques(&self.dynamics.model, &self.tau_buf);
         let mut push = Push::total(&self.cfg.pushes, self.state.t);
         if !self.cfg.fields.is_empty() {
