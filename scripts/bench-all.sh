@@ -14,12 +14,13 @@
 #   latency    the latency harness: 10^6 ticks per arm configuration (latency.json + figure)
 #   criterion  the criterion benches: compliant-bench (tick, arm_tick, adapt, dmp, force),
 #              compliant-dynamics, basis-gaussian, robot-pointmass, robot-rapier, compliant-skilldb
-#   sweep      wall clock of `compliant run bench/configs/sweep_throughput.toml` with --jobs 1,
-#              --jobs 2 and two concurrent --shard I/2 processes + `compliant merge` (sweep.json)
+#   sweep      scripts/bench-sweep.sh: wall clock of `compliant run bench/configs/sweep_throughput.toml`
+#              with --jobs 1, --jobs 2 and two concurrent --shard I/2 processes + `compliant merge`,
+#              3 interleaved repeats (BENCH_SWEEP_REPEATS), load read around each (sweep.json)
 #   peers      the peer scripts of DIR (default bench/peers, copied into the project), each with
 #              the Python of target/peers-venv if present (--install-peers creates it with pip),
 #              else python3; a peer whose packages do not import is recorded as skipped, with why
-#   report     bench_report: docs/benchmarks.md and docs/figures/bench_{growth,latency}.{png,svg}
+#   report     bench_report: docs/benchmarks.md and docs/figures/bench_{growth,latency,sweep}.{png,svg}
 # Results go to target/bench-all/ (criterion's output in target/bench-all/criterion, a fresh
 # directory per sitting so no figure of an earlier run is reported). --quick shortens criterion
 # (0.5 s warm-up, 1 s measurement) and the latency run (10^5 ticks): for trying the script only.
@@ -176,29 +177,7 @@ if ! skip sweep; then
   step sweep
   C=$(exe compliant bin)
   if [ -n "$C" ]; then
-    CFG=$ROOT/bench/configs/sweep_throughput.toml
-    W=$OUT/sweep; rm -rf "$W"; mkdir -p "$W"
-    now() { date +%s.%N; }
-    # A run that fails is not timed: the step fails and sweep.json is not written.
-    ok=1
-    t0=$(now); $NICE "$C" run "$CFG" --jobs 1 --no-db --quiet --out "$W/j1" >/dev/null || ok=0; t1=$(now); j1=$(awk "BEGIN{print $t1 - $t0}")
-    t0=$(now); $NICE "$C" run "$CFG" --jobs 2 --no-db --quiet --out "$W/j2" >/dev/null || ok=0; t1=$(now); j2=$(awk "BEGIN{print $t1 - $t0}")
-    t0=$(now)
-    $NICE "$C" run "$CFG" --jobs 1 --no-db --quiet --shard 0/2 --out "$W/s0" >/dev/null & p0=$!
-    $NICE "$C" run "$CFG" --jobs 1 --no-db --quiet --shard 1/2 --out "$W/s1" >/dev/null || ok=0
-    wait $p0 || ok=0
-    $NICE "$C" merge "$W/s0" "$W/s1" --out "$W/merged" >/dev/null || ok=0; t1=$(now); sh=$(awk "BEGIN{print $t1 - $t0}")
-    if [ $ok = 1 ]; then
-    {
-      echo '{"config": "bench/configs/sweep_throughput.toml", "trials": 8, "runs": ['
-      echo "{\"label\": \"compliant run --jobs 1\", \"wall_s\": $j1},"
-      echo "{\"label\": \"compliant run --jobs 2\", \"wall_s\": $j2},"
-      echo "{\"label\": \"2 x compliant run --jobs 1 --shard I/2 (concurrent) + compliant merge\", \"wall_s\": $sh}"
-      echo ']}'
-    } > "$OUT/sweep.json"
-    else
-      fail "sweep (a compliant run or merge failed; see $W)"
-    fi
+    bash scripts/bench-sweep.sh "$C" "$OUT" "${BENCH_SWEEP_REPEATS:-3}" || fail sweep
   else
     fail "sweep (no compliant binary built)"
   fi

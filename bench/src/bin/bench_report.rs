@@ -7,7 +7,10 @@
 //! `peers/*.json` (one JSON line per peer script, or `{"skipped": reason}`). Missing inputs
 //! give "not measured" cells, never invented numbers.
 //!
-//! Usage: `bench_report [--results DIR] [--doc docs/benchmarks.md] [--figures docs/figures]`.
+//! Usage: `bench_report [--results DIR] [--doc docs/benchmarks.md] [--figures docs/figures]
+//! [--sweep-only]`. `--sweep-only` reads only `sweep.json`, writes the sweep figure
+//! (`bench_sweep.{png,svg}`) and prints the report's sweep section on stdout (a sweep measured
+//! outside a full sitting, folded into the report by hand).
 
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -167,14 +170,23 @@ fn main() -> anyhow::Result<()> {
     let mut results = PathBuf::from("target/bench-all");
     let mut doc = PathBuf::from("docs/benchmarks.md");
     let mut figures = PathBuf::from("docs/figures");
+    let mut sweep_only = false;
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
         match a.as_str() {
             "--results" => results = args.next().context("--results DIR")?.into(),
             "--doc" => doc = args.next().context("--doc FILE")?.into(),
             "--figures" => figures = args.next().context("--figures DIR")?.into(),
+            "--sweep-only" => sweep_only = true,
             other => bail!("unknown argument {other:?} (see the file's docs)"),
         }
+    }
+    if sweep_only {
+        let sweep = read_json(&results.join("sweep.json"))
+            .with_context(|| format!("no readable {}", results.join("sweep.json").display()))?;
+        std::fs::create_dir_all(&figures)?;
+        print!("{}", sweep_section(&sweep, &figures)?);
+        return Ok(());
     }
     let mut peers = BTreeMap::new();
     if let Ok(rd) = std::fs::read_dir(results.join("peers")) {
@@ -198,7 +210,8 @@ fn main() -> anyhow::Result<()> {
         bail!("no criterion results under {}", results.join("criterion").display());
     }
     std::fs::create_dir_all(&figures)?;
-    let growth = growth_figure(&r, &figures.join("bench_growth"))?;
+    let mut growth = growth_figure(&r, &figures.join("bench_growth"))?;
+    growth.sweep = sweep_section(&r.sweep, &figures)?;
     if results.join("latency.png").is_file() {
         for ext in ["png", "svg"] {
             std::fs::copy(
@@ -217,6 +230,164 @@ fn main() -> anyhow::Result<()> {
 #[derive(Default)]
 struct Growth {
     rows: Vec<(String, String, String)>,
+    /// The sweep-throughput section ([`sweep_section`]).
+    sweep: String,
+}
+
+/// One mode of the sweep step (`sweep.json`, written by `scripts/bench-sweep.sh`).
+struct SweepMode {
+    label: String,
+    /// `jobs` (one process, `--jobs W`) or `shards` (W concurrent `--shard I/W` processes and
+    /// `compliant merge`).
+    mode: String,
+    workers: f64,
+    /// Median and range of the repeats' wall times \[s\].
+    wall: (f64, f64, f64),
+    /// Median of the repeats' CPU seconds (user + system, every process of the mode).
+    cpu: f64,
+    /// Range of the 1-min load average read before and after each repeat.
+    load: (f64, f64),
+}
+
+fn sweep_modes(sweep: &Value) -> Vec<SweepMode> {
+    let nums = |v: &Value| -> Vec<f64> {
+        v.as_array().map(|a| a.iter().filter_map(Value::as_f64).collect()).unwrap_or_default()
+    };
+    let range = |mut v: Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        if v.is_empty() {
+            (f64::NAN, f64::NAN, f64::NAN)
+        } else {
+            (compliant_bench::stats::quantile(&v, 0.5), v[0], v[v.len() - 1])
+        }
+    };
+    sweep["runs"]
+        .as_array()
+        .map(|runs| {
+            runs.iter()
+                .map(|run| {
+                    let mut loads = nums(&run["load_before"]);
+                    loads.extend(nums(&run["load_after"]));
+                    let (_, lo, hi) = range(loads);
+                    SweepMode {
+                        label: run["label"].as_str().unwrap_or("?").to_string(),
+                        mode: run["mode"].as_str().unwrap_or("?").to_string(),
+                        workers: run["workers"].as_f64().unwrap_or(f64::NAN),
+                        wall: range(nums(&run["wall_s"])),
+                        cpu: range(nums(&run["cpu_s"])).0,
+                        load: (lo, hi),
+                    }
+                })
+                .collect()
+        })
+        .unwrap_or_default()
+}
+
+/// Sweep throughput against workers (issue 17.3): the table, the fitted scaling
+/// `throughput ~ workers^k` per mode, and the figure `<figures>/bench_sweep.{png,svg}`
+/// (log-log, like the growth figure; black: linear scaling from `--jobs 1`). Empty when
+/// `sweep.json` is missing or holds no runs.
+fn sweep_section(sweep: &Value, figures: &Path) -> anyhow::Result<String> {
+    let modes = sweep_modes(sweep);
+    let mut s = String::new();
+    if modes.is_empty() {
+        let _ = writeln!(s, "Sweep throughput: not measured in this sitting.\n");
+        return Ok(s);
+    }
+    let trials = sweep["trials"].as_f64().unwrap_or(f64::NAN);
+    let per_min = |wall: f64| 60.0 * trials / wall;
+    let base = modes
+        .iter()
+        .find(|m| m.mode == "jobs" && m.workers == 1.0)
+        .map_or(f64::NAN, |m| per_min(m.wall.0));
+    let _ = writeln!(
+        s,
+        "**Sweep throughput** (issue 17.3): `{}`, {} trials, wall clock of the whole command \
+         (start-up, every trial, outputs; for shards also `compliant merge`), median of {} \
+         repeats; CPU: user + system seconds per trial of every process of the command (what the \
+         work costs, whatever share of the cores the load left); the 1-min load average read \
+         before and after each repeat. {}\n",
+        sweep["config"].as_str().unwrap_or("?"),
+        trials,
+        sweep["repeats"],
+        sweep["note"].as_str().unwrap_or("")
+    );
+    let _ = writeln!(
+        s,
+        "| command | workers | wall: median [min-max] | trials/min | vs `--jobs 1` | CPU s/trial | load |"
+    );
+    let _ = writeln!(s, "|---|---|---|---|---|---|---|");
+    for m in &modes {
+        let _ = writeln!(
+            s,
+            "| `{}` | {} | {:.2} s [{:.2}-{:.2}] | {:.1} | x{:.2} | {:.3} | {:.1}-{:.1} |",
+            m.label,
+            m.workers,
+            m.wall.0,
+            m.wall.1,
+            m.wall.2,
+            per_min(m.wall.0),
+            per_min(m.wall.0) / base,
+            m.cpu / trials,
+            m.load.0,
+            m.load.1
+        );
+    }
+    // Fitted scaling per mode: least squares of ln(trials/min) on ln(workers), with the
+    // `--jobs 1` point as the one-worker point of the shards.
+    let mut lines = Vec::new();
+    let mut fits = Vec::new();
+    for mode in ["jobs", "shards"] {
+        let mut pts: Vec<(f64, f64)> = modes
+            .iter()
+            .filter(|m| m.mode == mode && m.wall.0.is_finite())
+            .map(|m| (m.workers, per_min(m.wall.0)))
+            .collect();
+        if mode == "shards" && base.is_finite() && !pts.iter().any(|p| p.0 == 1.0) {
+            pts.insert(0, (1.0, base));
+        }
+        if pts.len() < 2 {
+            continue;
+        }
+        let (x, y): (Vec<f64>, Vec<f64>) = pts.into_iter().unzip();
+        let (k, _) = power_law(&x, &y);
+        fits.push(format!("`{mode}` k = {k:.2} ({} points)", x.len()));
+        lines.push(Line {
+            label: format!("--{} (k {k:.2})", if mode == "jobs" { "jobs W" } else { "shard I/W" }),
+            xs: x.iter().map(|v| v.log10()).collect(),
+            ys: y.iter().map(|v| v.log10()).collect(),
+            reference: false,
+        });
+    }
+    let wmax = modes.iter().map(|m| m.workers).fold(1.0, f64::max);
+    if base.is_finite() {
+        lines.push(Line {
+            label: "linear scaling from --jobs 1".into(),
+            xs: vec![0.0, wmax.log10()],
+            ys: vec![base.log10(), (base * wmax).log10()],
+            reference: true,
+        });
+    }
+    let _ = writeln!(
+        s,
+        "\nFitted scaling `trials/min ~ workers^k`: {} (k = 1 is linear scaling; with two workers \
+         on two cores the ceiling is k = 1 only when both cores are free: the load column says how \
+         much of them other processes took).\n",
+        if fits.is_empty() { "not fitted".to_string() } else { fits.join(", ") }
+    );
+    let fig = Figure {
+        title: "Sweep throughput against workers (log-log; black: linear scaling)".into(),
+        cols: 1,
+        panels: vec![Panel {
+            title: format!("{} trials of {}", trials, sweep["config"].as_str().unwrap_or("?")),
+            labels: ("log10 workers".into(), "log10 trials/min".into()),
+            lines,
+            equal: false,
+        }],
+    };
+    save(&fig, &figures.join("bench_sweep"))?;
+    let _ = writeln!(s, "![sweep](figures/bench_sweep.png)\n");
+    Ok(s)
 }
 
 fn growth_figure(r: &Report, stem: &Path) -> anyhow::Result<Growth> {
@@ -722,22 +893,7 @@ fn markdown(r: &Report, growth: &Growth) -> String {
         let _ = writeln!(s, "| {a} | {b} | {c} |");
     }
     let _ = writeln!(s, "\n![growth](figures/bench_growth.png)\n");
-    if let Some(runs) = r.sweep["runs"].as_array() {
-        let _ = writeln!(
-            s,
-            "Sweep throughput ({} trials of `{}`, wall clock of the whole command):\n",
-            txt(&r.sweep["trials"]),
-            txt(&r.sweep["config"])
-        );
-        let _ = writeln!(s, "| command | wall | trials/s |");
-        let _ = writeln!(s, "|---|---|---|");
-        for run in runs {
-            let w = run["wall_s"].as_f64().unwrap_or(f64::NAN);
-            let n = r.sweep["trials"].as_f64().unwrap_or(f64::NAN);
-            let _ = writeln!(s, "| `{}` | {:.2} s | {:.2} |", txt(&run["label"]), w, n / w);
-        }
-        let _ = writeln!(s);
-    }
+    s.push_str(&growth.sweep);
 
     // Dynamics.
     let _ = writeln!(s, "## Dynamics against pinocchio (C++, -O3 -march=native; same sitting)\n");
