@@ -181,6 +181,18 @@ fn print(s: &Soak) {
         s.k_d_range.1,
         s.db_bytes
     );
+    // The resident-memory trace at each tenth of the run, so a reader can tell a leak (growth
+    // in proportion to the reproductions) from allocator and cache warm-up (growth that stops).
+    let n = s.rss.len();
+    if n > 0 {
+        let trace: Vec<String> = (0..=10)
+            .map(|d| {
+                let (t, kb) = s.rss[(d * (n - 1)) / 10];
+                format!("{t:.0} s {kb} kB")
+            })
+            .collect();
+        println!("soak: RSS at each tenth of the wall time: {}", trace.join(", "));
+    }
 }
 
 /// The CI version: one simulated minute (5 reproductions of 12 s).
@@ -199,9 +211,13 @@ fn soak_one_minute_of_writing_with_pushes() {
 #[ignore = "one simulated hour (about an hour of wall time in release); run once, figures in docs/safety.md"]
 fn soak_one_hour() {
     let dir = tempfile::tempdir().unwrap();
-    let s = soak(dir.path(), 300);
+    // SOAK_REPRODUCTIONS=N runs N reproductions of 12 s instead (e.g. 900 for three simulated
+    // hours, to see whether resident memory stops growing); the tick count is checked for N.
+    let n: usize =
+        std::env::var("SOAK_REPRODUCTIONS").ok().and_then(|v| v.parse().ok()).unwrap_or(300);
+    let s = soak(dir.path(), n);
     print(&s);
-    assert_eq!(s.ticks, 3_600_000);
+    assert_eq!(s.ticks, 12_000 * n as u64);
     let (first, last) = rss_ends(&s.rss, 0.1);
     assert!(last <= first + (first / 10).max(20_000), "RSS grew: {first} -> {last} kB");
 }
