@@ -11,7 +11,7 @@
 //!
 //! CI runs the one-minute version (5 reproductions of 12 s: 60 000 ticks). The one-hour run
 //! (300 reproductions, 3.6 million ticks) is `soak_one_hour` (ignored; run it with
-//! `cargo test --release -p compliant-tests --test tests soak_one_hour -- --ignored
+//! `cargo test --release --workspace --test tests soak_one_hour -- --ignored
 //! --nocapture`); its figures are in docs/safety.md.
 
 use std::path::Path;
