@@ -376,7 +376,7 @@ fn sweep_section(sweep: &Value, figures: &Path) -> anyhow::Result<String> {
         if fits.is_empty() { "not fitted".to_string() } else { fits.join(", ") }
     );
     let fig = Figure {
-        title: "Sweep throughput against workers (log-log; black: linear scaling)".into(),
+        title: "Sweep throughput (log-log)".into(),
         cols: 1,
         panels: vec![Panel {
             title: format!("{} trials of {}", trials, sweep["config"].as_str().unwrap_or("?")),
