@@ -207,3 +207,44 @@ fn config_is_selected_by_type_and_rejects_unknown_keys() {
 fn flat_params(m: usize) -> ProfileParams {
     ProfileParams { weights: DMatrix::from_element(m, N, 1.0) }
 }
+
+/// The `encoder/rls_update` bench's loop: forgetting 0.999, the phase sweeping 1 -> 0.02
+/// again and again (every basis function excited once per sweep of ~3 900 updates),
+/// constant forces. With the former downdate `P` lost its symmetry (the antisymmetric
+/// rounding error grows by `1 / lambda` per update), turned indefinite within 10^5
+/// updates (max |P| 3e31, asymmetry as large) and overflowed at update ~731 700 (non-finite
+/// weights, the bench's panic). Now `P` stays bit-for-bit symmetric, positive definite and
+/// bounded (max |P| <= 1.5) over 10^6 updates, and the fit is the constant forces.
+#[test]
+fn rls_with_forgetting_stays_symmetric_and_bounded_over_a_million_updates() {
+    let n = N;
+    let cfg = ForceProfileConfig { forgetting: 0.999, ..Default::default() };
+    let mut fit = profile(cfg, 3);
+    let mut s = 1.0f64;
+    let mut worst = 0.0f64;
+    for k in 1..=1_000_000u32 {
+        s = if s < 0.02 { 1.0 } else { s * 0.999 };
+        fit.update(s, &[1.0, 2.0, 3.0]).unwrap();
+        if k % 50_000 == 0 {
+            let p = fit.covariance();
+            for i in 0..n {
+                for j in 0..n {
+                    assert_eq!(p[(i, j)].to_bits(), p[(j, i)].to_bits(), "P symmetric, {k}");
+                }
+            }
+            let eig = p.clone().symmetric_eigen().eigenvalues;
+            assert!(eig.min() > 0.0, "P positive definite at update {k}: {}", eig.min());
+            worst = worst.max(p.amax());
+        }
+    }
+    // Measured with the fix: max |P| 0.25-1.5, smallest eigenvalue 5.7e-3, at every check.
+    assert!(worst < 10.0, "P bounded: max |P| {worst:.3e}");
+    let mut g = vec![0.0; n];
+    for s in [0.9, 0.5, 0.2, 0.05] {
+        TestBasis::shared(N).eval(s, &mut g);
+        for (d, want) in [1.0, 2.0, 3.0].into_iter().enumerate() {
+            let got: f64 = (0..n).map(|i| fit.weights()[(d, i)] * g[i]).sum();
+            assert!((got - want).abs() < 1e-9, "F_d({s}) DOF {d}: {got}");
+        }
+    }
+}
