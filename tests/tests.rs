@@ -9,6 +9,7 @@ mod experiments;
 mod force_fields;
 mod fuzz_corpus;
 mod golden;
+mod law_offline;
 mod overrides;
 mod safety_panda;
 mod sharding;

@@ -1,6 +1,7 @@
 """Fit a skill to a demonstration, roll it out, run the biomimetic law on it, and plot.
 
-A notebook-style walk through the `compliant` Python package (each `# %%` block is a cell; run
+Then the experiment's law offline on a trial's log with `compliant.Law.run`. A notebook-style
+walk through the `compliant` Python package (each `# %%` block is a cell; run
 it as a script, or open it in an editor that knows cells). Everything is computed by the Rust
 code the `compliant` command line runs.
 
@@ -68,7 +69,25 @@ print(
     f"fixed {b['k_s_z'][0]:.0f} N/m throughout"
 )
 
-# %% 5. Plot: the demonstration and the rollouts, the adapted stiffness, the contact force.
+# %% 5. The law offline on the log: `compliant.Law` builds the experiment's [law] by name and
+# `Law.run` steps it over the whole recorded trial A (its measured x, xd, f_ext, the desired
+# force and phase it logged, and the encoder's reference: row 0 the start at rest, row k the
+# rollout's row k - 1). It gives back what the law did inside the control loop.
+law_toml = (ROOT / "examples" / "experiments" / "quick_pointmass.toml").read_text()
+law = compliant.Law(law_toml.split("[law]", 1)[1].split("[metrics]", 1)[0], skill=skill)
+col = lambda trial, p: np.stack([trial[f"{p}_{c}"] for c in "xyz"], axis=1)  # noqa: E731
+ro = skill.rollout(dt=dt, t_end=a.ticks * dt)
+x_r = np.vstack([skill.start, ro["x"][: a.ticks - 1]])
+xd_r = np.vstack([np.zeros(3), ro["xd"][: a.ticks - 1]])
+offline = law.run(col(a, "x"), col(a, "xd"), x_r, xd_r, col(a, "f_d"), col(a, "f_ext"), a["phase"], dt, t=a["t"])
+print(
+    f"Law.run on trial A's log: max |K_S offline - K_S online| = "
+    f"{np.abs(offline['k_s'] - col(a, 'k_s')).max():.3g} N/m over {a.ticks} ticks"
+)
+# ... and what the law would have done on the fixed-impedance trial B's log (its own errors).
+on_b = law.run(col(b, "x"), col(b, "xd"), x_r, xd_r, col(b, "f_d"), col(b, "f_ext"), b["phase"], dt, t=b["t"])
+
+# %% 6. Plot: the demonstration and the rollouts, the adapted stiffness, the contact force.
 fig, ax = plt.subplots(2, 2, figsize=(11, 7), constrained_layout=True)
 ax[0, 0].plot(demo.position[:, 0], demo.position[:, 1], "k", lw=3, alpha=0.4, label="demonstration")
 ax[0, 0].plot(same["x"][:, 0], same["x"][:, 1], label="rollout")
@@ -82,6 +101,9 @@ ax[0, 1].set(xlabel="t [s]", ylabel="N", title="desired force")
 ax[0, 1].legend(fontsize=8)
 for t in (a, b, c):
     ax[1, 0].plot(t["t"], t["k_s_z"], label=f"{t.condition}")
+ax[1, 0].plot(a["t"], offline["k_s"][:, 2], "k:", label="A offline (Law.run)")
+ax[1, 0].plot(b["t"], on_b["k_s"][:, 2], "--", label="law on B's log (Law.run)")
+for t in (a, b, c):
     ax[1, 1].plot(t["t"], t["f_ext_z"], label=f"{t.condition}")
 ax[1, 0].set(xlabel="t [s]", ylabel="N/m", title="stiffness K_S,z")
 ax[1, 0].legend(fontsize=8)

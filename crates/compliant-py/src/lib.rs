@@ -19,6 +19,7 @@ mod db;
 mod demo;
 mod errors;
 mod json;
+mod law;
 mod model;
 mod run;
 mod skill;
@@ -39,6 +40,7 @@ fn _compliant(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<demo::Demonstration>()?;
     m.add_class::<skill::Skill>()?;
     m.add_class::<db::SkillDB>()?;
+    m.add_class::<law::Law>()?;
     m.add_function(wrap_pyfunction!(skill::fit, m)?)?;
     m.add_function(wrap_pyfunction!(run::_run, m)?)?;
     Ok(())

@@ -359,7 +359,7 @@ impl Skill {
 
 /// The skill config of `fit(config=...)`: None (the defaults), TOML text, a path to a TOML file,
 /// or a dict with the same keys.
-fn skill_config(config: Option<&Bound<'_, PyAny>>) -> PyResult<SkillConfig> {
+pub(crate) fn skill_config(config: Option<&Bound<'_, PyAny>>) -> PyResult<SkillConfig> {
     let Some(c) = config else {
         return Ok(SkillConfig::default());
     };

@@ -47,7 +47,7 @@ def test_functions_match():
         assert params(fn) == runtime_params(getattr(_compliant, name)), name
 
 
-@pytest.mark.parametrize("cls", ["Model", "Demonstration", "Skill", "SkillDB"])
+@pytest.mark.parametrize("cls", ["Model", "Demonstration", "Skill", "SkillDB", "Law"])
 def test_classes_match(cls):
     _, classes = stub_tree()
     rt = getattr(_compliant, cls)
@@ -75,7 +75,7 @@ def test_every_public_name_is_documented():
         obj = getattr(compliant, name)
         if name != "__version__":
             assert (obj.__doc__ or "").strip(), f"compliant.{name} has no docstring"
-    for cls in (compliant.Model, compliant.Demonstration, compliant.Skill, compliant.SkillDB):
+    for cls in (compliant.Model, compliant.Demonstration, compliant.Skill, compliant.SkillDB, compliant.Law):
         for n, v in vars(cls).items():
             if not n.startswith("_"):
                 assert (getattr(v, "__doc__", None) or "").strip(), f"{cls.__name__}.{n} has no docstring"

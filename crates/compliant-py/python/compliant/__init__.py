@@ -11,6 +11,8 @@ without the GIL.
 - :class:`Demonstration`: a demonstration from a CSV file or from arrays.
 - :func:`fit` -> :class:`Skill`: phase 1 (DMP and desired force), as ``compliant fit``;
   ``Skill.rollout``, ``Skill.save`` / ``Skill.load``, ``to_json`` / ``from_json``.
+- :class:`Law`: an adaptation law (``[law]`` config, any registered ``type``), ``step`` one
+  tick or ``run`` over a whole recorded trajectory (NumPy ``(T, M)`` in, a dict of arrays out).
 - :class:`SkillDB`: the skill database (list, load, add, trials).
 - :func:`run` -> :class:`Results`: an experiment config, as ``compliant run``, with the
   summary and every trial's per-tick series as arrays.
@@ -25,6 +27,7 @@ from ._compliant import (  # noqa: F401
     DatabaseError,
     DataError,
     Demonstration,
+    Law,
     Model,
     ModelError,
     Skill,
@@ -40,6 +43,7 @@ __all__ = [
     "DatabaseError",
     "DataError",
     "Demonstration",
+    "Law",
     "Model",
     "ModelError",
     "Results",

@@ -219,6 +219,78 @@ class SkillDB:
     def __contains__(self, name: str) -> bool: ...
     def __len__(self) -> int: ...
 
+class Law:
+    """An adaptation law built by name from its ``[law]`` config (``type = "biomimetic"``,
+    ``"fixed_impedance"``, any linked law plugin), in the context ``compliant run`` gives it;
+    stepped one tick at a time or run over a whole recorded trajectory (the law offline on
+    logged data). ``config``: a dict, TOML text (the table, or under ``[law]``) or a path."""
+
+    def __init__(
+        self,
+        config: Union[str, "PathLike[str]", Mapping[str, Any]],
+        dofs: Union[None, int, Sequence[str]] = None,
+        *,
+        space: Optional[str] = None,
+        dt: float = 0.001,
+        basis: Optional[Mapping[str, Any]] = None,
+        alpha_track: Optional[float] = None,
+        start: Optional[ArrayLike] = None,
+        skill: Optional[Skill] = None,
+    ) -> None: ...
+    @property
+    def name(self) -> str:
+        """The law's name (``"biomimetic"``, ``"fixed_impedance"``, ...)."""
+    @property
+    def dofs(self) -> list[str]: ...
+    @property
+    def n_basis(self) -> int:
+        """``N``, the basis size of ``g(s)``."""
+    @property
+    def dt(self) -> float:
+        """The control period the law was built for."""
+    @property
+    def alpha_track(self) -> float: ...
+    @property
+    def config(self) -> dict[str, Any]:
+        """The config with every default filled in."""
+    def reset(self) -> None:
+        """Back to the initial values (a new trial)."""
+    def learned(self) -> Optional[dict[str, FloatArray]]:
+        """``theta_ks``, ``theta_kd``, ``theta_f`` ``(M, N)`` (eq 34), or None."""
+    def step(
+        self,
+        x: ArrayLike,
+        xd: ArrayLike,
+        x_r: ArrayLike,
+        xd_r: ArrayLike,
+        f_d: Optional[ArrayLike] = None,
+        f_ext: Optional[ArrayLike] = None,
+        phase: float = 1.0,
+        t: Optional[float] = None,
+        full: bool = False,
+    ) -> dict[str, Any]:
+        """One tick on ``(M,)`` inputs: ``k_s``, ``k_d`` (``(M,)`` diagonals, ``(M, M)`` with
+        ``full``), ``f``, ``x_r``, ``xd_r`` (adapted), ``w`` (eq 6), ``e``, ``ed``, ``t``."""
+    def run(
+        self,
+        x: ArrayLike,
+        xd: ArrayLike,
+        x_r: ArrayLike,
+        xd_r: ArrayLike,
+        f_d: Optional[ArrayLike] = None,
+        f_ext: Optional[ArrayLike] = None,
+        phase: Optional[ArrayLike] = None,
+        dt: Optional[float] = None,
+        *,
+        t: Optional[ArrayLike] = None,
+        reset: bool = True,
+        full: bool = False,
+    ) -> dict[str, FloatArray]:
+        """The law over ``(T, M)`` inputs (``phase`` ``(T,)`` or a scalar), without the GIL:
+        ``t`` ``(T,)``; ``k_s``, ``k_d``, ``f``, ``x_r``, ``xd_r``, ``w``, ``e``, ``ed``
+        ``(T, M)`` (gains ``(T, M, M)`` with ``full``); equals ``T`` calls of :meth:`step`."""
+    def __repr__(self) -> str: ...
+
 def _run(
     config: str,
     out: Optional[str] = None,
