@@ -380,7 +380,9 @@ impl CountAll for SqliteStore {
 fn stop_before_any_trial_finished_leaves_nothing(signal: &str) {
     let tmp = tempfile::tempdir().expect("tempdir");
     let d = tmp.path();
-    let cfg = config(d, "early", &[0], 3.0);
+    // 12 s of simulated time per trial: no trial can finish between the staging directory's
+    // appearance and the signal 50 ms later (a 3 s trial once did on a fast CI machine).
+    let cfg = config(d, "early", &[0], 12.0);
     let out = d.join("run");
     let db = d.join("skills.db");
     let child = bin()
@@ -399,7 +401,7 @@ fn stop_before_any_trial_finished_leaves_nothing(signal: &str) {
     let pid = child.id();
     let staging = d.join(format!(".run.partial-{pid}"));
     wait_for("the staging directory", || staging.exists());
-    std::thread::sleep(Duration::from_millis(200));
+    std::thread::sleep(Duration::from_millis(50));
     Command::new("kill").arg(format!("-{signal}")).arg(pid.to_string()).status().expect("kill");
     let res = child.wait_with_output().expect("wait");
     let e = String::from_utf8_lossy(&res.stderr);
@@ -431,7 +433,7 @@ fn sigint_before_any_trial_finished_leaves_nothing() {
 fn a_second_signal_exits_at_once() {
     let tmp = tempfile::tempdir().expect("tempdir");
     let d = tmp.path();
-    let cfg = config(d, "twice", &[0], 3.0);
+    let cfg = config(d, "twice", &[0], 12.0);
     let out = d.join("run");
     let child = bin()
         .arg("run")
