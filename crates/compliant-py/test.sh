@@ -4,12 +4,13 @@
 #      example) from the package registry;
 #   2. the `compliant` binary the tests compare against (`cargo test --workspace --no-run`: a
 #      no-op right after `cargo test --workspace`, which built it);
-#   3. the extension built into the venv (`maturin develop`, dev profile with
-#      CARGO_PROFILE_DEV_OPT_LEVEL=3: the dependencies are already at -O3 in the dev profile
-#      ([profile.dev.package."*"]), so the test build's compiled dependency tree is reused and only
-#      the workspace crates (at -O3), pyo3, numpy and compliant-py compile; compliant-py's
-#      Cargo.toml gives the shared dependencies the test build's features for the same reason;
-#      `pip install ./crates/compliant-py` is the user's release build);
+#   3. the extension built into the venv (`maturin develop`, the dev profile exactly as the test
+#      build uses it: dependencies at -O3 ([profile.dev.package."*"]), workspace crates at -O1, so
+#      every crate `cargo test --workspace` compiled is reused and only pyo3, numpy, ndarray and
+#      compliant-py compile (2 min 55 s at load 8, measured 2026-12-17; with the workspace crates
+#      at -O3 they were all compiled a second time); compliant-py's Cargo.toml gives the shared
+#      dependencies the test build's features for the same reason; `pip install
+#      ./crates/compliant-py` is the user's release build);
 #   4. pytest on crates/compliant-py/tests (which also runs examples/python/).
 # Extra arguments go to pytest (e.g. `-k rollout`).
 set -euo pipefail
@@ -28,7 +29,7 @@ echo "   (venv: $((SECONDS - start)) s)"
 cargo test --workspace --locked --no-run --quiet
 test -x target/debug/compliant
 
-VIRTUAL_ENV="$PWD/$VENV" PATH="$PWD/$VENV/bin:$PATH" CARGO_PROFILE_DEV_OPT_LEVEL=3 \
+VIRTUAL_ENV="$PWD/$VENV" PATH="$PWD/$VENV/bin:$PATH" \
   "$VENV/bin/maturin" develop --locked --manifest-path crates/compliant-py/Cargo.toml
 echo "   (venv + build: $((SECONDS - start)) s)"
 
