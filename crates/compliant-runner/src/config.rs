@@ -373,6 +373,12 @@ pub struct OutputsConfig {
     /// error of each reproduction). Default: `position`, `impedance`, `force`, `learning`.
     #[serde(default)]
     pub plots: Option<Vec<String>>,
+    /// Size, fonts and line widths of the figures: `column` (one column of a two-column
+    /// paper, 88 mm wide, default), `page` (full text width, 180 mm) or `screen` (see
+    /// `docs/experiments.md`). Not written when it is the default, so older configs hash the
+    /// same.
+    #[serde(default, skip_serializing_if = "crate::plots::FigureStyle::is_default")]
+    pub figure_style: crate::plots::FigureStyle,
 }
 
 fn yes() -> bool {
@@ -381,7 +387,14 @@ fn yes() -> bool {
 
 impl Default for OutputsConfig {
     fn default() -> Self {
-        Self { csv: true, csv_every: 1, figures: true, db: None, plots: None }
+        Self {
+            csv: true,
+            csv_every: 1,
+            figures: true,
+            db: None,
+            plots: None,
+            figure_style: crate::plots::FigureStyle::default(),
+        }
     }
 }
 

@@ -473,6 +473,14 @@ fn run_into(
                 .filter(|c| c.swept.is_some())
                 .map(|c| c.name.clone())
                 .collect(),
+            style: c0.outputs.figure_style,
+            descriptions: exp
+                .file
+                .conditions
+                .iter()
+                .filter(|c| c.swept.is_none() && !c.description.is_empty())
+                .map(|c| (c.name.clone(), c.description.clone()))
+                .collect(),
         },
         trials,
         interrupted,
@@ -683,14 +691,13 @@ pub(crate) fn draw_figures(
         }
         let fig_dir = dir.file("figures");
         std::fs::create_dir_all(&fig_dir)?;
-        standard_figures(
-            &fig_dir,
-            &summary.experiment,
-            &first.dofs,
-            &trials,
-            summary.figures.force_window,
-            summary.figures.plots.as_deref(),
-        )?;
+        let opts = crate::plots::figures::FigureOptions {
+            style: summary.figures.style,
+            force_window: summary.figures.force_window,
+            which: summary.figures.plots.as_deref(),
+            descriptions: &summary.figures.descriptions,
+        };
+        standard_figures(&fig_dir, &summary.experiment, &first.dofs, &trials, &opts)?;
     }
     // The learning figure of every such trial with several reproductions.
     let which = summary.figures.plots.as_deref();
@@ -714,6 +721,7 @@ pub(crate) fn draw_figures(
                 &t.condition,
                 &t.dofs,
                 &it,
+                summary.figures.style,
             )?;
         }
     }

@@ -59,3 +59,23 @@ fn check_rejects_two_alphas_with_both_keys() {
     let e = String::from_utf8_lossy(&out.stderr);
     assert!(e.contains("`law.alpha_track`: is 30 but `controller.alpha_track` is 20"), "{e}");
 }
+
+#[test]
+fn check_names_the_file_and_key_of_a_bad_figure_style() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("style.toml");
+    let base = root().join("examples/experiments/draw_line.toml");
+    std::fs::write(
+        &p,
+        format!("extends = \"{}\"\n\n[outputs]\nfigure_style = \"colum\"\n", base.display()),
+    )
+    .unwrap();
+    let out = bin().arg("check").arg(&p).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let e = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        e.contains("style.toml:4: `outputs.figure_style`: unknown variant `colum`")
+            && e.contains("`column`, `page`, `screen`"),
+        "{e}"
+    );
+}

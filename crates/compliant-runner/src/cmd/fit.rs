@@ -144,13 +144,18 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         skill.motion.weights.ncols(),
         skill.motion.duration
     );
+    // Joint-space skills are in rad and N m (joint torques), task-space ones in m and N.
+    let (pos_unit, force_unit) = match skill.space {
+        compliant_core::ControlSpace::Task => ("mm", "N"),
+        compliant_core::ControlSpace::Joint => ("mrad", "N m"),
+    };
     println!("{:<6} {:>16} {:>16}", "dof", "position RMSE", "force RMSE");
     for (j, dof) in skill.dofs.iter().enumerate() {
         let force = match &fitted.force_rmse {
-            Some(f) => format!("{:.4} N", f[j]),
+            Some(f) => format!("{:.4} {force_unit}", f[j]),
             None => "-".into(),
         };
-        println!("{dof:<6} {:>14.3} mm {force:>16}", skill.fit.rmse[j] * 1e3);
+        println!("{dof:<6} {:>11.3} {pos_unit:<4} {force:>16}", skill.fit.rmse[j] * 1e3);
     }
     println!("wrote {}", args.out.display());
     match stored {
