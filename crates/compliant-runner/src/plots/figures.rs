@@ -165,8 +165,7 @@ pub fn standard_figures(
         }
         if let [Some(a), Some(b), ..] = &mut panels[..] {
             a.title = "stiffness K_S".into();
-            b.title =
-                if units.task { "feedforward force F" } else { "feedforward torque F" }.into();
+            b.title = "feedforward F".into();
         }
         let fig = Figure {
             title: format!("{experiment}: impedance and feedforward profiles"),
@@ -318,7 +317,7 @@ fn profiles_figure(
         panels.push(Some(Panel {
             title: label(c, opts.descriptions),
             x_label: "t [s]".into(),
-            y_label: format!("displacement [{}]", units.position),
+            y_label: format!("Δx [{}]", units.position),
             lines: pos,
             equal: false,
         }));

@@ -158,6 +158,41 @@ pub fn tick_label(v: f64) -> String {
     if s.contains('.') { s.trim_end_matches('0').trim_end_matches('.').to_string() } else { s }
 }
 
+/// The labels of an axis's ticks, with the decimals its step needs (`100.02`, `100.04`; one
+/// more for steps of 2.5), scientific outside `[1e-3, 1e5)`.
+pub fn tick_labels(ticks: &[f64]) -> Vec<String> {
+    if ticks.len() < 2 {
+        return ticks.iter().map(|v| tick_label(*v)).collect();
+    }
+    let step = (ticks[1] - ticks[0]).abs();
+    let max = ticks.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let e = step.log10().floor();
+    let extra = usize::from(((step / 10f64.powf(e)) - (step / 10f64.powf(e)).round()).abs() > 1e-6);
+    let label = |s: String| if s.starts_with('-') && s[1..].chars().all(|c| c == '0' || c == '.') { s[1..].to_string() } else { s };
+    if !(1e-3..1e5).contains(&max) {
+        let d = ((max.log10().floor() - e) as usize + extra).min(4);
+        return ticks
+            .iter()
+            .map(|v| if *v == 0.0 { "0".into() } else { format!("{v:.d$e}") })
+            .collect();
+    }
+    let d = ((-e).max(0.0) as usize + extra).min(8);
+    ticks.iter().map(|v| label(format!("{v:.d$}"))).collect()
+}
+
+/// Ticks for an axis of `room` pixels: the most (up to `most`) whose labels fit, each label
+/// taking its extent (`extent(label)`) plus a gap.
+fn fitting_ticks(lo: f64, hi: f64, most: usize, room: i32, extent: impl Fn(&str) -> i32) -> Vec<f64> {
+    for n in (2..=most).rev() {
+        let t = ticks(lo, hi, n);
+        let need: i32 = tick_labels(&t).iter().map(|l| extent(l)).max().unwrap_or(0);
+        if t.len() as i32 * need <= room {
+            return t;
+        }
+    }
+    ticks(lo, hi, 1)
+}
+
 /// Data range of a panel, padded by 5 % (equal-scale panels: a square around the data).
 pub fn bounds(p: &Panel) -> ((f64, f64), (f64, f64)) {
     let mut x = (f64::INFINITY, f64::NEG_INFINITY);
@@ -175,7 +210,8 @@ pub fn bounds(p: &Panel) -> ((f64, f64), (f64, f64)) {
             return (0.0, 1.0);
         }
         let span = r.1 - r.0;
-        let pad = if span < 1e-9 { (r.0.abs() * 0.05).max(1e-3) } else { pad_frac * span };
+        // A constant: 5 % of its value around it, or +-1 around zero (short tick labels).
+        let pad = if span < 1e-9 { (r.0.abs() * 0.05).max(if r.0 == 0.0 { 1.0 } else { 1e-3 }) } else { pad_frac * span };
         (r.0 - pad, r.1 + pad)
     };
     // Time axes (not equal-scale) are not padded: the data starts and ends at the frame.
@@ -299,6 +335,30 @@ pub fn layout(fig: &Figure, spec: &StyleSpec) -> Layout {
         ph = ph.min(room).max(spec.mm(spec.min_axes_mm)).max(longest_y);
     }
 
+    // Final y ticks: as many as fit the axes' height (square axes: their width).
+    let y_ticks: Vec<Vec<f64>> = ranges
+        .iter()
+        .zip(&fig.panels)
+        .map(|(r, p)| match (r, p) {
+            (Some((_, (lo, hi))), Some(p)) => {
+                let h = if p.equal { pw } else { ph };
+                fitting_ticks(*lo, *hi, 5, h, |_| (f64::from(line_h(t)) * 1.6) as i32)
+            }
+            _ => Vec::new(),
+        })
+        .collect();
+    let mut y_area = vec![0; cols];
+    for (i, p) in fig.panels.iter().enumerate() {
+        let Some(p) = p else { continue };
+        let widest =
+            tick_labels(&y_ticks[i]).iter().map(|l| text_width(spec, t, l)).max().unwrap_or(0);
+        let label = if p.y_label.is_empty() { 0 } else { line_h(f) + gap };
+        y_area[i % cols] = y_area[i % cols].max(tick_len + gap + widest + gap + label);
+    }
+    let free =
+        width - 2 * margin - pad_right - y_area.iter().sum::<i32>() - (cols as i32 - 1) * hgap;
+    let pw = (free / cols as i32).max(spec.mm(10.0));
+
     let mut cells = vec![None; fig.panels.len()];
     let mut y = margin + title_h;
     for r in 0..rows {
@@ -311,7 +371,9 @@ pub fn layout(fig: &Figure, spec: &StyleSpec) -> Layout {
             if let Some(Some(_)) = fig.panels.get(i) {
                 let ((x0, x1), (y0, y1)) = ranges[i].expect("panel has a range");
                 let show_x = !fig.shared_x || lowest[c] == Some(i);
-                let n_x = if pw < spec.mm(35.0) { 3 } else { 5 };
+                let x_ticks = fitting_ticks(x0, x1, 6, pw, |l| {
+                    text_width(spec, t, l) + spec.mm(2.0)
+                });
                 cells[i] = Some(Cell {
                     plot: Rect { x, y, w: pw, h },
                     y_area: y_area[c],
@@ -319,7 +381,7 @@ pub fn layout(fig: &Figure, spec: &StyleSpec) -> Layout {
                     show_x,
                     x_range: (x0, x1),
                     y_range: (y0, y1),
-                    x_ticks: ticks(x0, x1, n_x),
+                    x_ticks,
                     y_ticks: y_ticks[i].clone(),
                 });
             }
@@ -478,6 +540,11 @@ mod tests {
         assert_eq!(tick_label(-0.1), "-0.1");
         assert_eq!(tick_label(2e-4), "2e-4");
         assert_eq!(tick_label(0.0), "0");
+        assert_eq!(tick_labels(&[100.0, 100.02, 100.04]), ["100.00", "100.02", "100.04"]);
+        assert_eq!(tick_labels(&[0.0, 0.25, 0.5]), ["0.00", "0.25", "0.50"]);
+        assert_eq!(tick_labels(&[-1.0, 0.0, 1.0]), ["-1", "0", "1"]);
+        assert_eq!(tick_labels(&[-5e-4, 0.0, 5e-4]), ["-5e-4", "0", "5e-4"]);
+        assert_eq!(tick_labels(&[0.0, 1e5, 2e5]), ["0", "1e5", "2e5"]);
     }
 
     #[test]

@@ -23,7 +23,7 @@ use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 pub use figures::{learning_figure, standard_figures};
-use layout::{Layout, font, tick_label};
+use layout::{Layout, font, tick_labels};
 pub use style::FigureStyle;
 use style::{LineStyle, StyleSpec};
 
@@ -218,8 +218,13 @@ fn axes<DB: DrawingBackend>(
         stroke_width: spec.stroke(spec.frame_pt),
     };
     let show_x = cell.show_x;
-    let x_fmt = move |v: &f64| if show_x { tick_label(*v) } else { String::new() };
-    let y_fmt = |v: &f64| tick_label(*v);
+    let (xl, yl) = (tick_labels(&cell.x_ticks), tick_labels(&cell.y_ticks));
+    let nearest = |ticks: &[f64], labels: &[String], v: f64| -> String {
+        let i = (0..ticks.len()).min_by(|a, b| (ticks[*a] - v).abs().total_cmp(&(ticks[*b] - v).abs()));
+        i.map(|i| labels[i].clone()).unwrap_or_default()
+    };
+    let x_fmt = |v: &f64| if show_x { nearest(&cell.x_ticks, &xl, *v) } else { String::new() };
+    let y_fmt = |v: &f64| nearest(&cell.y_ticks, &yl, *v);
     let mut mesh = chart.configure_mesh();
     mesh.disable_mesh()
         .axis_style(frame)
@@ -249,7 +254,10 @@ fn axes<DB: DrawingBackend>(
         let t = TextStyle::from(font(spec, spec.font_pt))
             .color(&BLACK)
             .pos(Pos::new(HPos::Left, VPos::Bottom));
-        root.draw(&Text::new(p.title.clone(), (r.x, r.y - spec.mm(0.8)), t))?;
+        // A title may use the row up to the figure's right margin, no further.
+        let room = root.dim_in_pixel().0 as i32 - r.x - spec.mm(1.5);
+        let title = layout::truncate(spec, spec.font_pt, &p.title, room);
+        root.draw(&Text::new(title, (r.x, r.y - spec.mm(0.8)), t))?;
     }
     Ok(())
 }
