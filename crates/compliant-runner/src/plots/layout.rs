@@ -138,6 +138,11 @@ pub fn ticks(lo: f64, hi: f64, n: usize) -> Vec<f64> {
     let last = (hi / step).floor() as i64;
     (first..=last)
         .map(|k| k as f64 * step)
+        // Rounded to the step's decimals (3 x 0.1 is 0.30000000000000004).
+        .map(|v| {
+            let scale = 10f64.powi((-(step.log10().floor()) as i32 + 1).max(0));
+            (v * scale).round() / scale
+        })
         .map(|v| if v.abs() < step * 1e-9 { 0.0 } else { v })
         .collect()
 }
@@ -168,7 +173,13 @@ pub fn tick_labels(ticks: &[f64]) -> Vec<String> {
     let max = ticks.iter().fold(0.0f64, |m, v| m.max(v.abs()));
     let e = step.log10().floor();
     let extra = usize::from(((step / 10f64.powf(e)) - (step / 10f64.powf(e)).round()).abs() > 1e-6);
-    let label = |s: String| if s.starts_with('-') && s[1..].chars().all(|c| c == '0' || c == '.') { s[1..].to_string() } else { s };
+    let label = |s: String| {
+        if s.starts_with('-') && s[1..].chars().all(|c| c == '0' || c == '.') {
+            s[1..].to_string()
+        } else {
+            s
+        }
+    };
     if !(1e-3..1e5).contains(&max) {
         let d = ((max.log10().floor() - e) as usize + extra).min(4);
         return ticks
@@ -182,7 +193,13 @@ pub fn tick_labels(ticks: &[f64]) -> Vec<String> {
 
 /// Ticks for an axis of `room` pixels: the most (up to `most`) whose labels fit, each label
 /// taking its extent (`extent(label)`) plus a gap.
-fn fitting_ticks(lo: f64, hi: f64, most: usize, room: i32, extent: impl Fn(&str) -> i32) -> Vec<f64> {
+fn fitting_ticks(
+    lo: f64,
+    hi: f64,
+    most: usize,
+    room: i32,
+    extent: impl Fn(&str) -> i32,
+) -> Vec<f64> {
     for n in (2..=most).rev() {
         let t = ticks(lo, hi, n);
         let need: i32 = tick_labels(&t).iter().map(|l| extent(l)).max().unwrap_or(0);
@@ -211,7 +228,11 @@ pub fn bounds(p: &Panel) -> ((f64, f64), (f64, f64)) {
         }
         let span = r.1 - r.0;
         // A constant: 5 % of its value around it, or +-1 around zero (short tick labels).
-        let pad = if span < 1e-9 { (r.0.abs() * 0.05).max(if r.0 == 0.0 { 1.0 } else { 1e-3 }) } else { pad_frac * span };
+        let pad = if span < 1e-9 {
+            (r.0.abs() * 0.05).max(if r.0 == 0.0 { 1.0 } else { 1e-3 })
+        } else {
+            pad_frac * span
+        };
         (r.0 - pad, r.1 + pad)
     };
     // Time axes (not equal-scale) are not padded: the data starts and ends at the frame.
@@ -371,9 +392,8 @@ pub fn layout(fig: &Figure, spec: &StyleSpec) -> Layout {
             if let Some(Some(_)) = fig.panels.get(i) {
                 let ((x0, x1), (y0, y1)) = ranges[i].expect("panel has a range");
                 let show_x = !fig.shared_x || lowest[c] == Some(i);
-                let x_ticks = fitting_ticks(x0, x1, 6, pw, |l| {
-                    text_width(spec, t, l) + spec.mm(2.0)
-                });
+                let x_ticks =
+                    fitting_ticks(x0, x1, 6, pw, |l| text_width(spec, t, l) + spec.mm(2.0));
                 cells[i] = Some(Cell {
                     plot: Rect { x, y, w: pw, h },
                     y_area: y_area[c],
@@ -460,10 +480,11 @@ fn legend(fig: &Figure, spec: &StyleSpec, width: i32) -> (Vec<Item>, i32, i32) {
 /// plotting areas (`class="axes"`) and the legend band (`class="legend"`) for tools and tests.
 pub fn finish_svg(svg: &str, spec: &StyleSpec, lay: &Layout, title: &str) -> String {
     let (w, h) = lay.size;
-    let mm = |px: u32| format!("{:.2}mm", f64::from(px) / spec.px_per_mm());
+    // The width is the preset's (the pixel width is it rounded to whole pixels).
+    let height_mm = f64::from(h) / spec.px_per_mm();
     let mut out = svg.replacen(
         &format!("width=\"{w}\" height=\"{h}\""),
-        &format!("width=\"{}\" height=\"{}\"", mm(w), mm(h)),
+        &format!("width=\"{:.2}mm\" height=\"{height_mm:.2}mm\"", spec.width_mm),
         1,
     );
     let esc = |s: &str| s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;");

@@ -220,7 +220,8 @@ fn axes<DB: DrawingBackend>(
     let show_x = cell.show_x;
     let (xl, yl) = (tick_labels(&cell.x_ticks), tick_labels(&cell.y_ticks));
     let nearest = |ticks: &[f64], labels: &[String], v: f64| -> String {
-        let i = (0..ticks.len()).min_by(|a, b| (ticks[*a] - v).abs().total_cmp(&(ticks[*b] - v).abs()));
+        let i =
+            (0..ticks.len()).min_by(|a, b| (ticks[*a] - v).abs().total_cmp(&(ticks[*b] - v).abs()));
         i.map(|i| labels[i].clone()).unwrap_or_default()
     };
     let x_fmt = |v: &f64| if show_x { nearest(&cell.x_ticks, &xl, *v) } else { String::new() };

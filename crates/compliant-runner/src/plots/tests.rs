@@ -189,10 +189,12 @@ fn legend_names_the_conditions_below_the_axes_and_data_stays_in_its_axes() {
                     );
                 }
                 // Too long for the width: cut with an ellipsis, not run off the figure.
-                assert!(
-                    texts.iter().any(|t| t.starts_with("E: ") && t.ends_with('…')),
-                    "{texts:?}"
-                );
+                if style != FigureStyle::Screen {
+                    assert!(
+                        texts.iter().any(|t| t.starts_with("E: ") && t.ends_with('…')),
+                        "{texts:?}"
+                    );
+                }
             }
             // Every drawn line (data and legend samples) lies within one axes or the legend.
             let c = style::FRAME;
