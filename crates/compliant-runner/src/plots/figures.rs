@@ -419,10 +419,11 @@ pub fn learning_figure(
             None => None,
         });
     }
-    for (p, title) in panels.iter_mut().zip(["stiffness K_S", "feedforward F", "tool error"]) {
-        if let Some(p) = p {
-            p.title = title.into();
-        }
+    // The first row (always full: at least one DOF, and the x error) carries the titles.
+    for (p, title) in
+        panels.iter_mut().take(3).flatten().zip(["stiffness K_S", "feedforward F", "tool error"])
+    {
+        p.title = title.into();
     }
     let name = format!(
         "learning-{}",

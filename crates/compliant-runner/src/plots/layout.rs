@@ -124,7 +124,7 @@ pub fn truncate(spec: &StyleSpec, pt: f64, text: &str, max: i32) -> String {
 /// About `n` round tick values in `[lo, hi]` (steps of 1, 2, 2.5 or 5 times a power of ten).
 pub fn ticks(lo: f64, hi: f64, n: usize) -> Vec<f64> {
     let span = hi - lo;
-    if !(span > 0.0) || !span.is_finite() {
+    if span.is_nan() || span <= 0.0 || span.is_infinite() {
         return vec![lo];
     }
     let raw = span / n.max(1) as f64;
