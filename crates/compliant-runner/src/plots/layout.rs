@@ -550,7 +550,9 @@ mod tests {
     #[test]
     fn ticks_are_round_and_inside() {
         assert_eq!(ticks(0.0, 1.0, 4), vec![0.0, 0.25, 0.5, 0.75, 1.0]);
-        assert_eq!(ticks(-0.13, 0.42, 4), vec![-0.1, 0.0, 0.1, 0.2, 0.3, 0.4]);
+        assert_eq!(ticks(-0.13, 0.42, 4), vec![0.0, 0.2, 0.4]);
+        // 3 x 0.1 is 0.30000000000000004 unrounded.
+        assert_eq!(ticks(0.0, 0.35, 6), vec![0.0, 0.1, 0.2, 0.3]);
         assert_eq!(ticks(1.0, 1.0, 4), vec![1.0]);
     }
 
