@@ -210,8 +210,11 @@ fn fitting_ticks(
     ticks(lo, hi, 1)
 }
 
+/// `((x_min, x_max), (y_min, y_max))` of an axes.
+pub type XyRange = ((f64, f64), (f64, f64));
+
 /// Data range of a panel, padded by 5 % (equal-scale panels: a square around the data).
-pub fn bounds(p: &Panel) -> ((f64, f64), (f64, f64)) {
+pub fn bounds(p: &Panel) -> XyRange {
     let mut x = (f64::INFINITY, f64::NEG_INFINITY);
     let mut y = (f64::INFINITY, f64::NEG_INFINITY);
     for l in &p.lines {
@@ -258,7 +261,7 @@ pub fn layout(fig: &Figure, spec: &StyleSpec) -> Layout {
     let title_h = if spec.title && !fig.title.is_empty() { line_h(f) + gap } else { 0 };
 
     // Ranges; shared time axes get the union of their column's ranges.
-    let mut ranges: Vec<Option<((f64, f64), (f64, f64))>> =
+    let mut ranges: Vec<Option<XyRange>> =
         fig.panels.iter().map(|p| p.as_ref().map(bounds)).collect();
     if fig.shared_x {
         for c in 0..cols {
@@ -277,7 +280,7 @@ pub fn layout(fig: &Figure, spec: &StyleSpec) -> Layout {
         }
     }
     let lowest: Vec<Option<usize>> = (0..cols)
-        .map(|c| (c..fig.panels.len()).step_by(cols).filter(|&i| fig.panels[i].is_some()).last())
+        .map(|c| (c..fig.panels.len()).step_by(cols).rfind(|&i| fig.panels[i].is_some()))
         .collect();
 
     // Widths: per grid column, the widest y tick label and the y label's line.
