@@ -18,7 +18,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, bail};
 use compliant_bench::stats::{linear_fit, power_law};
-use compliant_runner::plots::{Figure, Line, Panel, save};
+use compliant_runner::plots::{Entry, Figure, FigureStyle, Line, Panel, save};
 use serde_json::Value;
 
 /// One criterion estimate: median and its 95 % confidence interval \[ns per iteration\].
@@ -156,11 +156,10 @@ fn growth_panel(
     let fit: Vec<f64> = lx.iter().map(|v| a + b * v).collect();
     let panel = Panel {
         title: format!("{title}: slope {k:.2} (r2 {r2:.3})"),
-        labels: (format!("log10 {xlabel}"), format!("log10 {ylabel}")),
-        lines: vec![
-            Line { label: "measured".into(), xs: lx.clone(), ys: ly, reference: false },
-            Line { label: "power-law fit".into(), xs: lx, ys: fit, reference: true },
-        ],
+        x_label: format!("log10 {xlabel}"),
+        y_label: format!("log10 {ylabel}"),
+        // Entries 0 and 1 of the growth figure: measured, power-law fit.
+        lines: vec![Line { entry: 0, xs: lx.clone(), ys: ly }, Line { entry: 1, xs: lx, ys: fit }],
         equal: false,
     };
     (panel, k, r2)
@@ -336,6 +335,7 @@ fn sweep_section(sweep: &Value, figures: &Path) -> anyhow::Result<String> {
     // Fitted scaling per mode: least squares of ln(trials/min) on ln(workers), with the
     // `--jobs 1` point as the one-worker point of the shards.
     let mut lines = Vec::new();
+    let mut entries = Vec::new();
     let mut fits = Vec::new();
     for mode in ["jobs", "shards"] {
         let mut pts: Vec<(f64, f64)> = modes
@@ -352,20 +352,23 @@ fn sweep_section(sweep: &Value, figures: &Path) -> anyhow::Result<String> {
         let (x, y): (Vec<f64>, Vec<f64>) = pts.into_iter().unzip();
         let (k, _) = power_law(&x, &y);
         fits.push(format!("`{mode}` k = {k:.2} ({} points)", x.len()));
-        lines.push(Line {
+        entries.push(Entry {
             label: format!("--{} (k {k:.2})", if mode == "jobs" { "jobs W" } else { "shard I/W" }),
+            reference: false,
+        });
+        lines.push(Line {
+            entry: entries.len() - 1,
             xs: x.iter().map(|v| v.log10()).collect(),
             ys: y.iter().map(|v| v.log10()).collect(),
-            reference: false,
         });
     }
     let wmax = modes.iter().map(|m| m.workers).fold(1.0, f64::max);
     if base.is_finite() {
+        entries.push(Entry { label: "linear scaling from --jobs 1".into(), reference: true });
         lines.push(Line {
-            label: "linear scaling from --jobs 1".into(),
+            entry: entries.len() - 1,
             xs: vec![0.0, wmax.log10()],
             ys: vec![base.log10(), (base * wmax).log10()],
-            reference: true,
         });
     }
     let _ = writeln!(
@@ -378,14 +381,17 @@ fn sweep_section(sweep: &Value, figures: &Path) -> anyhow::Result<String> {
     let fig = Figure {
         title: "Sweep throughput (log-log)".into(),
         cols: 1,
-        panels: vec![Panel {
+        panels: vec![Some(Panel {
             title: format!("{} trials of {}", trials, sweep["config"].as_str().unwrap_or("?")),
-            labels: ("log10 workers".into(), "log10 trials/min".into()),
+            x_label: "log10 workers".into(),
+            y_label: "log10 trials/min".into(),
             lines,
             equal: false,
-        }],
+        })],
+        entries,
+        shared_x: false,
     };
-    save(&fig, &figures.join("bench_sweep"))?;
+    save(&fig, FigureStyle::Column, &figures.join("bench_sweep"))?;
     let _ = writeln!(s, "![sweep](figures/bench_sweep.png)\n");
     Ok(s)
 }
@@ -402,7 +408,7 @@ fn growth_figure(r: &Report, stem: &Path) -> anyhow::Result<Growth> {
                    g: &mut Growth| {
         if x.len() >= 3 {
             let (p, k, r2) = growth_panel(title, xl, yl, &x, &y);
-            panels.push(p);
+            panels.push(Some(p));
             let range = format!("{}-{}", x[0], x[x.len() - 1]);
             g.rows.push((
                 format!("{title} ({xl} {range})"),
@@ -474,9 +480,14 @@ fn growth_figure(r: &Report, stem: &Path) -> anyhow::Result<Growth> {
         title: "How costs grow (log-log; black: fitted power law)".into(),
         cols: 3,
         panels,
+        entries: vec![
+            Entry { label: "measured".into(), reference: false },
+            Entry { label: "power-law fit".into(), reference: true },
+        ],
+        shared_x: false,
     };
     if !fig.panels.is_empty() {
-        save(&fig, stem)?;
+        save(&fig, FigureStyle::Page, stem)?;
     }
     Ok(g)
 }

@@ -19,7 +19,7 @@ use compliant_bench::arm::{Arm, ArmTick, N};
 use compliant_bench::stats::{log_histogram, quantile};
 use compliant_control::SafetyConfig;
 use compliant_core::ControlSpace;
-use compliant_runner::plots::{Figure, Line, Panel, save};
+use compliant_runner::plots::{Entry, Figure, FigureStyle, Line, Panel, save};
 use serde_json::json;
 
 const QUANTILES: [(&str, f64); 5] =
@@ -110,9 +110,10 @@ fn main() -> anyhow::Result<()> {
                 s["empty_interval"]["p99_99_ns"],
                 s["empty_interval"]["max_ns"]
             );
-            let lines = [("tick", &counts, false), ("empty interval", &null_counts, true)]
+            let lines = [&counts, &null_counts]
                 .into_iter()
-                .map(|(l, c, r)| {
+                .enumerate()
+                .map(|(entry, c)| {
                     let (xs, ys): (Vec<f64>, Vec<f64>) = centres
                         .iter()
                         .zip(c.iter())
@@ -120,20 +121,21 @@ fn main() -> anyhow::Result<()> {
                             (x.log10(), if *n > 0 { (*n as f64).log10() } else { f64::NAN })
                         })
                         .unzip();
-                    Line { label: l.into(), xs, ys, reference: r }
+                    Line { entry, xs, ys }
                 })
                 .collect();
-            panels.push(Panel {
+            panels.push(Some(Panel {
                 title: format!(
                     "{name}: p50 {:.0} / p99.99 {:.0} / max {:.0} ns",
                     s["p50_ns"].as_f64().unwrap_or(f64::NAN),
                     s["p99_99_ns"].as_f64().unwrap_or(f64::NAN),
                     s["max_ns"].as_f64().unwrap_or(f64::NAN)
                 ),
-                labels: ("log10 latency [ns]".into(), "log10 ticks per bin".into()),
+                x_label: "log10 latency [ns]".into(),
+                y_label: "log10 ticks per bin".into(),
                 lines,
                 equal: false,
-            });
+            }));
             results.insert(name, s);
         }
     }
@@ -152,7 +154,12 @@ fn main() -> anyhow::Result<()> {
         ),
         cols: 2,
         panels,
+        entries: vec![
+            Entry { label: "tick".into(), reference: false },
+            Entry { label: "empty interval".into(), reference: true },
+        ],
+        shared_x: false,
     };
-    save(&fig, &out.join("latency"))?;
+    save(&fig, FigureStyle::Page, &out.join("latency"))?;
     Ok(())
 }
