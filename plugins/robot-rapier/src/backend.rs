@@ -92,6 +92,9 @@ pub struct RapierBackend {
     signals: Vec<f64>,
     /// Switch each joint limit's constraint on only near the limit ([`ArmWorld::gate_limits`]).
     gate_limits: bool,
+    /// Keep each arm collider in the collision pipeline only near an obstacle
+    /// ([`ArmWorld::gate_collisions`]).
+    gate_collisions: bool,
 }
 
 /// The force fields' running state: the force at the current state (what acts during the next
@@ -301,6 +304,7 @@ impl RapierBackend {
             signal_names,
             signals,
             gate_limits: true,
+            gate_collisions: true,
         };
         b.refresh(false);
         Ok(b)
@@ -329,6 +333,7 @@ impl RapierBackend {
         frames_forward_kinematics(model, &mut data, q0);
         let tool_world = data.frame_placements[frame].to_isometry();
         let scene = scene::build(&cfg.scene, &mut arm, tool_body, tool_in_body, &tool_world);
+        arm.find_obstacles();
         (arm, scene)
     }
 
@@ -356,6 +361,30 @@ impl RapierBackend {
             // Restore every limit (a gated-off one would otherwise stay off).
             self.arm.set_limits(|_, _| true);
         }
+    }
+
+    /// Turn the gating of the arm colliders (`ArmWorld::gate_collisions`, on by default) on or
+    /// off; off enables every arm collider again (for tests and benchmarks).
+    pub fn set_collision_gating(&mut self, on: bool) {
+        self.gate_collisions = on;
+        if !on {
+            self.arm.enable_arm_colliders();
+        }
+    }
+
+    /// Number of the arm links' colliders in rapier's collision pipeline now.
+    pub fn enabled_arm_colliders(&self) -> usize {
+        self.arm.enabled_arm_colliders()
+    }
+
+    /// Solver contact points of the arm links' colliders (not the tool's) after the last step.
+    pub fn arm_contact_points(&self) -> usize {
+        self.arm.arm_contact_points()
+    }
+
+    /// Number of the arm links' colliders.
+    pub fn arm_colliders(&self) -> usize {
+        self.arm.arm_colliders.iter().map(|g| g.colliders.len()).sum()
     }
 
     /// Number of joints whose limit constraint is in rapier's solver for the next step.
@@ -521,6 +550,9 @@ impl RobotBackend for RapierBackend {
         if self.gate_limits {
             let st = &self.state;
             self.arm.gate_limits(st.q.as_slice(), st.qd.as_slice(), self.cfg.dt);
+        }
+        if self.gate_collisions {
+            self.arm.gate_collisions();
         }
         self.arm.world.step();
         self.steps += 1;

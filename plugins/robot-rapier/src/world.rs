@@ -92,7 +92,35 @@ pub(crate) struct ArmWorld {
     pub kinds: Vec<JointKind>,
     /// Position limits `[lower, upper]` of each joint built with a rapier limit.
     pub limits: Vec<Option<[f64; 2]>>,
+    /// The arm links' colliders by body, with their enclosing spheres
+    /// ([`ArmWorld::gate_collisions`]).
+    pub arm_colliders: Vec<GatedBody>,
+    /// The colliders not on the arm that the arm's colliders can touch (found by
+    /// [`ArmWorld::find_obstacles`] once the scene is built).
+    pub obstacles: Vec<ColliderHandle>,
+    /// Per obstacle: its AABB's corners and the speed bound of its points (refilled by
+    /// [`ArmWorld::gate_collisions`] at every step).
+    obstacle_boxes: Vec<(Vector, Vector, f64)>,
 }
+
+/// One arm body's colliders and a sphere enclosing them all, in the body's frame.
+#[derive(Debug, Clone)]
+pub(crate) struct GatedBody {
+    /// The rigid body.
+    pub body: RigidBodyHandle,
+    /// Its colliders.
+    pub colliders: Vec<ColliderHandle>,
+    /// Centre of the enclosing sphere in the body frame.
+    pub center: Vector,
+    /// Radius of the enclosing sphere.
+    pub radius: f64,
+    /// Whether its colliders are enabled in rapier now.
+    pub enabled: bool,
+}
+
+/// Distance \[m\] beyond rapier's contact-prediction distance and the step's travel within
+/// which [`ArmWorld::gate_collisions`] keeps an arm collider in the collision pipeline.
+const COLLISION_MARGIN: f64 = 0.02;
 
 /// Margin \[rad or m\] inside a joint limit within which [`ArmWorld::gate_limits`] keeps the
 /// limit's constraint in the solver (plus twice the distance the joint travels in a step).
@@ -109,6 +137,8 @@ impl ArmWorld {
         world.integration_parameters.normalized_prediction_distance = PREDICTION_DISTANCE;
 
         let mut bodies = Vec::with_capacity(model.nbodies());
+        let mut arm_colliders = Vec::new();
+        let mut spheres = Vec::new();
         for (b, body) in model.bodies().iter().enumerate() {
             let builder = if b == 0 {
                 RigidBodyBuilder::fixed()
@@ -153,9 +183,19 @@ impl ArmWorld {
                                 GROUP_SCENE,
                                 InteractionTestMode::And,
                             ));
-                        world.colliders.insert_with_parent(col, h, &mut world.bodies);
+                        let ch = world.colliders.insert_with_parent(col, h, &mut world.bodies);
+                        if b > 0 {
+                            let c = &world.colliders[ch];
+                            let local = *c.position_wrt_parent().expect("attached collider");
+                            let sphere = c.shape().compute_local_bounding_sphere();
+                            spheres.push((ch, local.transform_point(sphere.center), sphere.radius));
+                        }
                     }
                 }
+                if let Some(g) = enclosing(h, &spheres) {
+                    arm_colliders.push(g);
+                }
+                spheres.clear();
             }
         }
 
@@ -217,7 +257,20 @@ impl ArmWorld {
             }
         }
 
-        let mut arm = ArmWorld { world, bodies, joints, dof, links, coord, axes, kinds, limits };
+        let mut arm = ArmWorld {
+            world,
+            bodies,
+            joints,
+            dof,
+            links,
+            coord,
+            axes,
+            kinds,
+            limits,
+            arm_colliders,
+            obstacles: Vec::new(),
+            obstacle_boxes: Vec::new(),
+        };
         arm.set_state(q0, None);
         arm
     }
@@ -280,6 +333,95 @@ impl ArmWorld {
                 if self.coord[jj] == 3 { JointAxesMask::ANG_X } else { JointAxesMask::LIN_X };
             let link = mb.link_mut(self.links[jj]).expect("link");
             link.joint.data.limit_axes.set(axis, on(jj, lim));
+        }
+    }
+
+    /// Record the colliders off the arm that an arm collider's groups can touch (call once the
+    /// scene has added its bodies).
+    pub fn find_obstacles(&mut self) {
+        self.obstacles.clear();
+        let Some(&first) = self.arm_colliders.first().and_then(|g| g.colliders.first()) else {
+            return;
+        };
+        let arm_groups = self.world.colliders[first].collision_groups();
+        for (h, c) in self.world.colliders.iter() {
+            let on_arm = c.parent().is_some_and(|p| self.bodies[1..].contains(&p));
+            if !on_arm && arm_groups.test(c.collision_groups()) {
+                self.obstacles.push(h);
+            }
+        }
+        self.obstacle_boxes = vec![(Vector::ZERO, Vector::ZERO, 0.0); self.obstacles.len()];
+    }
+
+    /// Keep each arm-link collider in rapier's collision pipeline only for the steps where it
+    /// can touch something (issue 17.4). rapier updates every enabled collider's pose, AABB and
+    /// broad-phase leaf at every step, and tests its pairs with anything whose enlarged AABB
+    /// it overlaps, though the arm's shapes touch only the scene's objects (the ball, the
+    /// board), which are mostly far away. A collider is enabled when its bounding sphere is
+    /// within rapier's prediction distance, plus twice what both can travel in a step, plus
+    /// `COLLISION_MARGIN`, of an obstacle's AABB, and disabled elsewhere: it then has no
+    /// contact pair to lose, since contacts need a distance under the prediction distance.
+    /// Not allocating.
+    pub fn gate_collisions(&mut self) {
+        let w = &mut self.world;
+        let dt = w.integration_parameters.dt;
+        let reach = w.integration_parameters.prediction_distance() + COLLISION_MARGIN;
+        // Each obstacle's AABB now and the speed of its fastest point: its body's COM speed
+        // plus spin times the AABB's farthest reach from the COM.
+        for (k, &o) in self.obstacles.iter().enumerate() {
+            let oc = &w.colliders[o];
+            let aabb = oc.compute_aabb();
+            let speed = oc.parent().and_then(|p| w.bodies.get(p)).map_or(0.0, |b| {
+                let r = (aabb.center() - b.center_of_mass()).length()
+                    + (aabb.maxs - aabb.mins).length() / 2.0;
+                b.linvel().length() + b.angvel().length() * r
+            });
+            self.obstacle_boxes[k] = (aabb.mins, aabb.maxs, speed);
+        }
+        for g in &mut self.arm_colliders {
+            let rb = &w.bodies[g.body];
+            let c = rb.position().transform_point(g.center);
+            let arm_speed = rb.linvel().length()
+                + rb.angvel().length() * ((c - rb.center_of_mass()).length() + g.radius);
+            let near = self.obstacle_boxes.iter().any(|&(lo, hi, speed)| {
+                let d = (c.clamp(lo, hi) - c).length() - g.radius;
+                d < reach + 2.0 * dt * (arm_speed + speed)
+            });
+            if g.enabled != near {
+                g.enabled = near;
+                for &h in &g.colliders {
+                    w.colliders[h].set_enabled(near);
+                }
+            }
+        }
+    }
+
+    /// Number of arm-link colliders enabled in rapier now.
+    pub fn enabled_arm_colliders(&self) -> usize {
+        let c = &self.world.colliders;
+        self.arm_colliders.iter().flat_map(|g| &g.colliders).filter(|&&h| c[h].is_enabled()).count()
+    }
+
+    /// Solver contact points of the arm links' colliders after the last step.
+    pub fn arm_contact_points(&self) -> usize {
+        let np = &self.world.narrow_phase;
+        self.arm_colliders
+            .iter()
+            .flat_map(|g| &g.colliders)
+            .flat_map(|&h| np.contact_pairs_with(h))
+            .map(|p| {
+                p.solver_manifolds().iter().map(|m| m.data.solver_contacts.len()).sum::<usize>()
+            })
+            .sum()
+    }
+
+    /// Enable every arm-link collider (gating off).
+    pub fn enable_arm_colliders(&mut self) {
+        for g in &mut self.arm_colliders {
+            g.enabled = true;
+            for &h in &g.colliders {
+                self.world.colliders[h].set_enabled(true);
+            }
         }
     }
 
@@ -350,6 +492,29 @@ impl ArmWorld {
             out[jj] = a[self.dof[jj]];
         }
     }
+}
+
+/// The colliders `spheres` (handle, bounding-sphere centre and radius in the body frame) of
+/// body `body` with one sphere enclosing them all; `None` without colliders.
+fn enclosing(
+    body: RigidBodyHandle,
+    spheres: &[(ColliderHandle, Vector, f64)],
+) -> Option<GatedBody> {
+    let (_, c0, _) = spheres.first()?;
+    let (mut lo, mut hi) = (*c0, *c0);
+    for &(_, c, r) in spheres {
+        lo = lo.min(c - Vector::splat(r));
+        hi = hi.max(c + Vector::splat(r));
+    }
+    let center = (lo + hi) / 2.0;
+    let radius = spheres.iter().map(|&(_, c, r)| (c - center).length() + r).fold(0.0, f64::max);
+    Some(GatedBody {
+        body,
+        colliders: spheres.iter().map(|s| s.0).collect(),
+        center,
+        radius,
+        enabled: true,
+    })
 }
 
 /// rapier shape (and its placement correction) of a URDF geometry; meshes are skipped.

@@ -203,3 +203,52 @@ fn gated_joint_limits_give_the_same_trajectory_as_rapier_alone() {
         assert_eq!(a, b, "step {k}: gated and plain trajectories differ");
     }
 }
+
+/// Issue 17.4: the arm links' colliders gated (`ArmWorld::gate_collisions`) touch what they
+/// touch without the gating. A 1 kg ball released over the Panda's upper arm lands on the links
+/// and rolls; with rapier's contact recycling off (it keeps a pair's manifold between updates,
+/// so its result depends on when the pair was created, which the gating moves), the gated and
+/// the plain run agree to rounding: same first contact step, states within 1e-12. With
+/// recycling on (the default) the first contact is at most one step apart. All arm colliders
+/// are out of the pipeline until the ball comes near.
+#[test]
+fn gated_arm_collisions_give_the_contacts_of_rapier_alone() {
+    use compliant_robot_rapier::{CatchBallConfig, SceneConfig};
+    let run = |gated: bool, recycling: bool| {
+        let scene = CatchBallConfig { drop_offset: [0.35, 0.0], ..CatchBallConfig::default() };
+        let mut b =
+            panda(ArmConfig { scene: SceneConfig::CatchBall(scene), ..ArmConfig::default() });
+        b.set_collision_gating(gated);
+        b.world_mut().integration_parameters.contact_recycling = recycling;
+        let q0 = b.initial_q().to_vec();
+        let (mut traj, mut first, mut enabled0) = (Vec::new(), None, 0);
+        for k in 0..700 {
+            let tau = crate::common::joint_pd(&b, &q0, 3000.0, 100.0);
+            b.step(&tau).unwrap();
+            if k == 0 {
+                enabled0 = b.enabled_arm_colliders();
+            }
+            if first.is_none() && b.arm_contact_points() > 0 {
+                first = Some(k);
+            }
+            let ball = b.ball_position().unwrap();
+            traj.push((b.state().q.clone(), ball));
+        }
+        (traj, first, enabled0, b.arm_colliders())
+    };
+    let (gated, first_g, enabled0, total) = run(true, false);
+    let (plain, first_p, all, _) = run(false, false);
+    assert!(total > 0 && enabled0 == 0, "{enabled0} of {total} arm colliders enabled at the start");
+    assert_eq!(all, total);
+    assert!(first_p.is_some(), "the ball never touched the arm");
+    assert_eq!(first_g, first_p, "first arm contact: gated {first_g:?}, plain {first_p:?}");
+    let mut worst: f64 = 0.0;
+    for ((qa, ba), (qb, bb)) in gated.iter().zip(&plain) {
+        worst = worst.max((qa - qb).amax()).max((ba - bb).amax());
+    }
+    assert!(worst < 1e-12, "gated and plain runs differ by {worst:e}");
+    let (_, first_g, _, _) = run(true, true);
+    let (_, first_p, _, _) = run(false, true);
+    let (g, p) = (first_g.expect("gated: no contact"), first_p.expect("plain: no contact"));
+    assert!(g.abs_diff(p) <= 1, "first arm contact with recycling: gated {g}, plain {p}");
+}

@@ -13,6 +13,7 @@ use nalgebra::DVector;
 /// three that leave this episode's physics bit-identical or within 1e-15).
 pub const VARIANTS: &[&str] = &[
     "base",
+    "no_collision_gating",
     "no_stabilization",
     "no_ccd",
     "no_recycling",
@@ -22,7 +23,12 @@ pub const VARIANTS: &[&str] = &[
     "prediction_5mm",
     "coulomb_friction",
     "combined",
+    "drop_on_arm",
+    "drop_on_arm_no_gating",
 ];
+
+/// Release point of `drop_on_arm*` relative to the cup axis \[m\] (x, y): over the upper arm.
+pub const ARM_DROP: [f64; 2] = [0.35, 0.0];
 
 /// One setting of the catch scene's world.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -41,7 +47,11 @@ impl Variant {
     /// The arm config of this variant.
     pub fn config(self) -> ArmConfig {
         ArmConfig {
-            scene: SceneConfig::CatchBall(CatchBallConfig::default()),
+            scene: SceneConfig::CatchBall(CatchBallConfig {
+                // Released over the upper arm instead of the cup: the ball hits the links.
+                drop_offset: if self.0.starts_with("drop_on_arm") { ARM_DROP } else { [0.0, 0.0] },
+                ..CatchBallConfig::default()
+            }),
             arm_collisions: !matches!(self.0, "no_arm_collisions" | "combined"),
             joint_limits: !matches!(self.0, "no_joint_limits" | "combined"),
             ..ArmConfig::default()
@@ -69,6 +79,9 @@ impl Variant {
 pub fn catch_backend(v: Variant, ctx: &BackendContext) -> RapierBackend {
     let mut b = RapierPandaConfig(v.config()).build_backend(ctx).unwrap();
     v.apply(&mut b);
+    if v.0 == "no_collision_gating" || v.0 == "drop_on_arm_no_gating" {
+        b.set_collision_gating(false);
+    }
     b
 }
 
