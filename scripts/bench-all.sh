@@ -9,8 +9,10 @@
 #              criterion bench and, with them, the binaries latency, bench_report, compliant);
 #              the steps below run the built executables, so no cargo runs (and nothing
 #              compiles) while anything is measured
-#   callgrind  instructions per iteration of the tick and law ids (ir.json) and where the arm
-#              tick's instructions go (profile.json); needs valgrind
+#   callgrind  instructions per iteration of the tick and law ids (ir.json), where the arm
+#              tick's instructions go (profile.json), and per 1 ms step of the catch scene, ours
+#              and MuJoCo's mj_step (sim_ir.json; MuJoCo with the peers' Python, or
+#              PEERS_PYTHON); needs valgrind
 #   latency    the latency harness: 10^6 ticks per arm configuration (latency.json + figure)
 #   criterion  the criterion benches: compliant-bench (tick, arm_tick, adapt, dmp, force),
 #              compliant-dynamics, basis-gaussian, robot-pointmass, robot-rapier, compliant-skilldb
@@ -82,7 +84,8 @@ if [ $REPORT_ONLY = 0 ]; then
   # `compliant` binary (for the sweep) is built beside them.
   {
     $NICE cargo bench --workspace --locked --no-run --message-format=json &&
-      $NICE cargo build --workspace --locked --release --bin compliant --message-format=json
+      $NICE cargo build --workspace --locked --release --bin compliant --example catch_speed \
+        --message-format=json
   } > "$OUT/build.jsonl" 2> "$OUT/build.log" || fail build
 fi
 # name, kind, package directory, executable of every built bench and binary (not the test
@@ -151,6 +154,32 @@ for l in open(out + "/profile.jsonl"):
     ir[d["id"]] = d["ir_per_call"]
 json.dump(prof, open(out + "/profile.json", "w"), indent=1)
 json.dump(ir, open(out + "/ir.json", "w"), indent=1)
+EOF
+    # The catch scene (issue 17.4, docs/benchmarks-sim.md): instructions per 1 ms step of our
+    # backend's whole step (the catch_speed example, controller outside the count) and of
+    # MuJoCo's mj_step (bench/peers/mujoco_catch_episode.py), 2000 steps each -> sim_ir.json.
+    CS=$(exe catch_speed example)
+    PYP=python3; [ -x "$ROOT/target/peers-venv/bin/python" ] && PYP=$ROOT/target/peers-venv/bin/python
+    [ -n "${PEERS_PYTHON:-}" ] && PYP=$PEERS_PYTHON
+    collected() { grep -o 'Collected : [0-9]*' "$1" | tail -1 | tr -dc 0-9; }
+    if [ -n "$CS" ]; then
+      $NICE valgrind --tool=callgrind --callgrind-out-file=/dev/null \
+        --toggle-collect='*RapierBackend*RobotBackend*step*' "$CS" base > "$OUT/sim_ir_ours.log" 2>&1 ||
+        fail "callgrind:catch_speed"
+    fi
+    if "$PYP" -c "import mujoco" 2>/dev/null; then
+      $NICE valgrind --tool=callgrind --callgrind-out-file=/dev/null --toggle-collect=mj_step \
+        "$PYP" bench/peers/mujoco_catch_episode.py > "$OUT/sim_ir_mujoco.log" 2>&1 ||
+        fail "callgrind:mujoco"
+    fi
+    python3 - "$OUT" "$(collected "$OUT/sim_ir_ours.log" 2>/dev/null)" "$(collected "$OUT/sim_ir_mujoco.log" 2>/dev/null)" <<'EOF'
+import json, sys
+out, ours, mj = sys.argv[1], sys.argv[2], sys.argv[3]
+d = {"steps": 2000, "ours": "catch_speed base: RapierBackend::step (rapier step, model terms, tool, wrench)",
+     "mujoco": "bench/peers/mujoco_catch_episode.py: mj_step"}
+if ours: d["ours_ir_per_step"] = int(ours) / 2000
+if mj: d["mujoco_ir_per_step"] = int(mj) / 2000
+json.dump(d, open(out + "/sim_ir.json", "w"), indent=1)
 EOF
   else
     fail "callgrind (valgrind not installed)"

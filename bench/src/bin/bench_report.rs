@@ -46,6 +46,36 @@ fn read_json(p: &Path) -> Option<Value> {
         .or_else(|| s.lines().rev().find_map(|l| serde_json::from_str(l.trim()).ok()))
 }
 
+/// The criterion results of a sitting: those under `results/criterion` (criterion's own
+/// output, `CRITERION_HOME`), which are then also written to `results/criterion.json` (id ->
+/// median and interval, all the report reads), so that a copy of the results directory without
+/// criterion's tree (`bench/results/<date>/`) regenerates the report; else that file's.
+fn criterion_results(results: &Path) -> anyhow::Result<BTreeMap<String, Est>> {
+    let crit = criterion(&results.join("criterion"));
+    let file = results.join("criterion.json");
+    if !crit.is_empty() {
+        let v: serde_json::Map<String, Value> = crit
+            .iter()
+            .map(|(k, e)| {
+                (k.clone(), serde_json::json!({"median": e.median, "lo": e.lo, "hi": e.hi}))
+            })
+            .collect();
+        std::fs::write(&file, serde_json::to_string_pretty(&v)?)
+            .with_context(|| format!("cannot write {}", file.display()))?;
+        return Ok(crit);
+    }
+    let Some(Value::Object(m)) = read_json(&file) else { return Ok(crit) };
+    let mut out = BTreeMap::new();
+    for (k, v) in m {
+        let f = |n: &str| {
+            v[n].as_f64()
+                .with_context(|| format!("{}: `{k}`: field `{n}` is not a number", file.display()))
+        };
+        out.insert(k.clone(), Est { median: f("median")?, lo: f("lo")?, hi: f("hi")? });
+    }
+    Ok(out)
+}
+
 /// Every criterion result under `dir`, by full id.
 fn criterion(dir: &Path) -> BTreeMap<String, Est> {
     let mut out = BTreeMap::new();
@@ -109,6 +139,9 @@ struct Report {
     profile: Value,
     latency: Value,
     sweep: Value,
+    /// Instructions per simulation step, ours and MuJoCo's (`sim_ir.json`, written by
+    /// `scripts/bench-all.sh`'s callgrind step).
+    sim_ir: Value,
     peers: BTreeMap<String, Value>,
     meta: Value,
 }
@@ -198,16 +231,21 @@ fn main() -> anyhow::Result<()> {
         }
     }
     let r = Report {
-        crit: criterion(&results.join("criterion")),
+        crit: criterion_results(&results)?,
         ir: read_json(&results.join("ir.json")).unwrap_or(Value::Null),
         profile: read_json(&results.join("profile.json")).unwrap_or(Value::Null),
         latency: read_json(&results.join("latency.json")).unwrap_or(Value::Null),
         sweep: read_json(&results.join("sweep.json")).unwrap_or(Value::Null),
+        sim_ir: read_json(&results.join("sim_ir.json")).unwrap_or(Value::Null),
         peers,
         meta: read_json(&results.join("meta.json")).unwrap_or(Value::Null),
     };
     if r.crit.is_empty() {
-        bail!("no criterion results under {}", results.join("criterion").display());
+        bail!(
+            "no criterion results under {} nor in {}",
+            results.join("criterion").display(),
+            results.join("criterion.json").display()
+        );
     }
     std::fs::create_dir_all(&figures)?;
     let mut growth = growth_figure(&r, &figures.join("bench_growth"))?;
@@ -722,6 +760,17 @@ fn markdown(r: &Report, growth: &Growth) -> String {
         ratio(ours_catch, mj_catch),
         noise.ratio(ours_catch / mj_catch, 1.0, true)
     );
+    let (ours_ir, mj_ir) =
+        (r.sim_ir["ours_ir_per_step"].as_f64(), r.sim_ir["mujoco_ir_per_step"].as_f64());
+    if let (Some(o), Some(m)) = (ours_ir, mj_ir) {
+        // Instruction counts do not depend on the load: the verdict is decided.
+        let _ = writeln!(
+            s,
+            "| catch scene, instructions per 1 ms step (callgrind; rate ratio = peer Ir / ours) | {o:.0} Ir | MuJoCo `mj_step` {m:.0} Ir | {:.3} | ours/peer >= 1.0 (issue 17.4) | {} |",
+            m / o,
+            if m / o >= 1.0 { "met" } else { "not met" }
+        );
+    }
     let dmp = r.med("encoder/dmp_fit/lwr/50") / 7.0;
     let mp = r.peer("dmp_fit")["movement_primitives_n50"]["fit_ms_per_demo"]
         .as_f64()
@@ -733,6 +782,29 @@ fn markdown(r: &Report, growth: &Growth) -> String {
         peer_cell("dmp_fit", "movement_primitives", mp),
         ratio(dmp, mp)
     );
+    // The same fit from Python (`compliant.fit`, bench/peers/dmp_fit_compliant.py, issue 16.2).
+    let py = r.peer("dmp_fit_compliant");
+    for n in [15, 50] {
+        let ms = |k: &str| py[k]["fit_ms_per_demo"].as_f64().map_or(f64::NAN, |v| v * 1e6);
+        let (ours, peer) =
+            (ms(&format!("compliant_n{n}")), ms(&format!("movement_primitives_n{n}")));
+        let speedup = peer / ours;
+        let _ = writeln!(
+            s,
+            "| DMP fit from Python (`compliant.fit`), per LASA WShape demo, N {n} | {} | {} | {} | peer/ours >= 10 (issue 16.2) | {} |",
+            t(ours),
+            peer_cell("dmp_fit_compliant", "movement_primitives", peer),
+            ratio(ours, peer),
+            if speedup.is_finite() {
+                format!(
+                    "{} (peer/ours {speedup:.1})",
+                    if speedup >= 10.0 { "met" } else { "not met" }
+                )
+            } else {
+                "-".into()
+            }
+        );
+    }
 
     // The full arm tick.
     let _ = writeln!(s, "## Full 7-DOF arm tick (issue 17.1)\n");

@@ -23,6 +23,7 @@ pub const VARIANTS: &[&str] = &[
     "prediction_5mm",
     "coulomb_friction",
     "combined",
+    "bvh_no_optimization",
     "drop_on_arm",
     "drop_on_arm_no_gating",
 ];
@@ -60,6 +61,12 @@ impl Variant {
 
     /// Apply the variant's rapier settings to a freshly built backend.
     pub fn apply(self, b: &mut RapierBackend) {
+        if self.0 == "bvh_no_optimization" {
+            // Before the first step, which inserts every collider into the broad phase.
+            use rapier3d_f64::geometry::{BroadPhaseBvh, BvhOptimizationStrategy};
+            b.world_mut().broad_phase =
+                BroadPhaseBvh::with_optimization_strategy(BvhOptimizationStrategy::None);
+        }
         let p = &mut b.world_mut().integration_parameters;
         match self.0 {
             "no_stabilization" => p.num_internal_stabilization_iterations = 0,
@@ -67,6 +74,7 @@ impl Variant {
             "no_recycling" => p.contact_recycling = false,
             "no_clustering" => p.contact_clustering = false,
             "prediction_5mm" => p.normalized_prediction_distance = 0.005,
+
             "coulomb_friction" => {
                 p.friction_model = rapier3d_f64::dynamics::FrictionModel::Coulomb;
             }
