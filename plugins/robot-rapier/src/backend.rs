@@ -304,7 +304,9 @@ impl RapierBackend {
             signal_names,
             signals,
             gate_limits: true,
-            gate_collisions: true,
+            // Off by default until the golden files are re-blessed: on, the golden trials move
+            // by about 1e-14 relative (docs/benchmarks-sim.md, session 8).
+            gate_collisions: false,
         };
         b.refresh(false);
         Ok(b)
@@ -363,8 +365,8 @@ impl RapierBackend {
         }
     }
 
-    /// Turn the gating of the arm colliders (`ArmWorld::gate_collisions`, on by default) on or
-    /// off; off enables every arm collider again (for tests and benchmarks).
+    /// Turn the gating of the arm colliders (`ArmWorld::gate_collisions`, off by default) on or
+    /// off; off enables every arm collider again.
     pub fn set_collision_gating(&mut self, on: bool) {
         self.gate_collisions = on;
         if !on {

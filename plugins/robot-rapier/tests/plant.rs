@@ -222,7 +222,7 @@ fn gated_arm_collisions_give_the_contacts_of_rapier_alone() {
         b.world_mut().integration_parameters.contact_recycling = recycling;
         let q0 = b.initial_q().to_vec();
         let (mut traj, mut first, mut enabled0) = (Vec::new(), None, 0);
-        for k in 0..700 {
+        for k in 0..700_usize {
             let tau = crate::common::joint_pd(&b, &q0, 3000.0, 100.0);
             b.step(&tau).unwrap();
             if k == 0 {

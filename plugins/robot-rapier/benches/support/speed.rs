@@ -13,7 +13,7 @@ use nalgebra::DVector;
 /// three that leave this episode's physics bit-identical or within 1e-15).
 pub const VARIANTS: &[&str] = &[
     "base",
-    "no_collision_gating",
+    "collision_gating",
     "no_stabilization",
     "no_ccd",
     "no_recycling",
@@ -87,9 +87,7 @@ impl Variant {
 pub fn catch_backend(v: Variant, ctx: &BackendContext) -> RapierBackend {
     let mut b = RapierPandaConfig(v.config()).build_backend(ctx).unwrap();
     v.apply(&mut b);
-    if v.0 == "no_collision_gating" || v.0 == "drop_on_arm_no_gating" {
-        b.set_collision_gating(false);
-    }
+    b.set_collision_gating(v.0 == "collision_gating" || v.0 == "drop_on_arm");
     b
 }
 
