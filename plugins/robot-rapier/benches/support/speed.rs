@@ -13,6 +13,7 @@ use nalgebra::DVector;
 /// three that leave this episode's physics bit-identical or within 1e-15).
 pub const VARIANTS: &[&str] = &[
     "base",
+    "collision_gating",
     "no_stabilization",
     "no_ccd",
     "no_recycling",
@@ -22,7 +23,13 @@ pub const VARIANTS: &[&str] = &[
     "prediction_5mm",
     "coulomb_friction",
     "combined",
+    "bvh_no_optimization",
+    "drop_on_arm",
+    "drop_on_arm_no_gating",
 ];
+
+/// Release point of `drop_on_arm*` relative to the cup axis \[m\] (x, y): over the upper arm.
+pub const ARM_DROP: [f64; 2] = [0.35, 0.0];
 
 /// One setting of the catch scene's world.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -41,7 +48,11 @@ impl Variant {
     /// The arm config of this variant.
     pub fn config(self) -> ArmConfig {
         ArmConfig {
-            scene: SceneConfig::CatchBall(CatchBallConfig::default()),
+            scene: SceneConfig::CatchBall(CatchBallConfig {
+                // Released over the upper arm instead of the cup: the ball hits the links.
+                drop_offset: if self.0.starts_with("drop_on_arm") { ARM_DROP } else { [0.0, 0.0] },
+                ..CatchBallConfig::default()
+            }),
             arm_collisions: !matches!(self.0, "no_arm_collisions" | "combined"),
             joint_limits: !matches!(self.0, "no_joint_limits" | "combined"),
             ..ArmConfig::default()
@@ -50,6 +61,12 @@ impl Variant {
 
     /// Apply the variant's rapier settings to a freshly built backend.
     pub fn apply(self, b: &mut RapierBackend) {
+        if self.0 == "bvh_no_optimization" {
+            // Before the first step, which inserts every collider into the broad phase.
+            use rapier3d_f64::geometry::{BroadPhaseBvh, BvhOptimizationStrategy};
+            b.world_mut().broad_phase =
+                BroadPhaseBvh::with_optimization_strategy(BvhOptimizationStrategy::None);
+        }
         let p = &mut b.world_mut().integration_parameters;
         match self.0 {
             "no_stabilization" => p.num_internal_stabilization_iterations = 0,
@@ -57,6 +74,7 @@ impl Variant {
             "no_recycling" => p.contact_recycling = false,
             "no_clustering" => p.contact_clustering = false,
             "prediction_5mm" => p.normalized_prediction_distance = 0.005,
+
             "coulomb_friction" => {
                 p.friction_model = rapier3d_f64::dynamics::FrictionModel::Coulomb;
             }
@@ -69,6 +87,7 @@ impl Variant {
 pub fn catch_backend(v: Variant, ctx: &BackendContext) -> RapierBackend {
     let mut b = RapierPandaConfig(v.config()).build_backend(ctx).unwrap();
     v.apply(&mut b);
+    b.set_collision_gating(v.0 == "collision_gating" || v.0 == "drop_on_arm");
     b
 }
 
